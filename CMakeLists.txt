@@ -1,0 +1,41 @@
+cmake_minimum_required(VERSION 3.18)
+project(mss VERSION 0.1.0 LANGUAGES CXX C)
+
+# Hybrid 3D cubic mass-spring model on METIS-partitioned lattices, integrated with PETSc.
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+option(MSS_NATIVE "Compile with -O3 -march=native" OFF)
+option(MSS_TESTS "Build the tests" ON)
+if(MSS_NATIVE)
+  add_compile_options(-O3 -march=native)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(MPI REQUIRED COMPONENTS C CXX)
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+set(HDF5_PREFER_PARALLEL TRUE)
+pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-openmpi)
+find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
+find_library(METIS_LIBRARY metis REQUIRED)
+
+add_library(mss_core
+  src/model/material.cpp
+  src/lattice/lattice.cpp
+  partition/block_partition.cpp
+  partition/distributed_lattice.cpp
+  src/simulation/force_model.cpp
+)
+target_include_directories(mss_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
+                                           ${METIS_INCLUDE_DIR})
+target_link_libraries(mss_core PUBLIC MPI::MPI_CXX PkgConfig::PETSC PkgConfig::HDF5 Eigen3::Eigen ${METIS_LIBRARY})
+
+if(MSS_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()

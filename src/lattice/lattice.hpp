@@ -1,0 +1,70 @@
+// The cubic lattice: a bounding box of nx*ny*nz cells of spacing h, of which a subset exists
+// (the whole box, an analytic shape, or a voxel mask). Global ids are the natural lattice
+// indices of the bounding box, so that anything keyed by them is independent of the partition.
+// Pure C++, no MPI.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace mss {
+
+using GlobalId = std::int64_t;
+
+/// Which cells of the bounding box exist.
+enum class LatticeShape { box, sphere, cylinder, ellipsoid, mask };
+
+const char *LatticeShapeName(LatticeShape shape);
+
+class Lattice {
+public:
+  /// The box of cells, all existing.
+  static Lattice Box(std::array<GlobalId, 3> cells, double spacing);
+  /// Cells whose centre lies inside the shape inscribed in the box (sphere: radius min(n)/2,
+  /// cylinder: axis along z, ellipsoid: semi-axes n/2).
+  static Lattice Shape(LatticeShape shape, std::array<GlobalId, 3> cells, double spacing);
+  /// Cells where mask[i + nx (j + ny k)] == 1.
+  static Lattice Masked(std::array<GlobalId, 3> cells, double spacing, std::vector<std::uint8_t> mask);
+
+  /// Empty when the lattice is usable, else a message naming what to change.
+  std::string Validate() const;
+
+  const std::array<GlobalId, 3> &Cells() const { return cells_; }
+  double Spacing() const { return spacing_; }
+  LatticeShape Shape() const { return shape_; }
+  GlobalId BoxCellCount() const { return cells_[0] * cells_[1] * cells_[2]; }
+  /// Number of existing cells.
+  GlobalId CellCount() const { return existing_cells_; }
+
+  GlobalId CellId(GlobalId i, GlobalId j, GlobalId k) const { return i + cells_[0] * (j + cells_[1] * k); }
+  GlobalId ParticleId(GlobalId i, GlobalId j, GlobalId k) const {
+    return i + (cells_[0] + 1) * (j + (cells_[1] + 1) * k);
+  }
+  /// Lattice coordinates of a cell or a particle from its id.
+  std::array<GlobalId, 3> CellIndex(GlobalId id) const;
+  std::array<GlobalId, 3> ParticleIndex(GlobalId id) const;
+
+  /// Whether cell (i, j, k) exists; false outside the box.
+  bool CellExists(GlobalId i, GlobalId j, GlobalId k) const {
+    if (i < 0 || j < 0 || k < 0 || i >= cells_[0] || j >= cells_[1] || k >= cells_[2]) return false;
+    return mask_.empty() || mask_[CellId(i, j, k)] != 0;
+  }
+  /// Reference position of particle (i, j, k): origin at the box corner.
+  std::array<double, 3> ParticlePosition(GlobalId i, GlobalId j, GlobalId k) const {
+    return {spacing_ * i, spacing_ * j, spacing_ * k};
+  }
+  /// The existing cell of lowest id among the up to 8 cells around particle (i, j, k), or -1.
+  GlobalId LowestAdjacentCell(GlobalId i, GlobalId j, GlobalId k) const;
+
+private:
+  std::array<GlobalId, 3> cells_ = {0, 0, 0};
+  double spacing_ = 0;
+  LatticeShape shape_ = LatticeShape::box;
+  std::vector<std::uint8_t> mask_; ///< empty: the whole box exists
+  GlobalId existing_cells_ = 0;
+  std::string mask_error_;
+};
+
+} // namespace mss

@@ -1,0 +1,295 @@
+// Cell loops over the distributed lattice calling the element kernels.
+#include "simulation/force_model.hpp"
+
+#include "model/element_topology.hpp"
+#include "model/gravity_element.hpp"
+#include "model/spring_element.hpp"
+#include "model/volume_element.hpp"
+
+#include <algorithm>
+#include <cmath>
+
+namespace mss {
+
+const ModelEvents &GetModelEvents() {
+  static ModelEvents events;
+  static bool registered = false;
+  if (!registered) {
+    PetscClassId class_id;
+    PetscClassIdRegister("MassSpring", &class_id);
+    PetscLogEventRegister("MssForce", class_id, &events.force);
+    PetscLogEventRegister("MssJacobian", class_id, &events.jacobian);
+    PetscLogEventRegister("MssGhostExchange", class_id, &events.ghost_exchange);
+    registered = true;
+  }
+  return events;
+}
+
+ForceModel::~ForceModel() {
+  VecDestroy(&reference_);
+  VecDestroy(&mass_);
+  ISLocalToGlobalMappingDestroy(&local_to_global_);
+}
+
+namespace {
+// Gathers the 8 corner positions of local cell c from a local (ghosted) array.
+inline void GatherCorners(const PetscScalar *local, const PetscInt *corners, ElementVectors &element) {
+  for (int a = 0; a < corner_count; ++a)
+    element.col(a) = Eigen::Map<const Eigen::Vector3d>(local + 3 * corners[a]);
+}
+} // namespace
+
+PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Material &material,
+                                 const Eigen::Vector3d &gravity) {
+  PetscFunctionBeginUser;
+  lattice_ = &lattice;
+  material_ = material;
+  constants_ = ComputeElementConstants(material, lattice.GetLattice().Spacing());
+  gravity_ = gravity;
+  has_gravity_ = gravity.squaredNorm() > 0;
+  (void)GetModelEvents();
+
+  PetscCall(lattice.CreateParticleVector(&reference_));
+  Vec local;
+  PetscScalar *values;
+  PetscCall(VecGhostGetLocalForm(reference_, &local));
+  PetscCall(VecGetArray(local, &values));
+  const auto &ids = lattice.ParticleIds();
+  for (PetscInt p = 0; p < lattice.LocalCount(); ++p) {
+    const auto index = lattice.GetLattice().ParticleIndex(ids[p]);
+    const auto position = lattice.GetLattice().ParticlePosition(index[0], index[1], index[2]);
+    for (int d = 0; d < 3; ++d) values[3 * p + d] = position[d];
+  }
+  PetscCall(VecRestoreArray(local, &values));
+  PetscCall(VecGhostRestoreLocalForm(reference_, &local));
+
+  // Lumped mass: each cell gives rho l^3 / 8 to each corner; ghost shares go to their owners.
+  PetscCall(lattice.CreateParticleVector(&mass_));
+  PetscCall(VecGhostGetLocalForm(mass_, &local));
+  PetscCall(VecGetArray(local, &values));
+  const auto &corners = lattice.Corners();
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
+    for (int a = 0; a < corner_count; ++a)
+      for (int d = 0; d < 3; ++d) values[3 * corners[8 * c + a] + d] += constants_.corner_mass;
+  PetscCall(VecRestoreArray(local, &values));
+  PetscCall(VecGhostRestoreLocalForm(mass_, &local));
+  PetscCall(VecGhostUpdateBegin(mass_, ADD_VALUES, SCATTER_REVERSE));
+  PetscCall(VecGhostUpdateEnd(mass_, ADD_VALUES, SCATTER_REVERSE));
+
+  const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
+  PetscCall(ISLocalToGlobalMappingCreate(lattice.Comm(), 3, (PetscInt)blocks.size(), blocks.data(),
+                                         PETSC_COPY_VALUES, &local_to_global_));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::vector<std::string> ForceModel::ActiveTerms() const {
+  std::vector<std::string> terms = {"springs"};
+  if (HasVolumeCorrection()) terms.push_back("volume_correction");
+  if (has_gravity_) terms.push_back("gravity");
+  return terms;
+}
+
+PetscErrorCode ForceModel::UpdateGhosts(Vec positions) const {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
+  PetscCall(VecGhostUpdateBegin(positions, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGhostUpdateEnd(positions, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(PetscLogEventEnd(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy *energy) const {
+  Vec position_local, force_local;
+  const PetscScalar *x;
+  PetscScalar *f;
+  PetscFunctionBeginUser;
+  PetscCall(UpdateGhosts(positions));
+  PetscCall(PetscLogEventBegin(GetModelEvents().force, 0, 0, 0, 0));
+  PetscCall(VecGhostGetLocalForm(positions, &position_local));
+  PetscCall(VecGhostGetLocalForm(forces, &force_local));
+  PetscCall(VecSet(force_local, 0.0));
+  PetscCall(VecGetArrayRead(position_local, &x));
+  PetscCall(VecGetArray(force_local, &f));
+  const PetscInt *corners = lattice_->Corners().data();
+  const PetscInt cell_count = lattice_->LocalCellCount();
+  double energies[3] = {0, 0, 0};
+  ElementVectors element, element_forces;
+  for (PetscInt c = 0; c < cell_count; ++c) {
+    const PetscInt *cell = corners + 8 * c;
+    GatherCorners(x, cell, element);
+    element_forces.setZero();
+    energies[0] += AddSpringElementForces(constants_, element, element_forces);
+    if (constants_.has_volume_correction) energies[1] += AddVolumeElementForces(constants_, element, element_forces);
+    if (has_gravity_) energies[2] += AddGravityElementForces(constants_, gravity_, element, element_forces);
+    for (int a = 0; a < corner_count; ++a) Eigen::Map<Eigen::Vector3d>(f + 3 * cell[a]) += element_forces.col(a);
+  }
+  PetscCall(VecRestoreArray(force_local, &f));
+  PetscCall(VecRestoreArrayRead(position_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(forces, &force_local));
+  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+  PetscCall(PetscLogFlops(400.0 * cell_count));
+  PetscCall(PetscLogEventEnd(GetModelEvents().force, 0, 0, 0, 0));
+  PetscCall(PetscLogEventBegin(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
+  PetscCall(VecGhostUpdateBegin(forces, ADD_VALUES, SCATTER_REVERSE));
+  PetscCall(VecGhostUpdateEnd(forces, ADD_VALUES, SCATTER_REVERSE));
+  PetscCall(PetscLogEventEnd(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
+  if (energy) {
+    double total[3];
+    PetscCallMPI(MPI_Allreduce(energies, total, 3, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
+    energy->spring = total[0], energy->volume = total[1], energy->gravity = total[2];
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ForceModel::ComputeEnergy(Vec positions, ModelEnergy &energy) const {
+  Vec position_local;
+  const PetscScalar *x;
+  PetscFunctionBeginUser;
+  PetscCall(UpdateGhosts(positions));
+  PetscCall(VecGhostGetLocalForm(positions, &position_local));
+  PetscCall(VecGetArrayRead(position_local, &x));
+  const PetscInt *corners = lattice_->Corners().data();
+  double energies[3] = {0, 0, 0};
+  ElementVectors element;
+  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
+    GatherCorners(x, corners + 8 * c, element);
+    energies[0] += SpringElementEnergy(constants_, element);
+    if (constants_.has_volume_correction) energies[1] += VolumeElementEnergy(constants_, element);
+    if (has_gravity_) energies[2] -= constants_.corner_mass * gravity_.dot(element.rowwise().sum());
+  }
+  PetscCall(VecRestoreArrayRead(position_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+  double total[3];
+  PetscCallMPI(MPI_Allreduce(energies, total, 3, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
+  energy.spring = total[0], energy.volume = total[1], energy.gravity = total[2];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ForceModel::CreateStiffnessMatrix(Mat *stiffness) const {
+  PetscFunctionBeginUser;
+  const PetscInt local_rows = 3 * lattice_->OwnedCount();
+  Mat preallocator;
+  PetscCall(MatCreate(lattice_->Comm(), &preallocator));
+  PetscCall(MatSetType(preallocator, MATPREALLOCATOR));
+  PetscCall(MatSetSizes(preallocator, local_rows, local_rows, PETSC_DETERMINE, PETSC_DETERMINE));
+  PetscCall(MatSetBlockSize(preallocator, 3));
+  PetscCall(MatSetLocalToGlobalMapping(preallocator, local_to_global_, local_to_global_));
+  PetscCall(MatSetUp(preallocator));
+  const PetscInt *corners = lattice_->Corners().data();
+  const ElementHessian zero = ElementHessian::Zero();
+  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c)
+    PetscCall(MatSetValuesBlockedLocal(preallocator, 8, corners + 8 * c, 8, corners + 8 * c, zero.data(), ADD_VALUES));
+  PetscCall(MatAssemblyBegin(preallocator, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(preallocator, MAT_FINAL_ASSEMBLY));
+
+  PetscCall(MatCreate(lattice_->Comm(), stiffness));
+  PetscCall(MatSetSizes(*stiffness, local_rows, local_rows, PETSC_DETERMINE, PETSC_DETERMINE));
+  PetscCall(MatSetBlockSize(*stiffness, 3));
+  PetscCall(MatSetType(*stiffness, MATAIJ));
+  PetscCall(MatSetOptionsPrefix(*stiffness, "stiffness_"));
+  PetscCall(MatSetFromOptions(*stiffness));
+  PetscCall(MatSetLocalToGlobalMapping(*stiffness, local_to_global_, local_to_global_));
+  PetscCall(MatPreallocatorPreallocate(preallocator, PETSC_TRUE, *stiffness));
+  PetscCall(MatDestroy(&preallocator));
+  PetscCall(MatSetOption(*stiffness, MAT_SYMMETRIC, PETSC_TRUE));
+  PetscCall(MatSetOption(*stiffness, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
+  PetscCall(MatSetOption(*stiffness, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
+
+  MatNullSpace rigid_body;
+  Vec coordinates;
+  PetscCall(VecDuplicate(reference_, &coordinates));
+  PetscCall(VecCopy(reference_, coordinates));
+  PetscCall(MatNullSpaceCreateRigidBody(coordinates, &rigid_body));
+  PetscCall(MatSetNearNullSpace(*stiffness, rigid_body));
+  PetscCall(MatNullSpaceDestroy(&rigid_body));
+  PetscCall(VecDestroy(&coordinates));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ForceModel::AssembleStiffness(Vec positions, Mat stiffness) const {
+  Vec position_local;
+  const PetscScalar *x;
+  PetscFunctionBeginUser;
+  PetscCall(UpdateGhosts(positions));
+  PetscCall(PetscLogEventBegin(GetModelEvents().jacobian, 0, 0, 0, 0));
+  PetscCall(MatZeroEntries(stiffness));
+  PetscCall(VecGhostGetLocalForm(positions, &position_local));
+  PetscCall(VecGetArrayRead(position_local, &x));
+  const PetscInt *corners = lattice_->Corners().data();
+  ElementVectors element;
+  ElementHessian hessian;
+  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
+    GatherCorners(x, corners + 8 * c, element);
+    hessian.setZero();
+    AddSpringElementHessian(constants_, element, hessian);
+    if (constants_.has_volume_correction) AddVolumeElementHessian(constants_, element, hessian);
+    // The element Hessian is symmetric, so its column-major storage is also row-major.
+    PetscCall(MatSetValuesBlockedLocal(stiffness, 8, corners + 8 * c, 8, corners + 8 * c, hessian.data(), ADD_VALUES));
+  }
+  PetscCall(VecRestoreArrayRead(position_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+  PetscCall(MatAssemblyBegin(stiffness, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(stiffness, MAT_FINAL_ASSEMBLY));
+  PetscCall(PetscLogEventEnd(GetModelEvents().jacobian, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ForceModel::ComputeCellFields(Vec positions, std::vector<double> &volume_ratio,
+                                             std::vector<double> &spring_strain) const {
+  Vec position_local;
+  const PetscScalar *x;
+  PetscFunctionBeginUser;
+  PetscCall(UpdateGhosts(positions));
+  PetscCall(VecGhostGetLocalForm(positions, &position_local));
+  PetscCall(VecGetArrayRead(position_local, &x));
+  const PetscInt *corners = lattice_->Corners().data();
+  const PetscInt cell_count = lattice_->LocalCellCount();
+  volume_ratio.resize(cell_count);
+  spring_strain.resize(cell_count);
+  ElementVectors element;
+  for (PetscInt c = 0; c < cell_count; ++c) {
+    GatherCorners(x, corners + 8 * c, element);
+    volume_ratio[c] = ElementVolume(element) / constants_.rest_volume;
+    double strain = 0;
+    for (const ElementSpring &spring : element_springs) {
+      const double rest = spring.kind == SpringKind::edge            ? constants_.edge_length
+                          : spring.kind == SpringKind::face_diagonal ? constants_.face_length
+                                                                     : constants_.inner_length;
+      strain = std::max(strain, std::abs((element.col(spring.second) - element.col(spring.first)).norm() / rest - 1.0));
+    }
+    spring_strain[c] = strain;
+  }
+  PetscCall(VecRestoreArrayRead(position_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ForceModel::ComputeVolumeStatistics(Vec positions, VolumeStatistics &statistics) const {
+  std::vector<double> volume_ratio, spring_strain;
+  PetscFunctionBeginUser;
+  PetscCall(ComputeCellFields(positions, volume_ratio, spring_strain));
+  double local_total = 0, local_strain = 0;
+  struct {
+    double value;
+    int rank;
+  } local_minimum = {1e300, 0}, global_minimum;
+  PetscInt minimum_cell = -1;
+  for (size_t c = 0; c < volume_ratio.size(); ++c) {
+    local_total += volume_ratio[c] * constants_.rest_volume;
+    local_strain = std::max(local_strain, spring_strain[c]);
+    // NaN compares false: make it the minimum so that a blow-up is reported at its cell.
+    if (!(volume_ratio[c] >= local_minimum.value)) local_minimum.value = volume_ratio[c], minimum_cell = (PetscInt)c;
+  }
+  if (minimum_cell >= 0 && std::isnan(local_minimum.value)) local_minimum.value = -1e300;
+  PetscCallMPI(MPI_Comm_rank(lattice_->Comm(), &local_minimum.rank));
+  PetscCallMPI(MPI_Allreduce(&local_minimum, &global_minimum, 1, MPI_DOUBLE_INT, MPI_MINLOC, lattice_->Comm()));
+  GlobalId cell = minimum_cell >= 0 ? lattice_->CellIds()[minimum_cell] : -1;
+  PetscCallMPI(MPI_Bcast(&cell, 1, MPI_INT64_T, global_minimum.rank, lattice_->Comm()));
+  PetscCallMPI(MPI_Allreduce(&local_total, &statistics.total, 1, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
+  PetscCallMPI(MPI_Allreduce(&local_strain, &statistics.maximum_spring_strain, 1, MPI_DOUBLE, MPI_MAX, lattice_->Comm()));
+  statistics.minimum_ratio = global_minimum.value;
+  statistics.minimum_cell = cell;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

@@ -1,0 +1,93 @@
+// Parallel evaluation of the hybrid mass-spring model on the distributed lattice: forces and
+// energy (springs, volume correction, gravity), the exact Jacobian assembled into a bs = 3 AIJ
+// matrix with the rigid-body near-null space, lumped masses and cell volume statistics. Each
+// rank loops over its own cells and calls the pure element kernels; ghost positions come in
+// and ghost forces go back through the ghosted PETSc vectors.
+#pragma once
+
+#include "model/material.hpp"
+#include "partition/distributed_lattice.hpp"
+
+#include <Eigen/Dense>
+#include <petscmat.h>
+
+#include <string>
+#include <vector>
+
+namespace mss {
+
+/// Energies of the model, summed over all ranks.
+struct ModelEnergy {
+  double spring = 0;
+  double volume = 0;
+  double gravity = 0; ///< potential energy of gravity, -sum m g . x
+  double Elastic() const { return spring + volume; }
+  double Potential() const { return spring + volume + gravity; }
+};
+
+/// Cell volume statistics, over all ranks.
+struct VolumeStatistics {
+  double total = 0;            ///< sum of the approximate cell volumes V
+  double minimum_ratio = 1;    ///< min V/V0
+  GlobalId minimum_cell = -1;  ///< natural id of the cell with min V/V0
+  double maximum_spring_strain = 0;
+};
+
+class ForceModel {
+public:
+  ForceModel() = default;
+  ForceModel(const ForceModel &) = delete;
+  ForceModel &operator=(const ForceModel &) = delete;
+  ~ForceModel();
+
+  /// The lattice must outlive the model.
+  PetscErrorCode Setup(const DistributedLattice &lattice, const Material &material, const Eigen::Vector3d &gravity);
+
+  const DistributedLattice &Lattice() const { return *lattice_; }
+  const ElementConstants &Constants() const { return constants_; }
+  const Material &GetMaterial() const { return material_; }
+  bool HasGravity() const { return has_gravity_; }
+  bool HasVolumeCorrection() const { return constants_.has_volume_correction; }
+  /// Names of the active force terms, e.g. {"springs", "volume_correction", "gravity"}.
+  std::vector<std::string> ActiveTerms() const;
+
+  /// Reference (rest) positions, a ghosted vector. Owned by the model.
+  Vec ReferencePositions() const { return reference_; }
+  /// Lumped mass per particle, repeated on its 3 components (global vector). Owned by the model.
+  Vec LumpedMass() const { return mass_; }
+
+  /// forces = internal + gravity forces at positions (both ghosted particle vectors). When
+  /// energy is not null it receives the energies (one reduction).
+  PetscErrorCode ComputeForces(Vec positions, Vec forces, ModelEnergy *energy) const;
+  /// Energies only.
+  PetscErrorCode ComputeEnergy(Vec positions, ModelEnergy &energy) const;
+  /// A new stiffness matrix, preallocated for the lattice, bs = 3, with the rigid-body near-null
+  /// space attached. Caller destroys.
+  PetscErrorCode CreateStiffnessMatrix(Mat *stiffness) const;
+  /// stiffness = Hessian of the potential energy at positions (assembled, all entries).
+  PetscErrorCode AssembleStiffness(Vec positions, Mat stiffness) const;
+  /// Volume ratio and spring strain statistics at positions.
+  PetscErrorCode ComputeVolumeStatistics(Vec positions, VolumeStatistics &statistics) const;
+  /// Per local cell: V/V0 and the largest spring strain |L - L0|/L0 (for output).
+  PetscErrorCode ComputeCellFields(Vec positions, std::vector<double> &volume_ratio,
+                                   std::vector<double> &spring_strain) const;
+
+private:
+  PetscErrorCode UpdateGhosts(Vec positions) const;
+
+  const DistributedLattice *lattice_ = nullptr;
+  Material material_;
+  ElementConstants constants_;
+  Eigen::Vector3d gravity_ = Eigen::Vector3d::Zero();
+  bool has_gravity_ = false;
+  Vec reference_ = nullptr, mass_ = nullptr;
+  ISLocalToGlobalMapping local_to_global_ = nullptr;
+};
+
+/// Log events registered once by RegisterModelEvents.
+struct ModelEvents {
+  PetscLogEvent force = 0, jacobian = 0, ghost_exchange = 0;
+};
+const ModelEvents &GetModelEvents();
+
+} // namespace mss
