@@ -29,11 +29,25 @@ add_library(mss_core
   src/lattice/lattice.cpp
   partition/block_partition.cpp
   partition/distributed_lattice.cpp
+  src/common/errors.cpp
   src/simulation/force_model.cpp
+  src/simulation/boundary_conditions.cpp
+  src/simulation/stable_time_step.cpp
+  src/simulation/simulation.cpp
+  src/simulation/static_solver.cpp
+  src/simulation/dynamic_solver.cpp
+  io/scene.cpp
+  io/mask_file.cpp
+  io/output_directory.cpp
+  io/state_file.cpp
+  io/summary.cpp
 )
 target_include_directories(mss_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
                                            ${METIS_INCLUDE_DIR})
 target_link_libraries(mss_core PUBLIC MPI::MPI_CXX PkgConfig::PETSC PkgConfig::HDF5 Eigen3::Eigen ${METIS_LIBRARY})
+
+add_executable(mss src/main.cpp)
+target_link_libraries(mss PRIVATE mss_core)
 
 if(MSS_TESTS)
   enable_testing()

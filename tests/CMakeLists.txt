@@ -25,3 +25,12 @@ add_executable(parallel_force_test parallel_force_test.cpp)
 target_link_libraries(parallel_force_test PRIVATE mss_core)
 add_mpi_test(parallel_forces_box parallel_force_test RANKS 1 2 3 4 ARGS -shape box -cells 7,5,6)
 add_mpi_test(parallel_forces_sphere parallel_force_test RANKS 1 2 3 4 ARGS -shape sphere -cells 9,9,9 -max_blocks 20)
+
+add_executable(homogenization_test homogenization_test.cpp)
+target_link_libraries(homogenization_test PRIVATE mss_core)
+foreach(ranks 1 2 4)
+  add_test(NAME homogenization.np${ranks}
+           COMMAND ${MSS_MPIEXEC} -n ${ranks} $<TARGET_FILE:homogenization_test>
+                   -output_dir ${CMAKE_CURRENT_BINARY_DIR}/homogenization-np${ranks})
+  set_tests_properties(homogenization.np${ranks} PROPERTIES PROCESSORS ${ranks})
+endforeach()

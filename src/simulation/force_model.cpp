@@ -46,6 +46,7 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
   material_ = material;
   constants_ = ComputeElementConstants(material, lattice.GetLattice().Spacing());
   gravity_ = gravity;
+  scaled_gravity_ = gravity;
   has_gravity_ = gravity.squaredNorm() > 0;
   (void)GetModelEvents();
 
@@ -120,7 +121,7 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
     element_forces.setZero();
     energies[0] += AddSpringElementForces(constants_, element, element_forces);
     if (constants_.has_volume_correction) energies[1] += AddVolumeElementForces(constants_, element, element_forces);
-    if (has_gravity_) energies[2] += AddGravityElementForces(constants_, gravity_, element, element_forces);
+    if (has_gravity_) energies[2] += AddGravityElementForces(constants_, scaled_gravity_, element, element_forces);
     for (int a = 0; a < corner_count; ++a) Eigen::Map<Eigen::Vector3d>(f + 3 * cell[a]) += element_forces.col(a);
   }
   PetscCall(VecRestoreArray(force_local, &f));
@@ -155,7 +156,7 @@ PetscErrorCode ForceModel::ComputeEnergy(Vec positions, ModelEnergy &energy) con
     GatherCorners(x, corners + 8 * c, element);
     energies[0] += SpringElementEnergy(constants_, element);
     if (constants_.has_volume_correction) energies[1] += VolumeElementEnergy(constants_, element);
-    if (has_gravity_) energies[2] -= constants_.corner_mass * gravity_.dot(element.rowwise().sum());
+    if (has_gravity_) energies[2] -= constants_.corner_mass * scaled_gravity_.dot(element.rowwise().sum());
   }
   PetscCall(VecRestoreArrayRead(position_local, &x));
   PetscCall(VecGhostRestoreLocalForm(positions, &position_local));

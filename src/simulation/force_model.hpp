@@ -47,6 +47,8 @@ public:
   const ElementConstants &Constants() const { return constants_; }
   const Material &GetMaterial() const { return material_; }
   bool HasGravity() const { return has_gravity_; }
+  /// Scales gravity (static load stepping); 1 by default.
+  void SetGravityScale(double scale) { scaled_gravity_ = scale * gravity_; }
   bool HasVolumeCorrection() const { return constants_.has_volume_correction; }
   /// Names of the active force terms, e.g. {"springs", "volume_correction", "gravity"}.
   std::vector<std::string> ActiveTerms() const;
@@ -78,7 +80,7 @@ private:
   const DistributedLattice *lattice_ = nullptr;
   Material material_;
   ElementConstants constants_;
-  Eigen::Vector3d gravity_ = Eigen::Vector3d::Zero();
+  Eigen::Vector3d gravity_ = Eigen::Vector3d::Zero(), scaled_gravity_ = Eigen::Vector3d::Zero();
   bool has_gravity_ = false;
   Vec reference_ = nullptr, mass_ = nullptr;
   ISLocalToGlobalMapping local_to_global_ = nullptr;

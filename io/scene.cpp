@@ -1,0 +1,186 @@
+// Scene options: reading, defaults and validation.
+#include "io/scene.hpp"
+
+#include <petscviewer.h>
+
+#include <cmath>
+#include <cstring>
+#include <fstream>
+
+namespace mss {
+
+const char *FaceName(int face) {
+  static const char *names[face_count] = {"x0", "x1", "y0", "y1", "z0", "z1"};
+  return names[face];
+}
+
+const char *FaceKindName(FaceKind kind) {
+  static const char *names[] = {"free", "fixed", "roller", "plate"};
+  return names[(int)kind];
+}
+
+bool Scene::HasConstraints() const {
+  for (const FaceCondition &face : faces)
+    if (face.kind != FaceKind::free) return true;
+  return false;
+}
+
+PetscErrorCode InsertSceneFile(MPI_Comm comm, const std::string &file) {
+  PetscFunctionBeginUser;
+  int readable = 0;
+  {
+    std::ifstream stream(file);
+    readable = stream.good();
+  }
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &readable, 1, MPI_INT, MPI_MIN, comm));
+  PetscCheck(readable, comm, PETSC_ERR_USER_INPUT, "cannot read the scene file '%s': check the path",
+             file.c_str());
+  PetscCall(PetscOptionsInsertFileYAML(comm, nullptr, file.c_str(), PETSC_TRUE));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
+  PetscFunctionBeginUser;
+  char text[PETSC_MAX_PATH_LEN];
+  PetscBool set;
+  PetscOptionsBegin(comm, nullptr, "mss scene options", "mss");
+  // Three comma-separated reals x,y,z.
+  auto ReadVector = [&](const char *name, const char *help, Eigen::Vector3d &vector) -> PetscErrorCode {
+    PetscReal values[3] = {vector.x(), vector.y(), vector.z()};
+    PetscInt count = 3;
+    PetscBool given;
+    PetscFunctionBeginUser;
+    PetscCall(PetscOptionsRealArray(name, help, nullptr, values, &count, &given));
+    PetscCheck(!given || count == 3, comm, PETSC_ERR_USER_INPUT, "%s needs three comma-separated numbers x,y,z (got %d)",
+               name + 1, (int)count);
+    for (int d = 0; d < 3; ++d)
+      PetscCheck(std::isfinite(values[d]), comm, PETSC_ERR_USER_INPUT, "%s must be finite", name + 1);
+    vector = Eigen::Vector3d(values[0], values[1], values[2]);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  };
+  // lattice
+  PetscInt cells[3] = {(PetscInt)scene.cells[0], (PetscInt)scene.cells[1], (PetscInt)scene.cells[2]}, count = 3;
+  PetscCall(PetscOptionsIntArray("-lattice_cells", "cells of the bounding box nx,ny,nz", nullptr, cells, &count, &set));
+  PetscCheck(!set || count == 3, comm, PETSC_ERR_USER_INPUT, "lattice_cells needs three integers nx,ny,nz (got %d)",
+             (int)count);
+  scene.cells = {cells[0], cells[1], cells[2]};
+  PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing, &scene.spacing, nullptr));
+  const char *shapes[] = {"box", "sphere", "cylinder", "ellipsoid", "LatticeShape", "", nullptr};
+  PetscEnum shape = (PetscEnum)scene.shape;
+  PetscCall(PetscOptionsEnum("-lattice_shape", "which cells of the box exist", nullptr, shapes, shape, &shape, nullptr));
+  scene.shape = (LatticeShape)shape;
+  PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)", nullptr,
+                               "", text, sizeof(text), &set));
+  if (set) scene.mask_file = text, scene.shape = LatticeShape::mask;
+
+  // material
+  Material &material = scene.material;
+  PetscCall(PetscOptionsReal("-material_E", "Young's modulus (Pa)", nullptr, material.young_modulus,
+                             &material.young_modulus, nullptr));
+  PetscCall(PetscOptionsReal("-material_nu", "Poisson's ratio in ]0, 0.5[", nullptr, material.poisson_ratio,
+                             &material.poisson_ratio, nullptr));
+  PetscCall(PetscOptionsReal("-material_density", "density (kg/m^3)", nullptr, material.density, &material.density,
+                             nullptr));
+  PetscCall(PetscOptionsReal("-material_A", "stiffness ratio A = kc/kf > 0", nullptr, material.stiffness_ratio,
+                             &material.stiffness_ratio, nullptr));
+  const char *calibrations[] = {"consistent", "paper", "Calibration", "", nullptr};
+  PetscEnum calibration = (PetscEnum)material.calibration;
+  PetscCall(PetscOptionsEnum("-material_calibration", "consistent (MODEL.md) or paper (as printed)", nullptr,
+                             calibrations, calibration, &calibration, nullptr));
+  material.calibration = (Calibration)calibration;
+  PetscBool volume_correction = material.volume_correction ? PETSC_TRUE : PETSC_FALSE;
+  PetscCall(PetscOptionsBool("-material_volume_correction", "volume-correction forces (false: classical MSS)",
+                             nullptr, volume_correction, &volume_correction, nullptr));
+  material.volume_correction = volume_correction;
+  const std::string material_error = ValidateMaterial(material);
+  PetscCheck(material_error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", material_error.c_str());
+
+  PetscCall(ReadVector("-gravity", "gravitational acceleration gx,gy,gz (m/s^2)", scene.gravity));
+
+  // boundary conditions
+  const char *kinds[] = {"free", "fixed", "roller", "plate", "FaceKind", "", nullptr};
+  for (int face = 0; face < face_count; ++face) {
+    FaceCondition &condition = scene.faces[face];
+    char name[64];
+    std::snprintf(name, sizeof(name), "-bc_%s", FaceName(face));
+    PetscEnum kind = (PetscEnum)condition.kind;
+    PetscCall(PetscOptionsEnum(name, "boundary condition of the face", nullptr, kinds, kind, &kind, nullptr));
+    condition.kind = (FaceKind)kind;
+    std::snprintf(name, sizeof(name), "-bc_%s_displacement", FaceName(face));
+    PetscCall(ReadVector(name, "prescribed displacement (m); a roller uses its normal component", condition.displacement));
+    std::snprintf(name, sizeof(name), "-bc_%s_ramp", FaceName(face));
+    PetscCall(PetscOptionsReal(name, "time (s) over which the displacement grows linearly from 0", nullptr,
+                               condition.ramp, &condition.ramp, nullptr));
+    PetscCheck(condition.ramp >= 0, comm, PETSC_ERR_USER_INPUT, "%s = %g is invalid: a ramp time must be >= 0",
+               name + 1, condition.ramp);
+    PetscCheck(condition.kind != FaceKind::fixed || condition.displacement.squaredNorm() == 0, comm,
+               PETSC_ERR_USER_INPUT, "bc_%s is fixed (u = 0) but bc_%s_displacement is not zero: use plate",
+               FaceName(face), FaceName(face));
+  }
+  PetscCall(PetscOptionsReal("-damping_mass", "Rayleigh mass damping a (1/s), C = a M + b K", nullptr,
+                             scene.damping_mass, &scene.damping_mass, nullptr));
+  PetscCall(PetscOptionsReal("-damping_stiffness", "Rayleigh stiffness damping b (s)", nullptr,
+                             scene.damping_stiffness, &scene.damping_stiffness, nullptr));
+  PetscCheck(scene.damping_mass >= 0 && scene.damping_stiffness >= 0, comm, PETSC_ERR_USER_INPUT,
+             "damping_mass = %g and damping_stiffness = %g must both be >= 0", scene.damping_mass,
+             scene.damping_stiffness);
+
+  const char *problems[] = {"dynamic", "static", "ProblemKind", "", nullptr};
+  PetscEnum problem = (PetscEnum)scene.problem;
+  PetscCall(PetscOptionsEnum("-problem", "dynamic (PETSc TS) or static (PETSc SNES)", nullptr, problems, problem,
+                             &problem, nullptr));
+  scene.problem = (ProblemKind)problem;
+  PetscCall(PetscOptionsInt("-load_steps", "static: number of load increments", nullptr, scene.load_steps,
+                            &scene.load_steps, nullptr));
+  PetscCheck(scene.load_steps >= 1, comm, PETSC_ERR_USER_INPUT, "load_steps = %d is invalid: it must be >= 1",
+             (int)scene.load_steps);
+  PetscCall(PetscOptionsInt("-load_retries", "static: halvings of a failed load increment", nullptr,
+                            scene.load_retries, &scene.load_retries, nullptr));
+  PetscCall(PetscOptionsBool("-force_dt", "explicit: run even when dt exceeds the stable estimate", nullptr,
+                             scene.force_dt, &scene.force_dt, nullptr));
+  PetscCall(PetscOptionsInt("-partition_max_blocks", "largest graph handed to METIS (blocks of cells)", nullptr,
+                            scene.partition_max_blocks, &scene.partition_max_blocks, nullptr));
+  PetscCheck(scene.partition_max_blocks >= 1, comm, PETSC_ERR_USER_INPUT, "partition_max_blocks must be >= 1");
+
+  PetscCall(PetscOptionsString("-output_dir", "directory for summary.json, final.h5 and frames", nullptr,
+                               scene.output_dir.c_str(), text, sizeof(text), nullptr));
+  scene.output_dir = text;
+  PetscCheck(!scene.output_dir.empty(), comm, PETSC_ERR_USER_INPUT, "output_dir must not be empty");
+  PetscCall(PetscOptionsReal("-output_interval", "simulated time between frames (0: no frames)", nullptr,
+                             scene.output_interval, &scene.output_interval, nullptr));
+  PetscCheck(scene.output_interval >= 0, comm, PETSC_ERR_USER_INPUT, "output_interval = %g must be >= 0",
+             scene.output_interval);
+  PetscCall(PetscOptionsBool("-output_overwrite", "replace the results of an earlier run in output_dir", nullptr,
+                             scene.output_overwrite, &scene.output_overwrite, nullptr));
+  PetscCall(PetscOptionsReal("-progress_interval", "wall seconds between progress lines (0: none)", nullptr,
+                             scene.progress_interval, &scene.progress_interval, nullptr));
+  PetscOptionsEnd();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode CheckUnusedOptions(MPI_Comm comm, bool skip_lazy) {
+  PetscInt count;
+  char **names, **values;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsLeftGet(nullptr, &count, &names, &values));
+  std::string unused;
+  // PETSc's own run-time options, read outside any SetFromOptions.
+  static const char *runtime[] = {"log", "options_", "malloc", "info", "help", "history", "viewer", "on_error",
+                                  "no_signal_handler", "check_pointer_intensity", "fp_trap", "memory_view"};
+  // Read only when a solver is first set up.
+  static const char *lazy[] = {"mg_", "sub_", "fieldsplit_", "mat_mumps_", "pc_gamg_", "pc_mg_", "stiffness_"};
+  auto starts_with_any = [](const char *name, const auto &prefixes) {
+    for (const char *prefix : prefixes)
+      if (std::strncmp(name, prefix, std::strlen(prefix)) == 0) return true;
+    return false;
+  };
+  for (PetscInt n = 0; n < count && unused.empty(); ++n)
+    if (!starts_with_any(names[n], runtime) && !(skip_lazy && starts_with_any(names[n], lazy))) unused = names[n];
+  PetscCall(PetscOptionsLeftRestore(nullptr, &count, &names, &values));
+  PetscCheck(unused.empty(), comm, PETSC_ERR_USER_INPUT,
+             "unknown option '%s': it is misspelt or does not apply to this scene (mss run SCENE -help lists the options)",
+             unused.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

@@ -1,0 +1,88 @@
+// JSON rendering of the run summary.
+#include "io/summary.hpp"
+
+#include "io/output_directory.hpp"
+
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+namespace mss {
+
+namespace {
+std::string Number(double value) {
+  if (!std::isfinite(value)) return "null";
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.17g", value);
+  return text;
+}
+std::string Quote(const std::string &text) {
+  std::string quoted = "\"";
+  for (char c : text) {
+    if (c == '"' || c == '\\') quoted += '\\', quoted += c;
+    else if (c == '\n') quoted += "\\n";
+    else if ((unsigned char)c < 0x20) quoted += ' ';
+    else quoted += c;
+  }
+  return quoted + "\"";
+}
+std::string Vector(const Eigen::Vector3d &v) {
+  return "[" + Number(v.x()) + ", " + Number(v.y()) + ", " + Number(v.z()) + "]";
+}
+} // namespace
+
+std::string SummaryJson(const RunSummary &s) {
+  std::ostringstream out;
+  out << "{\n";
+  out << "  \"status\": " << Quote(s.status) << ",\n";
+  out << "  \"problem\": " << Quote(s.problem) << ",\n";
+  out << "  \"integrator\": " << Quote(s.integrator) << ",\n";
+  out << "  \"calibration\": " << Quote(s.calibration) << ",\n";
+  out << "  \"time\": " << Number(s.time) << ",\n";
+  out << "  \"steps\": " << s.steps << ",\n";
+  out << "  \"dt\": " << Number(s.dt) << ",\n";
+  out << "  \"stable_dt\": " << Number(s.stable_dt) << ",\n";
+  out << "  \"wall_seconds\": " << Number(s.wall_seconds) << ",\n";
+  out << "  \"loop_seconds\": " << Number(s.loop_seconds) << ",\n";
+  out << "  \"setup_seconds\": " << Number(s.setup_seconds) << ",\n";
+  out << "  \"ranks\": " << s.ranks << ",\n";
+  out << "  \"cells\": " << s.cells << ",\n";
+  out << "  \"particles\": " << s.particles << ",\n";
+  out << "  \"volume_initial\": " << Number(s.volume_initial) << ",\n";
+  out << "  \"volume_final\": " << Number(s.volume_final) << ",\n";
+  out << "  \"minimum_volume_ratio\": " << Number(s.minimum_volume_ratio) << ",\n";
+  out << "  \"energy\": {\"elastic\": " << Number(s.energy_elastic) << ", \"kinetic\": " << Number(s.energy_kinetic)
+      << ", \"gravity\": " << Number(s.energy_gravity) << "},\n";
+  out << "  \"solver\": {\"nonlinear_iterations\": " << s.nonlinear_iterations
+      << ", \"linear_iterations\": " << s.linear_iterations << ", \"rejected_steps\": " << s.rejected_steps << "},\n";
+  out << "  \"active_terms\": [";
+  for (size_t t = 0; t < s.active_terms.size(); ++t) out << (t ? ", " : "") << Quote(s.active_terms[t]);
+  out << "],\n";
+  out << "  \"partition\": {\"cells_per_rank_max\": " << s.cells_per_rank_max
+      << ", \"cells_per_rank_mean\": " << Number(s.cells_per_rank_mean)
+      << ", \"ghosts_per_rank_max\": " << s.ghosts_per_rank_max
+      << ", \"ghosts_per_rank_mean\": " << Number(s.ghosts_per_rank_mean) << ", \"block\": " << s.partition_block
+      << "},\n";
+  out << "  \"faces\": {\n";
+  for (int face = 0; face < face_count; ++face) {
+    const FaceSummary &f = s.faces[face];
+    out << "    " << Quote(FaceName(face)) << ": {\"condition\": " << Quote(f.condition)
+        << ", \"particles\": " << f.particles << ", \"mean_displacement\": " << Vector(f.mean_displacement)
+        << ", \"reaction\": " << Vector(f.reaction) << "}" << (face + 1 < face_count ? "," : "") << "\n";
+  }
+  out << "  }\n}\n";
+  return out.str();
+}
+
+PetscErrorCode WriteSummary(MPI_Comm comm, const std::string &directory, const RunSummary &summary) {
+  PetscMPIInt rank;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  int written = 1;
+  if (rank == 0) written = WriteFileAtomically(directory, "summary.json", SummaryJson(summary));
+  PetscCallMPI(MPI_Bcast(&written, 1, MPI_INT, 0, comm));
+  PetscCheck(written, comm, PETSC_ERR_FILE_WRITE, "cannot write '%s/summary.json'", directory.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

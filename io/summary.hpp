@@ -1,0 +1,53 @@
+// DIR/summary.json: the record of a run, written by rank 0 at the end of every run, success or
+// failure. Plain data in, JSON out; no MPI beyond the rank check.
+#pragma once
+
+#include "io/scene.hpp"
+
+#include "common/petsc_compat.hpp"
+
+#include <Eigen/Dense>
+
+#include <array>
+#include <string>
+#include <vector>
+
+namespace mss {
+
+struct FaceSummary {
+  std::string condition;
+  GlobalId particles = 0;
+  Eigen::Vector3d mean_displacement = Eigen::Vector3d::Zero();
+  Eigen::Vector3d reaction = Eigen::Vector3d::Zero();
+};
+
+struct RunSummary {
+  std::string status = "ok"; ///< "ok" or the reason the run stopped
+  std::string problem;
+  std::string integrator; ///< TS type (dynamic) or SNES/KSP/PC (static)
+  double time = 0;
+  PetscInt steps = 0;
+  double dt = 0;
+  double stable_dt = 0; ///< explicit estimate (dynamic), 0 if not computed
+  double wall_seconds = 0, loop_seconds = 0, setup_seconds = 0;
+  int ranks = 1;
+  GlobalId cells = 0, particles = 0;
+  double volume_initial = 0, volume_final = 0, minimum_volume_ratio = 1;
+  double energy_elastic = 0, energy_kinetic = 0, energy_gravity = 0;
+  PetscInt nonlinear_iterations = 0, linear_iterations = 0, rejected_steps = 0;
+  std::vector<std::string> active_terms;
+  std::array<FaceSummary, face_count> faces;
+  // partition
+  GlobalId cells_per_rank_max = 0, ghosts_per_rank_max = 0;
+  double cells_per_rank_mean = 0, ghosts_per_rank_mean = 0;
+  int partition_block = 1;
+  std::string calibration;
+};
+
+/// The summary as JSON text (non-finite numbers become null).
+std::string SummaryJson(const RunSummary &summary);
+
+/// Writes directory/summary.json on rank 0 (atomically). Collective.
+PetscErrorCode WriteSummary(MPI_Comm comm, const std::string &directory, const RunSummary &summary);
+
+} // namespace mss

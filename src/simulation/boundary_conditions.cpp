@@ -1,0 +1,129 @@
+// Face constraints of the bounding box and their measures.
+#include "simulation/boundary_conditions.hpp"
+
+#include <map>
+
+namespace mss {
+
+PetscErrorCode BoundaryConditions::Setup(const DistributedLattice &lattice, const Scene &scene, Vec reference) {
+  PetscFunctionBeginUser;
+  lattice_ = &lattice;
+  const auto &cells = lattice.GetLattice().Cells();
+  const PetscScalar *x0;
+  PetscCall(VecGetArrayRead(reference, &x0));
+  reference_.assign(x0, x0 + 3 * lattice.OwnedCount());
+  PetscCall(VecRestoreArrayRead(reference, &x0));
+  std::map<PetscInt, Constraint> by_coordinate;
+  for (int face = 0; face < face_count; ++face) face_particles_[face].clear();
+  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
+    const auto index = lattice.GetLattice().ParticleIndex(lattice.ParticleIds()[p]);
+    for (int face = 0; face < face_count; ++face) {
+      const int axis = FaceAxis(face);
+      if (index[axis] != (FaceIsHigh(face) ? cells[axis] : 0)) continue;
+      face_particles_[face].push_back(p);
+      const FaceCondition &condition = scene.faces[face];
+      if (condition.kind == FaceKind::free) continue;
+      for (int d = 0; d < 3; ++d) {
+        if (condition.kind == FaceKind::roller && d != axis) continue;
+        const PetscInt local = 3 * p + d;
+        by_coordinate[local] = {local, face, reference_[local], condition.displacement[d], condition.ramp};
+      }
+    }
+  }
+  constraints_.clear();
+  rows_.clear();
+  for (const auto &entry : by_coordinate) {
+    constraints_.push_back(entry.second);
+    rows_.push_back(3 * lattice.OwnedOffset() + entry.first);
+  }
+  GlobalId local_count = constraints_.size();
+  PetscCallMPI(MPI_Allreduce(&local_count, &global_count_, 1, MPI_INT64_T, MPI_SUM, lattice.Comm()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode BoundaryConditions::SetPositions(Vec positions, double time, double load, bool statics) const {
+  PetscScalar *x;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArray(positions, &x));
+  for (const Constraint &c : constraints_)
+    x[c.local] = c.reference + (statics ? load : RampFactor(c.ramp, time)) * c.displacement;
+  PetscCall(VecRestoreArray(positions, &x));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode BoundaryConditions::SetConstraintResidual(Vec positions, double time, double load, bool statics,
+                                                         double scale, Vec residual) const {
+  const PetscScalar *x;
+  PetscScalar *r;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(positions, &x));
+  PetscCall(VecGetArray(residual, &r));
+  for (const Constraint &c : constraints_)
+    r[c.local] = scale * (x[c.local] - (c.reference + (statics ? load : RampFactor(c.ramp, time)) * c.displacement));
+  PetscCall(VecRestoreArray(residual, &r));
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode BoundaryConditions::SetVelocities(Vec velocity, double time) const {
+  PetscScalar *v;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArray(velocity, &v));
+  for (const Constraint &c : constraints_) v[c.local] = RampRate(c.ramp, time) * c.displacement;
+  PetscCall(VecRestoreArray(velocity, &v));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode BoundaryConditions::SetConstrained(Vec vector, double value) const {
+  PetscScalar *v;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArray(vector, &v));
+  for (const Constraint &c : constraints_) v[c.local] = value;
+  PetscCall(VecRestoreArray(vector, &v));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode BoundaryConditions::CopyConstrained(Vec source, Vec vector) const {
+  const PetscScalar *s;
+  PetscScalar *v;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(source, &s));
+  PetscCall(VecGetArray(vector, &v));
+  for (const Constraint &c : constraints_) v[c.local] = s[c.local];
+  PetscCall(VecRestoreArray(vector, &v));
+  PetscCall(VecRestoreArrayRead(source, &s));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode BoundaryConditions::Measure(Vec positions, Vec forces,
+                                           std::array<FaceMeasure, face_count> &faces) const {
+  const PetscScalar *x, *f;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(positions, &x));
+  PetscCall(VecGetArrayRead(forces, &f));
+  // Per face: displacement sum (3), reaction (3), particle count, constrained count.
+  std::vector<double> local(8 * face_count, 0.0), global(8 * face_count);
+  for (int face = 0; face < face_count; ++face) {
+    for (PetscInt p : face_particles_[face])
+      for (int d = 0; d < 3; ++d) local[8 * face + d] += x[3 * p + d] - reference_[3 * p + d];
+    local[8 * face + 6] = (double)face_particles_[face].size();
+  }
+  for (const Constraint &c : constraints_) {
+    local[8 * c.face + 3 + c.local % 3] -= f[c.local];
+    local[8 * c.face + 7] += 1;
+  }
+  PetscCall(VecRestoreArrayRead(forces, &f));
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  PetscCallMPI(MPI_Allreduce(local.data(), global.data(), (int)local.size(), MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
+  for (int face = 0; face < face_count; ++face) {
+    const double *g = global.data() + 8 * face;
+    FaceMeasure &m = faces[face];
+    m.particles = (GlobalId)g[6];
+    m.constrained = (GlobalId)g[7];
+    m.mean_displacement = m.particles ? Eigen::Vector3d(Eigen::Vector3d(g[0], g[1], g[2]) / g[6]) : Eigen::Vector3d::Zero();
+    m.reaction = Eigen::Vector3d(g[3], g[4], g[5]);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

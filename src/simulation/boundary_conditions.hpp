@@ -1,0 +1,70 @@
+// Boundary conditions on the faces of the bounding box, as prescribed values of single degrees
+// of freedom (faces are axis-aligned, so fixed, roller and plate faces all constrain whole
+// coordinates). Also measures each face: mean displacement and reaction force.
+#pragma once
+
+#include "io/scene.hpp"
+#include "partition/distributed_lattice.hpp"
+
+#include <petscvec.h>
+
+#include <array>
+#include <vector>
+
+namespace mss {
+
+/// What the summary reports for one face.
+struct FaceMeasure {
+  Eigen::Vector3d mean_displacement = Eigen::Vector3d::Zero();
+  Eigen::Vector3d reaction = Eigen::Vector3d::Zero(); ///< total force the support exerts on the body
+  GlobalId particles = 0;
+  GlobalId constrained = 0; ///< constrained degrees of freedom
+};
+
+class BoundaryConditions {
+public:
+  /// Collects the constrained degrees of freedom of the owned particles. Where two faces
+  /// constrain the same coordinate (an edge), the later face in x0, x1, y0, y1, z0, z1 wins.
+  PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene, Vec reference);
+
+  /// Global (PETSc) row indices of the constrained owned coordinates, increasing.
+  const std::vector<PetscInt> &ConstrainedRows() const { return rows_; }
+  GlobalId GlobalConstrainedCount() const { return global_count_; }
+
+  /// Load factor of a face at time t (dynamic: t / ramp, capped at 1) and its rate.
+  static double RampFactor(double ramp, double time) { return ramp > 0 ? std::min(1.0, time / ramp) : 1.0; }
+  static double RampRate(double ramp, double time) { return ramp > 0 && time < ramp ? 1.0 / ramp : 0.0; }
+
+  /// Sets the constrained coordinates of positions to X0 + s u, where s is the face's ramp
+  /// factor at `time` (dynamic) or `load` for every face (static: load = fraction of the load).
+  PetscErrorCode SetPositions(Vec positions, double time, double load, bool statics) const;
+  /// residual[c] = scale (x[c] - prescribed[c]) on the constrained coordinates (same rules as
+  /// SetPositions).
+  PetscErrorCode SetConstraintResidual(Vec positions, double time, double load, bool statics, double scale,
+                                       Vec residual) const;
+  /// Sets the constrained coordinates of velocity to the ramp rate times u (dynamic).
+  PetscErrorCode SetVelocities(Vec velocity, double time) const;
+  /// Sets the constrained coordinates of vector to value.
+  PetscErrorCode SetConstrained(Vec vector, double value) const;
+  /// Sets the constrained coordinates of vector to those of source.
+  PetscErrorCode CopyConstrained(Vec source, Vec vector) const;
+
+  /// Mean displacement of every face's particles, and the reaction (minus the model force on its
+  /// constrained coordinates, i.e. what the support must supply in equilibrium).
+  PetscErrorCode Measure(Vec positions, Vec forces, std::array<FaceMeasure, face_count> &faces) const;
+
+private:
+  struct Constraint {
+    PetscInt local; ///< owned coordinate index 3 p + d
+    int face;
+    double reference, displacement, ramp;
+  };
+  const DistributedLattice *lattice_ = nullptr;
+  std::vector<Constraint> constraints_;
+  std::vector<PetscInt> rows_;
+  std::array<std::vector<PetscInt>, face_count> face_particles_; ///< owned particle indices per face
+  std::vector<double> reference_;                                ///< owned reference coordinates
+  GlobalId global_count_ = 0;
+};
+
+} // namespace mss

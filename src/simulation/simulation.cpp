@@ -1,0 +1,163 @@
+// Set-up of a simulation from a scene, and its final record.
+#include "simulation/simulation.hpp"
+
+#include "io/mask_file.hpp"
+#include "io/output_directory.hpp"
+#include "io/state_file.hpp"
+
+#include <cstdarg>
+
+namespace mss {
+
+Simulation::~Simulation() {
+  VecDestroy(&positions_);
+  VecDestroy(&forces_);
+  VecDestroy(&velocities_);
+}
+
+PetscErrorCode Simulation::Print(const char *format, ...) const {
+  PetscMPIInt rank;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
+  if (rank == 0) {
+    va_list arguments;
+    va_start(arguments, format);
+    std::vprintf(format, arguments);
+    va_end(arguments);
+    std::fflush(stdout);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
+  PetscFunctionBeginUser;
+  start_seconds_ = MPI_Wtime();
+  comm_ = comm;
+  scene_ = scene;
+  static RunStages registered;
+  static bool is_registered = false;
+  if (!is_registered) {
+    PetscCall(PetscLogStageRegister("MssSetup", &registered.setup));
+    PetscCall(PetscLogStageRegister("MssSolve", &registered.solve));
+    PetscCall(PetscLogStageRegister("MssOutput", &registered.output));
+    is_registered = true;
+  }
+  stages_ = registered;
+  PetscCall(PetscLogStagePush(stages_.setup));
+
+  mss::Lattice lattice;
+  if (scene.shape == LatticeShape::mask) PetscCall(ReadMaskLattice(comm, scene.mask_file, scene.spacing, lattice));
+  else lattice = mss::Lattice::Shape(scene.shape, scene.cells, scene.spacing);
+  const std::string lattice_error = lattice.Validate();
+  PetscCheck(lattice_error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", lattice_error.c_str());
+  PetscCall(PrepareOutputDirectory(comm, scene.output_dir, scene.output_overwrite));
+
+  PetscCall(distributed_.Setup(comm, lattice, scene.partition_max_blocks));
+  PetscCall(model_.Setup(distributed_, scene.material, scene.gravity));
+  PetscCall(conditions_.Setup(distributed_, scene, model_.ReferencePositions()));
+  PetscCall(distributed_.CreateParticleVector(&positions_));
+  PetscCall(distributed_.CreateParticleVector(&forces_));
+  PetscCall(VecCopy(model_.ReferencePositions(), positions_));
+  PetscCall(conditions_.SetPositions(positions_, 0.0, 0.0, scene.problem == ProblemKind::statics));
+
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  const PartitionQuality &quality = distributed_.Quality();
+  summary_.problem = scene.problem == ProblemKind::statics ? "static" : "dynamic";
+  summary_.calibration = CalibrationName(scene.material.calibration);
+  summary_.ranks = size;
+  summary_.cells = distributed_.GlobalCellCount();
+  summary_.particles = distributed_.GlobalParticleCount();
+  summary_.active_terms = model_.ActiveTerms();
+  if (scene.HasDamping() && scene.problem == ProblemKind::dynamic) summary_.active_terms.push_back("damping");
+  if (scene.HasConstraints()) summary_.active_terms.push_back("boundary_conditions");
+  summary_.cells_per_rank_max = quality.cells_max;
+  summary_.cells_per_rank_mean = quality.cells_mean;
+  summary_.ghosts_per_rank_max = quality.ghosts_max;
+  summary_.ghosts_per_rank_mean = quality.ghosts_mean;
+  summary_.partition_block = quality.block_edge;
+  VolumeStatistics volume;
+  PetscCall(model_.ComputeVolumeStatistics(model_.ReferencePositions(), volume));
+  summary_.volume_initial = volume.total;
+  PetscCall(Print("mss: %lld cells, %lld particles on %d ranks (cells/rank max %lld mean %.1f, ghosts/rank max %lld "
+                  "mean %.1f, METIS blocks of %d^3 cells, partition %.3f s, set-up %.3f s)\n",
+                  (long long)summary_.cells, (long long)summary_.particles, size, (long long)quality.cells_max,
+                  quality.cells_mean, (long long)quality.ghosts_max, quality.ghosts_mean, quality.block_edge,
+                  quality.partition_seconds, quality.setup_seconds));
+  std::string terms;
+  for (const std::string &term : summary_.active_terms) terms += (terms.empty() ? "" : ", ") + term;
+  PetscCall(Print("mss: active terms: %s\n", terms.c_str()));
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::Run() {
+  PetscFunctionBeginUser;
+  summary_.setup_seconds = MPI_Wtime() - start_seconds_;
+  PetscCall(PetscLogStagePush(stages_.solve));
+  const double start = MPI_Wtime();
+  if (scene_.problem == ProblemKind::statics) PetscCall(RunStatic(*this));
+  else PetscCall(RunDynamic(*this));
+  summary_.loop_seconds = MPI_Wtime() - start;
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::Finish() {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogStagePush(stages_.output));
+  PetscBool finite = PETSC_TRUE;
+  PetscReal norm;
+  PetscCall(VecNorm(positions_, NORM_INFINITY, &norm));
+  if (PetscIsInfOrNanReal(norm)) finite = PETSC_FALSE;
+  ModelEnergy energy;
+  std::array<FaceMeasure, face_count> faces;
+  if (finite) {
+    model_.SetGravityScale(1.0);
+    PetscCall(model_.ComputeForces(positions_, forces_, &energy));
+    PetscCall(conditions_.Measure(positions_, forces_, faces));
+    VolumeStatistics volume;
+    PetscCall(model_.ComputeVolumeStatistics(positions_, volume));
+    summary_.volume_final = volume.total;
+    summary_.minimum_volume_ratio = volume.minimum_ratio;
+    summary_.energy_elastic = energy.Elastic();
+    summary_.energy_gravity = energy.gravity;
+    if (velocities_) {
+      Vec momentum;
+      PetscCall(VecDuplicate(velocities_, &momentum));
+      PetscCall(VecPointwiseMult(momentum, model_.LumpedMass(), velocities_));
+      PetscScalar twice_kinetic;
+      PetscCall(VecDot(momentum, velocities_, &twice_kinetic));
+      summary_.energy_kinetic = 0.5 * twice_kinetic;
+      PetscCall(VecDestroy(&momentum));
+    }
+    for (int face = 0; face < face_count; ++face) {
+      summary_.faces[face].condition = FaceKindName(scene_.faces[face].kind);
+      summary_.faces[face].particles = faces[face].particles;
+      summary_.faces[face].mean_displacement = faces[face].mean_displacement;
+      summary_.faces[face].reaction = faces[face].reaction;
+    }
+    // final.h5: positions and velocities in the natural particle order.
+    Vec natural_positions, natural_velocities = nullptr;
+    PetscCall(distributed_.CreateNaturalVector(&natural_positions));
+    PetscCall(distributed_.ToNatural(positions_, natural_positions));
+    if (velocities_) {
+      PetscCall(distributed_.CreateNaturalVector(&natural_velocities));
+      PetscCall(distributed_.ToNatural(velocities_, natural_velocities));
+    }
+    PetscCall(WriteStateFile(distributed_, scene_.output_dir + "/final.h5", natural_positions, natural_velocities,
+                             summary_.time, summary_.steps));
+    PetscCall(VecDestroy(&natural_positions));
+    PetscCall(VecDestroy(&natural_velocities));
+  } else {
+    // Never write non-finite fields: the summary records the failure, final.h5 is not written.
+    if (summary_.status == "ok") summary_.status = "non-finite positions";
+    for (int face = 0; face < face_count; ++face) summary_.faces[face].condition = FaceKindName(scene_.faces[face].kind);
+  }
+  summary_.wall_seconds = MPI_Wtime() - start_seconds_;
+  PetscCall(WriteSummary(comm_, scene_.output_dir, summary_));
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

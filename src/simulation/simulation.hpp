@@ -1,0 +1,67 @@
+// A simulation: the scene, the distributed lattice, the force model, the boundary conditions
+// and the state, plus the run record. Setup builds everything a scene needs and nothing more;
+// Run dispatches to the static (SNES) or dynamic (TS) solver; Finish writes summary.json and
+// final.h5.
+#pragma once
+
+#include "io/scene.hpp"
+#include "io/summary.hpp"
+#include "simulation/boundary_conditions.hpp"
+#include "simulation/force_model.hpp"
+
+namespace mss {
+
+/// PETSc log stages of a run.
+struct RunStages {
+  PetscLogStage setup = 0, solve = 0, output = 0;
+};
+
+class Simulation {
+public:
+  Simulation() = default;
+  Simulation(const Simulation &) = delete;
+  Simulation &operator=(const Simulation &) = delete;
+  ~Simulation();
+
+  /// Builds the lattice, partition, model and boundary conditions; checks the output directory.
+  PetscErrorCode Setup(MPI_Comm comm, const Scene &scene);
+  /// Runs the static or dynamic problem. A run that fails (no convergence, blow-up) returns
+  /// normally with Summary().status saying why.
+  PetscErrorCode Run();
+  /// Measures the final state and writes summary.json and final.h5.
+  PetscErrorCode Finish();
+
+  bool Succeeded() const { return summary_.status == "ok"; }
+  const RunSummary &Summary() const { return summary_; }
+
+  // Accessors for the solvers.
+  MPI_Comm Comm() const { return comm_; }
+  const Scene &GetScene() const { return scene_; }
+  const DistributedLattice &Lattice() const { return distributed_; }
+  ForceModel &Model() { return model_; }
+  const BoundaryConditions &Conditions() const { return conditions_; }
+  Vec Positions() const { return positions_; }
+  Vec Forces() const { return forces_; }
+  /// Velocities exist only for dynamic problems (created by the dynamic solver).
+  Vec &Velocities() { return velocities_; }
+  RunSummary &MutableSummary() { return summary_; }
+  /// Prints on rank 0.
+  PetscErrorCode Print(const char *format, ...) const;
+
+private:
+  MPI_Comm comm_ = MPI_COMM_NULL;
+  Scene scene_;
+  DistributedLattice distributed_;
+  ForceModel model_;
+  BoundaryConditions conditions_;
+  Vec positions_ = nullptr, forces_ = nullptr, velocities_ = nullptr;
+  RunSummary summary_;
+  RunStages stages_;
+  double start_seconds_ = 0;
+};
+
+/// The solvers, one file each.
+PetscErrorCode RunStatic(Simulation &simulation);
+PetscErrorCode RunDynamic(Simulation &simulation);
+
+} // namespace mss

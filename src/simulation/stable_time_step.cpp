@@ -1,0 +1,36 @@
+// Element bound of the explicit stable time step.
+#include "simulation/stable_time_step.hpp"
+
+#include "model/element_topology.hpp"
+#include "model/spring_element.hpp"
+#include "model/volume_element.hpp"
+
+#include <Eigen/Eigenvalues>
+
+#include <cmath>
+
+namespace mss {
+
+double MaximumAngularFrequency(const ElementConstants &constants) {
+  ElementVectors rest;
+  for (int a = 0; a < corner_count; ++a)
+    for (int axis = 0; axis < 3; ++axis) rest(axis, a) = constants.spacing * CornerOffset(a, axis);
+  ElementHessian hessian = ElementHessian::Zero();
+  AddSpringElementHessian(constants, rest, hessian);
+  if (constants.has_volume_correction) AddVolumeElementHessian(constants, rest, hessian);
+  Eigen::SelfAdjointEigenSolver<ElementHessian> solver(hessian, Eigen::EigenvaluesOnly);
+  return std::sqrt(std::max(0.0, solver.eigenvalues().maxCoeff()) / constants.corner_mass);
+}
+
+double ExplicitStabilityBound(const std::string &ts_type, const std::string &subtype) {
+  if (ts_type == "basicsymplectic") return subtype == "1" || subtype == "2" ? 2.0 : 1.0; // 3, 4: conservative
+  if (ts_type == "rk") {
+    if (subtype == "3" || subtype == "3bs") return std::sqrt(3.0);
+    if (subtype == "4") return 2.0 * std::sqrt(2.0);
+    if (subtype == "5f" || subtype == "5dp" || subtype == "5bs") return 2.5; // conservative
+    return 0.0;
+  }
+  return 0.0;
+}
+
+} // namespace mss

@@ -1,0 +1,186 @@
+// Static equilibrium with PETSc SNES (Newton with line search) and load stepping. Unknowns are
+// the particle positions; constrained coordinates have the residual scale (x - x_prescribed) and
+// identity rows and columns (times scale) in the Jacobian, so the system stays symmetric. Each
+// load increment starts from the linear response of the whole body to the increment (MODEL.md):
+// K_ff dx_f = -(r_f + K_fc dx_c) at the last converged state; a failed increment is retried at
+// half the size, up to load_retries times.
+#include "simulation/simulation.hpp"
+
+#include <petscsnes.h>
+
+#include <algorithm>
+
+namespace mss {
+
+namespace {
+
+struct StaticContext {
+  Simulation *simulation;
+  double load = 0;
+  double scale = 1; ///< stiffness scale of the constraint rows
+  Vec work;         ///< ghosted copy of the iterate
+};
+
+PetscErrorCode StaticResidual(SNES, Vec x, Vec residual, void *context) {
+  StaticContext *c = (StaticContext *)context;
+  Simulation &s = *c->simulation;
+  PetscFunctionBeginUser;
+  PetscCall(VecCopy(x, c->work));
+  s.Model().SetGravityScale(c->load);
+  PetscCall(s.Model().ComputeForces(c->work, s.Forces(), nullptr));
+  PetscCall(VecAXPBY(residual, -1.0, 0.0, s.Forces()));
+  PetscCall(s.Conditions().SetConstraintResidual(x, 0.0, c->load, true, c->scale, residual));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ApplyConstraintRows(const Simulation &s, double scale, Mat matrix) {
+  PetscFunctionBeginUser;
+  const std::vector<PetscInt> &rows = s.Conditions().ConstrainedRows();
+  PetscCall(MatZeroRowsColumns(matrix, (PetscInt)rows.size(), rows.data(), scale, nullptr, nullptr));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode StaticJacobian(SNES, Vec x, Mat jacobian, Mat preconditioner, void *context) {
+  StaticContext *c = (StaticContext *)context;
+  PetscFunctionBeginUser;
+  PetscCall(VecCopy(x, c->work));
+  PetscCall(c->simulation->Model().AssembleStiffness(c->work, preconditioner));
+  PetscCall(ApplyConstraintRows(*c->simulation, c->scale, preconditioner));
+  if (jacobian != preconditioner) {
+    PetscCall(MatAssemblyBegin(jacobian, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(jacobian, MAT_FINAL_ASSEMBLY));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// x = x_previous + d + dx with d the prescribed increment and K_ff dx_f = F_f(x_previous, load) - (K d)_f.
+PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous, double previous_load, Vec x) {
+  Simulation &s = *c.simulation;
+  Vec increment, right_hand_side, correction;
+  PetscFunctionBeginUser;
+  PetscCall(VecDuplicate(previous, &increment));
+  PetscCall(VecDuplicate(previous, &right_hand_side));
+  PetscCall(VecDuplicate(previous, &correction));
+  PetscCall(VecCopy(previous, x));
+  PetscCall(s.Conditions().SetPositions(x, 0.0, c.load, true));
+  PetscCall(VecWAXPY(increment, -1.0, previous, x)); // d: non-zero on constrained coordinates only
+  PetscCall(s.Model().AssembleStiffness(previous, stiffness));
+  PetscCall(MatMult(stiffness, increment, right_hand_side));
+  s.Model().SetGravityScale(c.load);
+  PetscCall(VecCopy(previous, c.work));
+  PetscCall(s.Model().ComputeForces(c.work, s.Forces(), nullptr));
+  PetscCall(VecAYPX(right_hand_side, -1.0, s.Forces())); // F - K d
+  PetscCall(s.Conditions().SetConstrained(right_hand_side, 0.0));
+  PetscCall(ApplyConstraintRows(s, c.scale, stiffness));
+  KSP ksp;
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPSetOperators(ksp, stiffness, stiffness));
+  PetscCall(KSPSolve(ksp, right_hand_side, correction));
+  KSPConvergedReason reason;
+  PetscCall(KSPGetConvergedReason(ksp, &reason));
+  if (reason > 0) PetscCall(VecAXPY(x, 1.0, correction));
+  PetscCall(VecDestroy(&increment));
+  PetscCall(VecDestroy(&right_hand_side));
+  PetscCall(VecDestroy(&correction));
+  (void)previous_load;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode RunStatic(Simulation &s) {
+  const Scene &scene = s.GetScene();
+  PetscFunctionBeginUser;
+  StaticContext c;
+  c.simulation = &s;
+  c.scale = 4.0 * s.Model().Constants().edge_stiffness; // ke: a typical diagonal entry
+  PetscCall(VecDuplicate(s.Positions(), &c.work));
+  Mat stiffness;
+  PetscCall(s.Model().CreateStiffnessMatrix(&stiffness));
+  Vec residual;
+  PetscCall(VecDuplicate(s.Positions(), &residual));
+
+  SNES snes;
+  PetscCall(SNESCreate(s.Comm(), &snes));
+  PetscCall(SNESSetType(snes, SNESNEWTONLS));
+  PetscCall(SNESSetFunction(snes, residual, StaticResidual, &c));
+  PetscCall(SNESSetJacobian(snes, stiffness, stiffness, StaticJacobian, &c));
+  const double force_scale = scene.material.young_modulus * scene.spacing * scene.spacing;
+  PetscCall(SNESSetTolerances(snes, 1e-12 * force_scale, 1e-10, 1e-14, 50, 100000));
+  KSP ksp;
+  PC pc;
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(KSPGetPC(ksp, &pc));
+  // Default linear solver: a direct MUMPS factorization up to 300k particles (robust at
+  // nu -> 1/2), else CG with smoothed-aggregation AMG using the rigid-body near-null space.
+  if (s.Lattice().GlobalParticleCount() <= 300000) {
+    PetscCall(KSPSetType(ksp, KSPPREONLY));
+    PetscCall(PCSetType(pc, PCLU));
+    PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+  } else {
+    PetscCall(KSPSetType(ksp, KSPCG));
+    PetscCall(PCSetType(pc, PCGAMG));
+    PetscCall(KSPSetTolerances(ksp, 1e-8, PETSC_DEFAULT, PETSC_DEFAULT, 1000));
+  }
+  PetscCall(SNESSetFromOptions(snes));
+  PetscCall(CheckUnusedOptions(s.Comm(), true));
+  {
+    KSPType ksp_type;
+    PCType pc_type;
+    PetscCall(KSPGetType(ksp, &ksp_type));
+    PetscCall(KSPGetPC(ksp, &pc));
+    PetscCall(PCGetType(pc, &pc_type));
+    s.MutableSummary().integrator = std::string("snes newtonls, ksp ") + ksp_type + ", pc " + pc_type;
+  }
+
+  Vec previous;
+  PetscCall(VecDuplicate(s.Positions(), &previous));
+  double load = 0, increment = 1.0 / scene.load_steps;
+  PetscInt retries = 0, steps = 0;
+  RunSummary &summary = s.MutableSummary();
+  while (load < 1.0 - 1e-14) {
+    c.load = std::min(1.0, load + increment);
+    PetscCall(VecCopy(s.Positions(), previous));
+    PetscCall(Predict(c, snes, stiffness, previous, load, s.Positions()));
+    PetscCall(SNESSolve(snes, nullptr, s.Positions()));
+    SNESConvergedReason reason;
+    PetscInt iterations, linear;
+    PetscCall(SNESGetConvergedReason(snes, &reason));
+    PetscCall(SNESGetIterationNumber(snes, &iterations));
+    PetscCall(SNESGetLinearSolveIterations(snes, &linear));
+    summary.nonlinear_iterations += iterations;
+    summary.linear_iterations += linear;
+    if (reason > 0) {
+      load = c.load;
+      ++steps;
+      PetscCall(s.Print("mss: load %.4g converged in %d Newton iterations (%s)\n", load, (int)iterations,
+                        SNESConvergedReasons[reason]));
+      continue;
+    }
+    ++summary.rejected_steps;
+    PetscCall(VecCopy(previous, s.Positions()));
+    if (++retries > scene.load_retries) {
+      char message[512];
+      std::snprintf(message, sizeof(message),
+                    "static solve failed: the load step from %.6g to %.6g did not converge (%s) after %d halvings; "
+                    "increase load_steps or change -snes_/-ksp_/-pc_ options",
+                    load, c.load, SNESConvergedReasons[reason], (int)scene.load_retries);
+      summary.status = message;
+      PetscCall(s.Print("mss: %s\n", message));
+      break;
+    }
+    increment *= 0.5;
+    PetscCall(s.Print("mss: load step to %.4g did not converge (%s): retrying with increment %.4g\n", c.load,
+                      SNESConvergedReasons[reason], increment));
+  }
+  summary.steps = steps;
+  summary.time = load;
+  PetscCall(VecDestroy(&previous));
+  PetscCall(VecDestroy(&residual));
+  PetscCall(VecDestroy(&c.work));
+  PetscCall(MatDestroy(&stiffness));
+  PetscCall(SNESDestroy(&snes));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss
