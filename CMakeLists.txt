@@ -36,6 +36,7 @@ add_library(mss_core
   src/simulation/simulation.cpp
   src/simulation/static_solver.cpp
   src/simulation/dynamic_solver.cpp
+  src/simulation/first_order_implicit.cpp
   io/scene.cpp
   io/mask_file.cpp
   io/output_directory.cpp

@@ -125,6 +125,13 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
              "damping_mass = %g and damping_stiffness = %g must both be >= 0", scene.damping_mass,
              scene.damping_stiffness);
 
+  PetscCall(ReadVector("-initial_stretch", "initial affine stretch sx,sy,sz: x = (1 + s) X at t = 0",
+                       scene.initial_stretch));
+  for (int d = 0; d < 3; ++d)
+    PetscCheck(scene.initial_stretch[d] > -1, comm, PETSC_ERR_USER_INPUT,
+               "initial_stretch must be > -1 in each direction (a stretch of -1 collapses the body)");
+  PetscCall(ReadVector("-initial_velocity", "initial velocity vx,vy,vz (m/s), dynamic problems", scene.initial_velocity));
+
   const char *problems[] = {"dynamic", "static", "ProblemKind", "", nullptr};
   PetscEnum problem = (PetscEnum)scene.problem;
   PetscCall(PetscOptionsEnum("-problem", "dynamic (PETSc TS) or static (PETSc SNES)", nullptr, problems, problem,

@@ -47,6 +47,9 @@ struct Scene {
   Eigen::Vector3d gravity = Eigen::Vector3d::Zero();
   std::array<FaceCondition, face_count> faces;
   double damping_mass = 0, damping_stiffness = 0;
+  // initial state: x = X0 + diag(initial_stretch) X0, v = initial_velocity (dynamic)
+  Eigen::Vector3d initial_stretch = Eigen::Vector3d::Zero();
+  Eigen::Vector3d initial_velocity = Eigen::Vector3d::Zero();
   // problem and solvers
   ProblemKind problem = ProblemKind::dynamic;
   PetscInt load_steps = 1;   ///< static: number of load increments

@@ -34,3 +34,12 @@ foreach(ranks 1 2 4)
                    -output_dir ${CMAKE_CURRENT_BINARY_DIR}/homogenization-np${ranks})
   set_tests_properties(homogenization.np${ranks} PROPERTIES PROCESSORS ${ranks})
 endforeach()
+
+add_executable(integrator_test integrator_test.cpp)
+target_link_libraries(integrator_test PRIVATE mss_core)
+foreach(ranks 1 2 4)
+  add_test(NAME integrators.np${ranks}
+           COMMAND ${MSS_MPIEXEC} -n ${ranks} $<TARGET_FILE:integrator_test>
+                   -output_dir ${CMAKE_CURRENT_BINARY_DIR}/integrators-np${ranks})
+  set_tests_properties(integrators.np${ranks} PROPERTIES PROCESSORS ${ranks})
+endforeach()

@@ -1,7 +1,448 @@
-#include "simulation/simulation.hpp"
+// Dynamic problems with PETSc TS: explicit velocity Verlet (TSBASICSYMPLECTIC) and Runge-Kutta,
+// implicit generalized-alpha (TSALPHA2), and the first-order implicit methods (beuler, theta/CN,
+// bdf). Explicit runs estimate the stable step before starting and refuse a larger one unless
+// forced. Every step is checked for blow-up (non-finite values) and, every few steps, for
+// inverted cells; a run that fails stops with a message naming the step, the time and the cell.
+#include "simulation/dynamic_context.hpp"
+
+#include "simulation/stable_time_step.hpp"
+
+#include <cmath>
+#include <cstring>
+
 namespace mss {
-PetscErrorCode RunDynamic(Simulation &s) {
+
+PetscErrorCode PackState(const DynamicContext &context, Vec positions, Vec velocity, Vec state) {
+  const PetscScalar *x, *v;
+  PetscScalar *u;
   PetscFunctionBeginUser;
-  SETERRQ(s.Comm(), PETSC_ERR_SUP, "dynamic problems are not implemented yet");
+  PetscCall(VecGetArrayRead(positions, &x));
+  PetscCall(VecGetArrayRead(velocity, &v));
+  PetscCall(VecGetArray(state, &u));
+  std::copy(x, x + context.coordinates, u);
+  std::copy(v, v + context.coordinates, u + context.coordinates);
+  PetscCall(VecRestoreArray(state, &u));
+  PetscCall(VecRestoreArrayRead(velocity, &v));
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
+
+PetscErrorCode UnpackState(const DynamicContext &context, Vec state, Vec positions, Vec velocity) {
+  const PetscScalar *u;
+  PetscScalar *x, *v;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(state, &u));
+  PetscCall(VecGetArray(positions, &x));
+  PetscCall(VecGetArray(velocity, &v));
+  std::copy(u, u + context.coordinates, x);
+  std::copy(u + context.coordinates, u + 2 * context.coordinates, v);
+  PetscCall(VecRestoreArray(velocity, &v));
+  PetscCall(VecRestoreArray(positions, &x));
+  PetscCall(VecRestoreArrayRead(state, &u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode AddDampingForces(const DynamicContext &context, Vec velocity, Vec forces) {
+  const Scene &scene = context.simulation->GetScene();
+  PetscFunctionBeginUser;
+  if (scene.damping_mass > 0) {
+    Vec momentum;
+    PetscCall(VecDuplicate(velocity, &momentum));
+    PetscCall(VecPointwiseMult(momentum, context.simulation->Model().LumpedMass(), velocity));
+    PetscCall(VecAXPY(forces, -scene.damping_mass, momentum));
+    PetscCall(VecDestroy(&momentum));
+  }
+  if (context.reference_stiffness) {
+    Vec product;
+    PetscCall(VecDuplicate(velocity, &product));
+    PetscCall(MatMult(context.reference_stiffness, velocity, product));
+    PetscCall(VecAXPY(forces, -scene.damping_stiffness, product));
+    PetscCall(VecDestroy(&product));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+namespace {
+
+// dv/dt = M^-1 (F(x) - C v), zero on constrained coordinates.
+PetscErrorCode Acceleration(DynamicContext &c, double time, Vec velocity, Vec acceleration) {
+  Simulation &s = *c.simulation;
+  PetscFunctionBeginUser;
+  PetscCall(s.Model().ComputeForces(c.positions, s.Forces(), nullptr));
+  PetscCall(AddDampingForces(c, velocity, s.Forces()));
+  PetscCall(VecPointwiseMult(acceleration, c.inverse_mass, s.Forces()));
+  PetscCall(s.Conditions().SetConstrained(acceleration, 0.0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode FirstOrderRightHandSide(TS, PetscReal time, Vec state, Vec rate, void *context) {
+  DynamicContext &c = *(DynamicContext *)context;
+  PetscFunctionBeginUser;
+  PetscCall(UnpackState(c, state, c.positions, c.velocity));
+  Vec acceleration;
+  PetscCall(VecDuplicate(c.velocity, &acceleration));
+  PetscCall(Acceleration(c, time, c.velocity, acceleration));
+  PetscCall(c.simulation->Conditions().SetVelocities(c.velocity, time)); // dx/dt of constrained = ramp rate
+  PetscCall(PackState(c, c.velocity, acceleration, rate));
+  PetscCall(VecDestroy(&acceleration));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Split form for TSBASICSYMPLECTIC: the position split gets v and returns dx/dt; the momentum
+// split gets x and returns dv/dt. Damping uses the latest velocity the position split saw.
+PetscErrorCode PositionRate(TS, PetscReal time, Vec velocity, Vec rate, void *context) {
+  DynamicContext &c = *(DynamicContext *)context;
+  PetscFunctionBeginUser;
+  PetscCall(VecCopy(velocity, rate));
+  if (c.cached_velocity) PetscCall(VecCopy(velocity, c.cached_velocity));
+  PetscCall(c.simulation->Conditions().SetVelocities(rate, time));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MomentumRate(TS, PetscReal time, Vec positions, Vec rate, void *context) {
+  DynamicContext &c = *(DynamicContext *)context;
+  PetscFunctionBeginUser;
+  PetscCall(VecCopy(positions, c.positions));
+  PetscCall(Acceleration(c, time, c.cached_velocity ? c.cached_velocity : c.velocity, rate));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Generalized-alpha residual M a + C v - F(x); constrained rows: scale (x - x_prescribed(t)).
+PetscErrorCode SecondOrderResidual(TS, PetscReal time, Vec positions, Vec velocity, Vec acceleration, Vec residual,
+                                   void *context) {
+  DynamicContext &c = *(DynamicContext *)context;
+  Simulation &s = *c.simulation;
+  PetscFunctionBeginUser;
+  PetscCall(VecCopy(positions, c.positions));
+  PetscCall(s.Model().ComputeForces(c.positions, s.Forces(), nullptr));
+  PetscCall(AddDampingForces(c, velocity, s.Forces()));
+  PetscCall(VecPointwiseMult(residual, s.Model().LumpedMass(), acceleration));
+  PetscCall(VecAXPY(residual, -1.0, s.Forces()));
+  PetscCall(s.Conditions().SetConstraintResidual(positions, time, 0.0, false, c.constraint_scale, residual));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode SecondOrderJacobian(TS, PetscReal, Vec positions, Vec, Vec, PetscReal shift_velocity,
+                                   PetscReal shift_acceleration, Mat jacobian, Mat preconditioner, void *context) {
+  DynamicContext &c = *(DynamicContext *)context;
+  Simulation &s = *c.simulation;
+  const Scene &scene = s.GetScene();
+  PetscFunctionBeginUser;
+  PetscCall(VecCopy(positions, c.positions));
+  PetscCall(s.Model().AssembleStiffness(c.positions, preconditioner));
+  if (c.reference_stiffness)
+    PetscCall(MatAXPY(preconditioner, shift_velocity * scene.damping_stiffness, c.reference_stiffness,
+                      SAME_NONZERO_PATTERN));
+  Vec diagonal;
+  PetscCall(VecDuplicate(c.velocity, &diagonal));
+  PetscCall(VecCopy(s.Model().LumpedMass(), diagonal));
+  PetscCall(VecScale(diagonal, shift_acceleration + shift_velocity * scene.damping_mass));
+  PetscCall(MatDiagonalSet(preconditioner, diagonal, ADD_VALUES));
+  PetscCall(VecDestroy(&diagonal));
+  const std::vector<PetscInt> &rows = s.Conditions().ConstrainedRows();
+  PetscCall(MatZeroRowsColumns(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale, nullptr, nullptr));
+  if (jacobian != preconditioner) {
+    PetscCall(MatAssemblyBegin(jacobian, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(jacobian, MAT_FINAL_ASSEMBLY));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Positions of the current TS state, into c.positions (ghosted) and c.velocity.
+PetscErrorCode CurrentState(DynamicContext &c, TS ts) {
+  Vec solution;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetSolution(ts, &solution));
+  if (c.formulation == Formulation::second_order_implicit) {
+    Vec positions, velocity;
+    PetscCall(TS2GetSolution(ts, &positions, &velocity));
+    PetscCall(VecCopy(positions, c.positions));
+    PetscCall(VecCopy(velocity, c.velocity));
+  } else PetscCall(UnpackState(c, solution, c.positions, c.velocity));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Monitor(TS ts, PetscInt step, PetscReal time, Vec state, void *context) {
+  DynamicContext &c = *(DynamicContext *)context;
+  Simulation &s = *c.simulation;
+  PetscFunctionBeginUser;
+  if (step == 0 || !c.failure.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscReal norm;
+  PetscCall(VecNorm(state, NORM_INFINITY, &norm));
+  char message[512] = "";
+  if (PetscIsInfOrNanReal(norm)) {
+    std::snprintf(message, sizeof(message), "blow-up: non-finite positions or velocities at step %d, t = %.6g",
+                  (int)step, (double)time);
+  } else if (step % c.check_interval == 0) {
+    PetscCall(CurrentState(c, ts));
+    VolumeStatistics volume;
+    PetscCall(s.Model().ComputeVolumeStatistics(c.positions, volume));
+    if (!(volume.minimum_ratio > 0)) {
+      const auto cell = s.Lattice().GetLattice().CellIndex(volume.minimum_cell);
+      std::snprintf(message, sizeof(message),
+                    "inverted cell: V/V0 = %.4g at cell (%lld, %lld, %lld) (id %lld), step %d, t = %.6g; reduce "
+                    "ts_dt or use an implicit ts_type",
+                    volume.minimum_ratio, (long long)cell[0], (long long)cell[1], (long long)cell[2],
+                    (long long)volume.minimum_cell, (int)step, (double)time);
+    }
+  }
+  if (message[0]) {
+    c.failure = message;
+    PetscCall(s.Print("mss: %s\n", message));
+    PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  const double now = MPI_Wtime();
+  if (s.GetScene().progress_interval > 0 && now >= c.next_progress) {
+    const double elapsed = now - c.start_wall, fraction = time / c.final_time;
+    PetscCall(s.Print("mss: t = %.6g of %.6g s, step %d, %.1f steps/s, %.0f s left\n", (double)time, c.final_time,
+                      (int)step, step / elapsed, fraction > 0 ? elapsed * (1 - fraction) / fraction : 0.0));
+    c.next_progress = now + s.GetScene().progress_interval;
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+Formulation FormulationOf(const std::string &type) {
+  if (type == TSBASICSYMPLECTIC) return Formulation::split_explicit;
+  if (type == TSRK || type == TSEULER || type == TSSSP) return Formulation::first_order_explicit;
+  if (type == TSALPHA2) return Formulation::second_order_implicit;
+  return Formulation::first_order_implicit;
+}
+
+PetscErrorCode CreateInverseMass(DynamicContext &c) {
+  PetscFunctionBeginUser;
+  PetscCall(VecDuplicate(c.velocity, &c.inverse_mass));
+  PetscCall(VecCopy(c.simulation->Model().LumpedMass(), c.inverse_mass));
+  PetscCall(VecReciprocal(c.inverse_mass));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode RunDynamic(Simulation &s) {
+  const Scene &scene = s.GetScene();
+  MPI_Comm comm = s.Comm();
+  PetscFunctionBeginUser;
+  PetscCheck(scene.output_interval == 0, comm, PETSC_ERR_SUP,
+             "output_interval > 0 (frames) is not available yet: set output_interval 0");
+  DynamicContext c;
+  c.simulation = &s;
+  c.coordinates = 3 * s.Lattice().OwnedCount();
+  c.constraint_scale = 4.0 * s.Model().Constants().edge_stiffness;
+  PetscCall(VecDuplicate(s.Positions(), &c.positions));
+  PetscCall(VecDuplicate(s.Positions(), &c.velocity));
+  PetscCall(VecDuplicate(s.Positions(), &s.Velocities()));
+  {
+    PetscScalar *v;
+    PetscCall(VecGetArray(s.Velocities(), &v));
+    for (PetscInt q = 0; q < c.coordinates; ++q) v[q] = scene.initial_velocity[q % 3];
+    PetscCall(VecRestoreArray(s.Velocities(), &v));
+  }
+  PetscCall(s.Conditions().SetVelocities(s.Velocities(), 0.0));
+
+  // Integrator and step chosen before TSSetFromOptions so that the defaults fit the formulation.
+  char type_name[64] = TSBASICSYMPLECTIC;
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", type_name, sizeof(type_name), nullptr));
+  c.formulation = FormulationOf(type_name);
+  const bool is_explicit =
+      c.formulation == Formulation::split_explicit || c.formulation == Formulation::first_order_explicit;
+  const double omega = MaximumAngularFrequency(s.Model().Constants());
+  const double verlet_limit = 2.0 / omega;
+  RunSummary &summary = s.MutableSummary();
+  summary.stable_dt = verlet_limit;
+
+  if (scene.damping_stiffness > 0) {
+    PetscCall(s.Model().CreateStiffnessMatrix(&c.reference_stiffness));
+    PetscCall(s.Model().AssembleStiffness(s.Model().ReferencePositions(), c.reference_stiffness));
+  }
+
+  TS ts;
+  PetscCall(TSCreate(comm, &ts));
+  PetscCall(TSSetProblemType(ts, TS_NONLINEAR));
+  PetscCall(TSSetType(ts, type_name));
+  PetscCall(TSSetMaxTime(ts, 1.0));
+  PetscCall(TSSetMaxSteps(ts, PETSC_MAX_INT));
+  PetscCall(TSSetExactFinalTime(ts, TS_EXACTFINALTIME_MATCHSTEP));
+  PetscCall(TSSetErrorIfStepFails(ts, PETSC_FALSE));
+  PetscCall(TSSetMaxSNESFailures(ts, 10));
+  Vec state = nullptr, residual = nullptr;
+  switch (c.formulation) {
+  case Formulation::split_explicit:
+  case Formulation::first_order_explicit: {
+    PetscCall(CreateInverseMass(c));
+    PetscCall(VecCreateMPI(comm, 2 * c.coordinates, PETSC_DETERMINE, &state));
+    PetscCall(PackState(c, s.Positions(), s.Velocities(), state));
+    if (c.formulation == Formulation::split_explicit) {
+      PetscInt first;
+      PetscCall(VecGetOwnershipRange(state, &first, nullptr));
+      IS position_set, momentum_set;
+      PetscCall(ISCreateStride(comm, c.coordinates, first, 1, &position_set));
+      PetscCall(ISCreateStride(comm, c.coordinates, first + c.coordinates, 1, &momentum_set));
+      PetscCall(TSRHSSplitSetIS(ts, "position", position_set));
+      PetscCall(TSRHSSplitSetIS(ts, "momentum", momentum_set));
+      PetscCall(ISDestroy(&position_set));
+      PetscCall(ISDestroy(&momentum_set));
+      PetscCall(TSRHSSplitSetRHSFunction(ts, "position", nullptr, PositionRate, &c));
+      PetscCall(TSRHSSplitSetRHSFunction(ts, "momentum", nullptr, MomentumRate, &c));
+      PetscCall(TSBasicSymplecticSetType(ts, TSBASICSYMPLECTICVELVERLET));
+      if (scene.HasDamping()) {
+        PetscCall(VecDuplicate(c.velocity, &c.cached_velocity));
+        PetscCall(VecCopy(s.Velocities(), c.cached_velocity));
+      }
+    } else {
+      PetscCall(TSSetRHSFunction(ts, nullptr, FirstOrderRightHandSide, &c));
+    }
+    PetscCall(TSSetSolution(ts, state));
+    break;
+  }
+  case Formulation::second_order_implicit: {
+    PetscCall(VecDuplicate(s.Positions(), &residual));
+    PetscCall(s.Model().CreateStiffnessMatrix(&c.stiffness));
+    PetscCall(TSSetI2Function(ts, residual, SecondOrderResidual, &c));
+    PetscCall(TSSetI2Jacobian(ts, c.stiffness, c.stiffness, SecondOrderJacobian, &c));
+    PetscCall(TS2SetSolution(ts, s.Positions(), s.Velocities()));
+    break;
+  }
+  case Formulation::first_order_implicit: {
+    PetscCall(CreateInverseMass(c));
+    PetscCall(VecCreateMPI(comm, 2 * c.coordinates, PETSC_DETERMINE, &state));
+    PetscCall(PackState(c, s.Positions(), s.Velocities(), state));
+    PetscCall(SetupFirstOrderImplicit(c, ts, state));
+    PetscCall(TSSetSolution(ts, state));
+    break;
+  }
+  }
+  if (!is_explicit) {
+    // Default linear solver of the implicit methods, as for static problems.
+    SNES snes;
+    KSP ksp;
+    PC pc;
+    PetscCall(TSGetSNES(ts, &snes));
+    PetscCall(SNESGetKSP(snes, &ksp));
+    PetscCall(KSPGetPC(ksp, &pc));
+    if (c.formulation == Formulation::second_order_implicit) {
+      if (s.Lattice().GlobalParticleCount() <= 300000) {
+        PetscCall(KSPSetType(ksp, KSPPREONLY));
+        PetscCall(PCSetType(pc, PCLU));
+        PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+      } else {
+        PetscCall(KSPSetType(ksp, KSPCG));
+        PetscCall(PCSetType(pc, PCGAMG));
+      }
+    }
+    const double force_scale = scene.material.young_modulus * scene.spacing * scene.spacing;
+    PetscCall(SNESSetTolerances(snes, 1e-10 * force_scale, 1e-10, 1e-14, 50, PETSC_DEFAULT));
+  }
+  PetscBool dt_given;
+  PetscReal dt;
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_dt", &dt, &dt_given));
+  PetscReal max_time = 1.0;
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_max_time", &max_time, nullptr));
+  if (!dt_given) dt = is_explicit ? 0.5 * verlet_limit : max_time / 200;
+  PetscCall(TSSetTimeStep(ts, dt));
+  PetscCall(TSMonitorSet(ts, Monitor, &c, nullptr));
+  PetscCall(TSSetFromOptions(ts));
+  PetscCall(CheckUnusedOptions(comm, true));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetMaxTime(ts, &max_time));
+  c.final_time = max_time;
+  TSType type;
+  PetscCall(TSGetType(ts, &type));
+  std::string subtype;
+  if (!std::strcmp(type, TSRK)) {
+    TSRKType rk_type;
+    PetscCall(TSRKGetType(ts, &rk_type));
+    subtype = rk_type;
+  } else if (!std::strcmp(type, TSBASICSYMPLECTIC)) {
+    TSBasicSymplecticType symplectic_type = TSBASICSYMPLECTICVELVERLET;
+    PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_basicsymplectic_type", type_name, sizeof(type_name), nullptr));
+    subtype = std::strcmp(type, TSBASICSYMPLECTIC) ? "" : symplectic_type;
+    PetscBool given;
+    PetscCall(PetscOptionsHasName(nullptr, nullptr, "-ts_basicsymplectic_type", &given));
+    if (given) subtype = type_name;
+  }
+  summary.integrator = std::string(type) + (subtype.empty() ? "" : " " + subtype);
+  {
+    // Fixed steps: shorten dt slightly so that the run ends exactly at ts_max_time.
+    TSAdapt adapt;
+    PetscBool fixed;
+    PetscCall(TSGetAdapt(ts, &adapt));
+    PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &fixed));
+    if (fixed && dt > 0) {
+      const double steps = std::ceil(max_time / dt * (1 - 1e-12));
+      dt = max_time / steps;
+      PetscCall(TSSetTimeStep(ts, dt));
+      PetscInt max_steps;
+      PetscCall(TSGetMaxSteps(ts, &max_steps));
+      if (steps < max_steps) PetscCall(TSSetMaxSteps(ts, (PetscInt)steps));
+    }
+  }
+  summary.dt = dt;
+  if (is_explicit) {
+    const double bound = ExplicitStabilityBound(type, subtype);
+    const double limit = bound / omega;
+    summary.stable_dt = limit;
+    PetscCall(s.Print("mss: explicit %s: dt = %.4g, estimated stable limit %.4g (omega_max = %.4g rad/s)\n",
+                      summary.integrator.c_str(), dt, limit, omega));
+    TSAdapt adapt;
+    PetscCall(TSGetAdapt(ts, &adapt));
+    PetscBool adaptive;
+    PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &adaptive));
+    adaptive = (PetscBool)!adaptive;
+    if (adaptive && limit > 0) PetscCall(TSAdaptSetStepLimits(adapt, PETSC_DEFAULT, limit));
+    PetscCheck(scene.force_dt || (limit > 0 && dt <= limit), comm, PETSC_ERR_USER_INPUT,
+               "ts_dt = %g exceeds the explicit stable limit %g of %s (omega_max = %g rad/s): reduce ts_dt, use an "
+               "implicit ts_type (alpha2, bdf, beuler, theta), or pass -force_dt true",
+               dt, limit, summary.integrator.c_str(), omega);
+  } else {
+    PetscCall(s.Print("mss: implicit %s: dt = %.4g (explicit Verlet limit would be %.4g)\n", summary.integrator.c_str(),
+                      dt, verlet_limit));
+  }
+
+  c.start_wall = MPI_Wtime();
+  c.next_progress = c.start_wall + scene.progress_interval;
+  if (state) PetscCall(TSSolve(ts, state));
+  else PetscCall(TSSolve(ts, nullptr));
+
+  TSConvergedReason reason;
+  PetscCall(TSGetConvergedReason(ts, &reason));
+  PetscInt steps, rejected, nonlinear, linear;
+  PetscReal time;
+  PetscCall(TSGetStepNumber(ts, &steps));
+  PetscCall(TSGetSolveTime(ts, &time));
+  PetscCall(TSGetStepRejections(ts, &rejected));
+  PetscCall(TSGetSNESIterations(ts, &nonlinear));
+  PetscCall(TSGetKSPIterations(ts, &linear));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  summary.steps = steps;
+  summary.time = time;
+  summary.rejected_steps = rejected;
+  summary.nonlinear_iterations = nonlinear;
+  summary.linear_iterations = linear;
+  if (!c.failure.empty()) summary.status = c.failure;
+  else if (reason < 0) {
+    char message[256];
+    std::snprintf(message, sizeof(message), "time stepping failed at step %d, t = %.6g: %s", (int)steps, (double)time,
+                  TSConvergedReasons[reason]);
+    summary.status = message;
+    PetscCall(s.Print("mss: %s\n", message));
+  }
+  // The state of the last step becomes the simulation's state.
+  PetscCall(CurrentState(c, ts));
+  PetscCall(VecCopy(c.positions, s.Positions()));
+  PetscCall(VecCopy(c.velocity, s.Velocities()));
+
+  PetscCall(TSDestroy(&ts));
+  PetscCall(VecDestroy(&state));
+  PetscCall(VecDestroy(&residual));
+  PetscCall(VecDestroy(&c.positions));
+  PetscCall(VecDestroy(&c.velocity));
+  PetscCall(VecDestroy(&c.inverse_mass));
+  PetscCall(VecDestroy(&c.cached_velocity));
+  PetscCall(MatDestroy(&c.reference_stiffness));
+  PetscCall(MatDestroy(&c.stiffness));
+  PetscCall(DestroyFirstOrderImplicit(c));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace mss

@@ -58,6 +58,12 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(distributed_.CreateParticleVector(&positions_));
   PetscCall(distributed_.CreateParticleVector(&forces_));
   PetscCall(VecCopy(model_.ReferencePositions(), positions_));
+  if (scene.initial_stretch.squaredNorm() > 0) {
+    PetscScalar *x;
+    PetscCall(VecGetArray(positions_, &x));
+    for (PetscInt q = 0; q < 3 * distributed_.OwnedCount(); ++q) x[q] *= 1.0 + scene.initial_stretch[q % 3];
+    PetscCall(VecRestoreArray(positions_, &x));
+  }
   PetscCall(conditions_.SetPositions(positions_, 0.0, 0.0, scene.problem == ProblemKind::statics));
 
   PetscMPIInt size;

@@ -1,0 +1,49 @@
+// Shared state of the dynamic solvers: the TS formulation chosen for the integrator, the work
+// vectors, the mass and damping operators, and run monitoring. Internal to src/simulation.
+#pragma once
+
+#include "simulation/simulation.hpp"
+
+#include <petscts.h>
+
+#include <string>
+
+namespace mss {
+
+/// How the equations M a = F(x, v, t) are handed to PETSc TS.
+enum class Formulation {
+  split_explicit,        ///< basicsymplectic: U = [x; v] with "position" and "momentum" splits
+  first_order_explicit,  ///< rk, euler, ssp: U = [x; v], U' = [v; M^-1 (F - C v)]
+  second_order_implicit, ///< alpha2: U = x, V = v, residual M a + C v - F
+  first_order_implicit   ///< beuler, theta, cn, bdf, alpha...: U = [x; v] with an IFunction
+};
+
+struct DynamicContext {
+  Simulation *simulation = nullptr;
+  Formulation formulation = Formulation::split_explicit;
+  PetscInt coordinates = 0;         ///< 3 x owned particles
+  Vec positions = nullptr;          ///< ghosted work copy of x
+  Vec velocity = nullptr;           ///< work copy of v
+  Vec inverse_mass = nullptr;       ///< 1 / lumped mass per coordinate
+  Vec cached_velocity = nullptr;    ///< split_explicit with damping: the latest v
+  Mat reference_stiffness = nullptr; ///< K0 for Rayleigh stiffness damping (only when b > 0)
+  Mat stiffness = nullptr;          ///< implicit: K(x) assembled
+  double constraint_scale = 1;      ///< scale of the constraint rows (a typical stiffness)
+  // monitoring
+  double start_wall = 0, next_progress = 0, final_time = 0;
+  double initial_energy = 0;
+  PetscInt check_interval = 20;
+  std::string failure;
+};
+
+/// U = [x; v] <-> (x, v), owned coordinates.
+PetscErrorCode PackState(const DynamicContext &context, Vec positions, Vec velocity, Vec state);
+PetscErrorCode UnpackState(const DynamicContext &context, Vec state, Vec positions, Vec velocity);
+/// forces -= a M v + b K0 v (no-op without damping).
+PetscErrorCode AddDampingForces(const DynamicContext &context, Vec velocity, Vec forces);
+/// Sets the IFunction, IJacobian and the Schur-complement preconditioner of the first-order
+/// implicit formulation on ts.
+PetscErrorCode SetupFirstOrderImplicit(DynamicContext &context, TS ts, Vec state);
+PetscErrorCode DestroyFirstOrderImplicit(DynamicContext &context);
+
+} // namespace mss
