@@ -18,7 +18,8 @@ static std::string ReadMask(const std::string &file, hsize_t dims[3], std::vecto
   if (handle < 0) return "cannot open the mask file '" + file + "'";
   std::string error;
   hid_t dataset = H5Dopen2(handle, "mask", H5P_DEFAULT);
-  if (dataset < 0) error = "the mask file '" + file + "' has no dataset 'mask'";
+  if (dataset < 0)
+    error = "the mask file '" + file + "' has no dataset 'mask'";
   else {
     hid_t space = H5Dget_space(dataset);
     hid_t type = H5Dget_type(dataset);
@@ -64,7 +65,8 @@ PetscErrorCode ReadMaskLattice(MPI_Comm comm, const std::string &file, double sp
   PetscCallMPI(MPI_Bcast(shape, 3, MPI_UNSIGNED_LONG_LONG, 0, comm));
   values.resize(shape[0] * shape[1] * shape[2]);
   PetscCallMPI(MPI_Bcast(values.data(), (int)values.size(), MPI_UINT8_T, 0, comm));
-  lattice = Lattice::Masked({(GlobalId)shape[0], (GlobalId)shape[1], (GlobalId)shape[2]}, spacing, std::move(values));
+  lattice = Lattice::Masked({(GlobalId)shape[0], (GlobalId)shape[1], (GlobalId)shape[2]}, spacing,
+                            std::move(values));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -21,7 +21,8 @@ static std::string MakeDirectories(const std::string &directory) {
       if (!S_ISDIR(info.st_mode)) return "'" + path + "' exists and is not a directory";
       continue;
     }
-    if (mkdir(path.c_str(), 0755) != 0 && errno != EEXIST) return "cannot create '" + path + "': " + std::strerror(errno);
+    if (mkdir(path.c_str(), 0755) != 0 && errno != EEXIST)
+      return "cannot create '" + path + "': " + std::strerror(errno);
   }
   return "";
 }
@@ -36,14 +37,17 @@ PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &director
     if (error.empty()) {
       const std::string probe = directory + "/.mss-write-test";
       std::FILE *file = std::fopen(probe.c_str(), "w");
-      if (!file) error = "cannot write in '" + directory + "': " + std::strerror(errno);
-      else std::fclose(file), std::remove(probe.c_str());
+      if (!file)
+        error = "cannot write in '" + directory + "': " + std::strerror(errno);
+      else
+        std::fclose(file), std::remove(probe.c_str());
     }
     if (error.empty() && !overwrite)
       for (const char *name : {"summary.json", "final.h5", "frames.xdmf"})
         if (access((directory + "/" + name).c_str(), F_OK) == 0) {
           error = "'" + directory + "/" + name +
-                  "' holds the results of an earlier run: choose another output_dir or set -output_overwrite true";
+                  "' holds the results of an earlier run: choose another output_dir or set -output_overwrite "
+                  "true";
           break;
         }
     if (!error.empty()) error = "output_dir: " + error;

@@ -51,26 +51,30 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
     PetscBool given;
     PetscFunctionBeginUser;
     PetscCall(PetscOptionsRealArray(name, help, nullptr, values, &count, &given));
-    PetscCheck(!given || count == 3, comm, PETSC_ERR_USER_INPUT, "%s needs three comma-separated numbers x,y,z (got %d)",
-               name + 1, (int)count);
+    PetscCheck(!given || count == 3, comm, PETSC_ERR_USER_INPUT,
+               "%s needs three comma-separated numbers x,y,z (got %d)", name + 1, (int)count);
     for (int d = 0; d < 3; ++d)
       PetscCheck(std::isfinite(values[d]), comm, PETSC_ERR_USER_INPUT, "%s must be finite", name + 1);
     vector = Eigen::Vector3d(values[0], values[1], values[2]);
     PetscFunctionReturn(PETSC_SUCCESS);
   };
   // lattice
-  PetscInt cells[3] = {(PetscInt)scene.cells[0], (PetscInt)scene.cells[1], (PetscInt)scene.cells[2]}, count = 3;
-  PetscCall(PetscOptionsIntArray("-lattice_cells", "cells of the bounding box nx,ny,nz", nullptr, cells, &count, &set));
-  PetscCheck(!set || count == 3, comm, PETSC_ERR_USER_INPUT, "lattice_cells needs three integers nx,ny,nz (got %d)",
-             (int)count);
+  PetscInt cells[3] = {(PetscInt)scene.cells[0], (PetscInt)scene.cells[1], (PetscInt)scene.cells[2]},
+           count = 3;
+  PetscCall(PetscOptionsIntArray("-lattice_cells", "cells of the bounding box nx,ny,nz", nullptr, cells,
+                                 &count, &set));
+  PetscCheck(!set || count == 3, comm, PETSC_ERR_USER_INPUT,
+             "lattice_cells needs three integers nx,ny,nz (got %d)", (int)count);
   scene.cells = {cells[0], cells[1], cells[2]};
-  PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing, &scene.spacing, nullptr));
+  PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing,
+                             &scene.spacing, nullptr));
   const char *shapes[] = {"box", "sphere", "cylinder", "ellipsoid", "LatticeShape", "", nullptr};
   PetscEnum shape = (PetscEnum)scene.shape;
-  PetscCall(PetscOptionsEnum("-lattice_shape", "which cells of the box exist", nullptr, shapes, shape, &shape, nullptr));
+  PetscCall(PetscOptionsEnum("-lattice_shape", "which cells of the box exist", nullptr, shapes, shape, &shape,
+                             nullptr));
   scene.shape = (LatticeShape)shape;
-  PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)", nullptr,
-                               "", text, sizeof(text), &set));
+  PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)",
+                               nullptr, "", text, sizeof(text), &set));
   if (set) scene.mask_file = text, scene.shape = LatticeShape::mask;
 
   // material
@@ -79,10 +83,10 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                              &material.young_modulus, nullptr));
   PetscCall(PetscOptionsReal("-material_nu", "Poisson's ratio in ]0, 0.5[", nullptr, material.poisson_ratio,
                              &material.poisson_ratio, nullptr));
-  PetscCall(PetscOptionsReal("-material_density", "density (kg/m^3)", nullptr, material.density, &material.density,
-                             nullptr));
-  PetscCall(PetscOptionsReal("-material_A", "stiffness ratio A = kc/kf > 0", nullptr, material.stiffness_ratio,
-                             &material.stiffness_ratio, nullptr));
+  PetscCall(PetscOptionsReal("-material_density", "density (kg/m^3)", nullptr, material.density,
+                             &material.density, nullptr));
+  PetscCall(PetscOptionsReal("-material_A", "stiffness ratio A = kc/kf > 0", nullptr,
+                             material.stiffness_ratio, &material.stiffness_ratio, nullptr));
   const char *calibrations[] = {"consistent", "paper", "Calibration", "", nullptr};
   PetscEnum calibration = (PetscEnum)material.calibration;
   PetscCall(PetscOptionsEnum("-material_calibration", "consistent (MODEL.md) or paper (as printed)", nullptr,
@@ -107,12 +111,13 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
     PetscCall(PetscOptionsEnum(name, "boundary condition of the face", nullptr, kinds, kind, &kind, nullptr));
     condition.kind = (FaceKind)kind;
     std::snprintf(name, sizeof(name), "-bc_%s_displacement", FaceName(face));
-    PetscCall(ReadVector(name, "prescribed displacement (m); a roller uses its normal component", condition.displacement));
+    PetscCall(ReadVector(name, "prescribed displacement (m); a roller uses its normal component",
+                         condition.displacement));
     std::snprintf(name, sizeof(name), "-bc_%s_ramp", FaceName(face));
     PetscCall(PetscOptionsReal(name, "time (s) over which the displacement grows linearly from 0", nullptr,
                                condition.ramp, &condition.ramp, nullptr));
-    PetscCheck(condition.ramp >= 0, comm, PETSC_ERR_USER_INPUT, "%s = %g is invalid: a ramp time must be >= 0",
-               name + 1, condition.ramp);
+    PetscCheck(condition.ramp >= 0, comm, PETSC_ERR_USER_INPUT,
+               "%s = %g is invalid: a ramp time must be >= 0", name + 1, condition.ramp);
     PetscCheck(condition.kind != FaceKind::fixed || condition.displacement.squaredNorm() == 0, comm,
                PETSC_ERR_USER_INPUT, "bc_%s is fixed (u = 0) but bc_%s_displacement is not zero: use plate",
                FaceName(face), FaceName(face));
@@ -130,12 +135,13 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   for (int d = 0; d < 3; ++d)
     PetscCheck(scene.initial_stretch[d] > -1, comm, PETSC_ERR_USER_INPUT,
                "initial_stretch must be > -1 in each direction (a stretch of -1 collapses the body)");
-  PetscCall(ReadVector("-initial_velocity", "initial velocity vx,vy,vz (m/s), dynamic problems", scene.initial_velocity));
+  PetscCall(ReadVector("-initial_velocity", "initial velocity vx,vy,vz (m/s), dynamic problems",
+                       scene.initial_velocity));
 
   const char *problems[] = {"dynamic", "static", "ProblemKind", "", nullptr};
   PetscEnum problem = (PetscEnum)scene.problem;
-  PetscCall(PetscOptionsEnum("-problem", "dynamic (PETSc TS) or static (PETSc SNES)", nullptr, problems, problem,
-                             &problem, nullptr));
+  PetscCall(PetscOptionsEnum("-problem", "dynamic (PETSc TS) or static (PETSc SNES)", nullptr, problems,
+                             problem, &problem, nullptr));
   scene.problem = (ProblemKind)problem;
   PetscCall(PetscOptionsInt("-load_steps", "static: number of load increments", nullptr, scene.load_steps,
                             &scene.load_steps, nullptr));
@@ -145,9 +151,10 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                             scene.load_retries, &scene.load_retries, nullptr));
   PetscCall(PetscOptionsBool("-force_dt", "explicit: run even when dt exceeds the stable estimate", nullptr,
                              scene.force_dt, &scene.force_dt, nullptr));
-  PetscCall(PetscOptionsInt("-partition_max_blocks", "largest graph handed to METIS (blocks of cells)", nullptr,
-                            scene.partition_max_blocks, &scene.partition_max_blocks, nullptr));
-  PetscCheck(scene.partition_max_blocks >= 1, comm, PETSC_ERR_USER_INPUT, "partition_max_blocks must be >= 1");
+  PetscCall(PetscOptionsInt("-partition_max_blocks", "largest graph handed to METIS (blocks of cells)",
+                            nullptr, scene.partition_max_blocks, &scene.partition_max_blocks, nullptr));
+  PetscCheck(scene.partition_max_blocks >= 1, comm, PETSC_ERR_USER_INPUT,
+             "partition_max_blocks must be >= 1");
 
   PetscCall(PetscOptionsString("-output_dir", "directory for summary.json, final.h5 and frames", nullptr,
                                scene.output_dir.c_str(), text, sizeof(text), nullptr));
@@ -157,8 +164,8 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                              scene.output_interval, &scene.output_interval, nullptr));
   PetscCheck(scene.output_interval >= 0, comm, PETSC_ERR_USER_INPUT, "output_interval = %g must be >= 0",
              scene.output_interval);
-  PetscCall(PetscOptionsBool("-output_overwrite", "replace the results of an earlier run in output_dir", nullptr,
-                             scene.output_overwrite, &scene.output_overwrite, nullptr));
+  PetscCall(PetscOptionsBool("-output_overwrite", "replace the results of an earlier run in output_dir",
+                             nullptr, scene.output_overwrite, &scene.output_overwrite, nullptr));
   PetscCall(PetscOptionsReal("-progress_interval", "wall seconds between progress lines (0: none)", nullptr,
                              scene.progress_interval, &scene.progress_interval, nullptr));
   PetscOptionsEnd();
@@ -172,20 +179,33 @@ PetscErrorCode CheckUnusedOptions(MPI_Comm comm, bool skip_lazy) {
   PetscCall(PetscOptionsLeftGet(nullptr, &count, &names, &values));
   std::string unused;
   // PETSc's own run-time options, read outside any SetFromOptions.
-  static const char *runtime[] = {"log", "options_", "malloc", "info", "help", "history", "viewer", "on_error",
-                                  "no_signal_handler", "check_pointer_intensity", "fp_trap", "memory_view"};
+  static const char *runtime[] = {"log",
+                                  "options_",
+                                  "malloc",
+                                  "info",
+                                  "help",
+                                  "history",
+                                  "viewer",
+                                  "on_error",
+                                  "no_signal_handler",
+                                  "check_pointer_intensity",
+                                  "fp_trap",
+                                  "memory_view"};
   // Read only when a solver is first set up.
-  static const char *lazy[] = {"mg_", "sub_", "fieldsplit_", "mat_mumps_", "pc_gamg_", "pc_mg_", "stiffness_"};
+  static const char *lazy[] = {"mg_",      "sub_",   "fieldsplit_", "mat_mumps_",
+                               "pc_gamg_", "pc_mg_", "stiffness_"};
   auto starts_with_any = [](const char *name, const auto &prefixes) {
     for (const char *prefix : prefixes)
       if (std::strncmp(name, prefix, std::strlen(prefix)) == 0) return true;
     return false;
   };
   for (PetscInt n = 0; n < count && unused.empty(); ++n)
-    if (!starts_with_any(names[n], runtime) && !(skip_lazy && starts_with_any(names[n], lazy))) unused = names[n];
+    if (!starts_with_any(names[n], runtime) && !(skip_lazy && starts_with_any(names[n], lazy)))
+      unused = names[n];
   PetscCall(PetscOptionsLeftRestore(nullptr, &count, &names, &values));
   PetscCheck(unused.empty(), comm, PETSC_ERR_USER_INPUT,
-             "unknown option '%s': it is misspelt or does not apply to this scene (mss run SCENE -help lists the options)",
+             "unknown option '%s': it is misspelt or does not apply to this scene (mss run SCENE -help lists "
+             "the options)",
              unused.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }

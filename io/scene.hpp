@@ -19,8 +19,12 @@ namespace mss {
 enum Face { face_x0 = 0, face_x1, face_y0, face_y1, face_z0, face_z1, face_count };
 const char *FaceName(int face);
 /// Axis normal to a face (0, 1, 2) and whether it is the high side.
-inline int FaceAxis(int face) { return face / 2; }
-inline bool FaceIsHigh(int face) { return face % 2 == 1; }
+inline int FaceAxis(int face) {
+  return face / 2;
+}
+inline bool FaceIsHigh(int face) {
+  return face % 2 == 1;
+}
 
 /// What a face does. free: nothing; fixed: u = 0; roller: normal displacement prescribed,
 /// tangential motion free; plate: the whole displacement vector prescribed.
@@ -52,8 +56,8 @@ struct Scene {
   Eigen::Vector3d initial_velocity = Eigen::Vector3d::Zero();
   // problem and solvers
   ProblemKind problem = ProblemKind::dynamic;
-  PetscInt load_steps = 1;   ///< static: number of load increments
-  PetscInt load_retries = 6; ///< static: halvings of a load increment that does not converge
+  PetscInt load_steps = 1;          ///< static: number of load increments
+  PetscInt load_retries = 6;        ///< static: halvings of a load increment that does not converge
   PetscBool force_dt = PETSC_FALSE; ///< explicit: accept a dt above the estimated stable limit
   PetscInt partition_max_blocks = 100000;
   // output

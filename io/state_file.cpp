@@ -17,7 +17,8 @@ PetscErrorCode CreateParallelFile(MPI_Comm comm, const std::string &path, hid_t 
   H5Pclose(access);
   int ok = *file >= 0;
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &ok, 1, MPI_INT, MPI_MIN, comm));
-  PetscCheck(ok, comm, PETSC_ERR_FILE_WRITE, "cannot create the HDF5 file '%s': check output_dir", path.c_str());
+  PetscCheck(ok, comm, PETSC_ERR_FILE_WRITE, "cannot create the HDF5 file '%s': check output_dir",
+             path.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -29,10 +30,13 @@ static PetscErrorCode WriteDataset(hid_t location, const char *name, hid_t type,
           count[2] = {(hsize_t)local_rows, (hsize_t)columns};
   hid_t file_space = H5Screate_simple(rank, dims, nullptr);
   hid_t dataset = H5Dcreate2(location, name, type, file_space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  PetscCheck(dataset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot create the HDF5 dataset '%s'", name);
+  PetscCheck(dataset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot create the HDF5 dataset '%s'",
+             name);
   hid_t memory_space = H5Screate_simple(rank, count, nullptr);
-  if (local_rows > 0) Hdf5Call(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr));
-  else H5Sselect_none(file_space), H5Sselect_none(memory_space);
+  if (local_rows > 0)
+    Hdf5Call(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr));
+  else
+    H5Sselect_none(file_space), H5Sselect_none(memory_space);
   hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
   Hdf5Call(H5Pset_dxpl_mpio(transfer, H5FD_MPIO_COLLECTIVE));
   Hdf5Call(H5Dwrite(dataset, type, memory_space, file_space, transfer, values));
@@ -43,8 +47,8 @@ static PetscErrorCode WriteDataset(hid_t location, const char *name, hid_t type,
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode WriteDoubleDataset(hid_t location, const char *name, GlobalId rows, int columns, GlobalId row_offset,
-                                  GlobalId local_rows, const double *values) {
+PetscErrorCode WriteDoubleDataset(hid_t location, const char *name, GlobalId rows, int columns,
+                                  GlobalId row_offset, GlobalId local_rows, const double *values) {
   return WriteDataset(location, name, H5T_NATIVE_DOUBLE, rows, columns, row_offset, local_rows, values);
 }
 
@@ -63,8 +67,8 @@ static PetscErrorCode WriteScalarAttribute(hid_t location, const char *name, hid
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode WriteStateFile(const DistributedLattice &lattice, const std::string &path, Vec natural_positions,
-                              Vec natural_velocities, double time, PetscInt step) {
+PetscErrorCode WriteStateFile(const DistributedLattice &lattice, const std::string &path,
+                              Vec natural_positions, Vec natural_velocities, double time, PetscInt step) {
   PetscFunctionBeginUser;
   const std::string temporary = path + ".tmp";
   hid_t file;

@@ -13,13 +13,13 @@
 namespace mss {
 
 /// velocities may be null (static runs): the dataset then holds zeros.
-PetscErrorCode WriteStateFile(const DistributedLattice &lattice, const std::string &path, Vec natural_positions,
-                              Vec natural_velocities, double time, PetscInt step);
+PetscErrorCode WriteStateFile(const DistributedLattice &lattice, const std::string &path,
+                              Vec natural_positions, Vec natural_velocities, double time, PetscInt step);
 
 /// Writes one (rows x columns) double dataset collectively; this rank's rows start at
 /// row_offset. Used by the state file and the frames.
-PetscErrorCode WriteDoubleDataset(hid_t location, const char *name, GlobalId rows, int columns, GlobalId row_offset,
-                                  GlobalId local_rows, const double *values);
+PetscErrorCode WriteDoubleDataset(hid_t location, const char *name, GlobalId rows, int columns,
+                                  GlobalId row_offset, GlobalId local_rows, const double *values);
 /// Same for int64 (one column).
 PetscErrorCode WriteInt64Dataset(hid_t location, const char *name, GlobalId rows, GlobalId row_offset,
                                  GlobalId local_rows, const std::int64_t *values);

@@ -19,10 +19,14 @@ std::string Number(double value) {
 std::string Quote(const std::string &text) {
   std::string quoted = "\"";
   for (char c : text) {
-    if (c == '"' || c == '\\') quoted += '\\', quoted += c;
-    else if (c == '\n') quoted += "\\n";
-    else if ((unsigned char)c < 0x20) quoted += ' ';
-    else quoted += c;
+    if (c == '"' || c == '\\')
+      quoted += '\\', quoted += c;
+    else if (c == '\n')
+      quoted += "\\n";
+    else if ((unsigned char)c < 0x20)
+      quoted += ' ';
+    else
+      quoted += c;
   }
   return quoted + "\"";
 }
@@ -51,18 +55,21 @@ std::string SummaryJson(const RunSummary &s) {
   out << "  \"volume_initial\": " << Number(s.volume_initial) << ",\n";
   out << "  \"volume_final\": " << Number(s.volume_final) << ",\n";
   out << "  \"minimum_volume_ratio\": " << Number(s.minimum_volume_ratio) << ",\n";
-  out << "  \"energy\": {\"elastic\": " << Number(s.energy_elastic) << ", \"kinetic\": " << Number(s.energy_kinetic)
-      << ", \"gravity\": " << Number(s.energy_gravity) << "},\n";
+  out << "  \"energy\": {\"elastic\": " << Number(s.energy_elastic)
+      << ", \"kinetic\": " << Number(s.energy_kinetic) << ", \"gravity\": " << Number(s.energy_gravity)
+      << "},\n";
   out << "  \"solver\": {\"nonlinear_iterations\": " << s.nonlinear_iterations
-      << ", \"linear_iterations\": " << s.linear_iterations << ", \"rejected_steps\": " << s.rejected_steps << "},\n";
+      << ", \"linear_iterations\": " << s.linear_iterations << ", \"rejected_steps\": " << s.rejected_steps
+      << "},\n";
   out << "  \"active_terms\": [";
-  for (size_t t = 0; t < s.active_terms.size(); ++t) out << (t ? ", " : "") << Quote(s.active_terms[t]);
+  for (size_t t = 0; t < s.active_terms.size(); ++t)
+    out << (t ? ", " : "") << Quote(s.active_terms[t]);
   out << "],\n";
   out << "  \"partition\": {\"cells_per_rank_max\": " << s.cells_per_rank_max
       << ", \"cells_per_rank_mean\": " << Number(s.cells_per_rank_mean)
       << ", \"ghosts_per_rank_max\": " << s.ghosts_per_rank_max
-      << ", \"ghosts_per_rank_mean\": " << Number(s.ghosts_per_rank_mean) << ", \"block\": " << s.partition_block
-      << "},\n";
+      << ", \"ghosts_per_rank_mean\": " << Number(s.ghosts_per_rank_mean)
+      << ", \"block\": " << s.partition_block << "},\n";
   out << "  \"faces\": {\n";
   for (int face = 0; face < face_count; ++face) {
     const FaceSummary &f = s.faces[face];

@@ -5,11 +5,11 @@
 
 #include <algorithm>
 
-#define MetisCall(call)                                                                                    \
-  do {                                                                                                     \
-    int metis_status_ = (call);                                                                            \
-    PetscCheck(metis_status_ == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB, "METIS failed with status %d in %s", \
-               metis_status_, #call);                                                                      \
+#define MetisCall(call)                                                                                      \
+  do {                                                                                                       \
+    int metis_status_ = (call);                                                                              \
+    PetscCheck(metis_status_ == METIS_OK, PETSC_COMM_SELF, PETSC_ERR_LIB,                                    \
+               "METIS failed with status %d in %s", metis_status_, #call);                                   \
   } while (0)
 
 namespace mss {
@@ -27,14 +27,16 @@ static PetscErrorCode PartitionBlockGraph(const Lattice &lattice, int block_edge
     for (GlobalId j = 0; j < cells[1]; ++j)
       for (GlobalId i = 0; i < cells[0]; ++i)
         if (lattice.CellExists(i, j, k))
-          ++weight[(i / block_edge) + block_counts[0] * ((j / block_edge) + block_counts[1] * (k / block_edge))];
+          ++weight[(i / block_edge) +
+                   block_counts[0] * ((j / block_edge) + block_counts[1] * (k / block_edge))];
   std::vector<GlobalId> vertex_of_block(block_total, -1);
   std::vector<GlobalId> block_of_vertex;
   for (GlobalId b = 0; b < block_total; ++b)
     if (weight[b] > 0) vertex_of_block[b] = block_of_vertex.size(), block_of_vertex.push_back(b);
   const idx_t vertex_count = block_of_vertex.size();
   if (vertex_count <= parts) { // fewer blocks than ranks: one block each, some ranks idle
-    for (idx_t v = 0; v < vertex_count; ++v) block_rank[block_of_vertex[v]] = v;
+    for (idx_t v = 0; v < vertex_count; ++v)
+      block_rank[block_of_vertex[v]] = v;
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   std::vector<idx_t> offsets(vertex_count + 1, 0), adjacency, vertex_weight(vertex_count);
@@ -62,9 +64,11 @@ static PetscErrorCode PartitionBlockGraph(const Lattice &lattice, int block_edge
   options[METIS_OPTION_NUMBERING] = 0;
   std::vector<idx_t> part(vertex_count, 0);
   idx_t vertices = vertex_count;
-  MetisCall(METIS_PartGraphKway(&vertices, &constraints, offsets.data(), adjacency.data(), vertex_weight.data(),
-                                nullptr, nullptr, &part_count, nullptr, nullptr, options, &cut, part.data()));
-  for (idx_t v = 0; v < vertex_count; ++v) block_rank[block_of_vertex[v]] = part[v];
+  MetisCall(METIS_PartGraphKway(&vertices, &constraints, offsets.data(), adjacency.data(),
+                                vertex_weight.data(), nullptr, nullptr, &part_count, nullptr, nullptr,
+                                options, &cut, part.data()));
+  for (idx_t v = 0; v < vertex_count; ++v)
+    block_rank[block_of_vertex[v]] = part[v];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -78,12 +82,15 @@ PetscErrorCode BlockPartition::Create(MPI_Comm comm, const Lattice &lattice, Pet
   const auto &cells = lattice.Cells();
   int edge = 1;
   auto count = [&](int e, int axis) { return (cells[axis] + e - 1) / e; };
-  while (count(edge, 0) * count(edge, 1) * count(edge, 2) > max_blocks) ++edge;
+  while (count(edge, 0) * count(edge, 1) * count(edge, 2) > max_blocks)
+    ++edge;
   partition.block_edge_ = edge;
   partition.block_counts_ = {count(edge, 0), count(edge, 1), count(edge, 2)};
   const GlobalId total = partition.BlockCount();
-  if (rank == 0) PetscCall(PartitionBlockGraph(lattice, edge, partition.block_counts_, size, partition.block_rank_));
-  else partition.block_rank_.assign(total, 0);
+  if (rank == 0)
+    PetscCall(PartitionBlockGraph(lattice, edge, partition.block_counts_, size, partition.block_rank_));
+  else
+    partition.block_rank_.assign(total, 0);
   PetscCallMPI(MPI_Bcast(partition.block_rank_.data(), (int)total, MPI_INT, 0, comm));
   partition.seconds_ = MPI_Wtime() - start;
   PetscFunctionReturn(PETSC_SUCCESS);

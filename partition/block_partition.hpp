@@ -22,7 +22,8 @@ public:
 
   /// Rank that owns cell (i, j, k).
   int CellRank(GlobalId i, GlobalId j, GlobalId k) const {
-    return block_rank_[(i / block_edge_) + block_counts_[0] * ((j / block_edge_) + block_counts_[1] * (k / block_edge_))];
+    return block_rank_[(i / block_edge_) +
+                       block_counts_[0] * ((j / block_edge_) + block_counts_[1] * (k / block_edge_))];
   }
   int BlockEdge() const { return block_edge_; }
   GlobalId BlockCount() const { return block_counts_[0] * block_counts_[1] * block_counts_[2]; }

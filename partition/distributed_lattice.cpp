@@ -21,8 +21,8 @@ PetscErrorCode DistributedLattice::Setup(MPI_Comm comm, const Lattice &lattice, 
   PetscCallMPI(MPI_Comm_rank(comm, &rank_));
   PetscCallMPI(MPI_Comm_size(comm, &size_));
   const auto &cells = lattice.Cells();
-  PetscCheck((cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) * 3 < std::numeric_limits<PetscInt>::max(), comm,
-             PETSC_ERR_SUP, "lattice_cells is too large for 32-bit PETSc indices: reduce nx*ny*nz");
+  PetscCheck((cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) * 3 < std::numeric_limits<PetscInt>::max(),
+             comm, PETSC_ERR_SUP, "lattice_cells is too large for 32-bit PETSc indices: reduce nx*ny*nz");
   BlockPartition partition;
   PetscCall(BlockPartition::Create(comm, lattice, max_blocks, partition));
   PetscCall(BuildLocalCells(partition));
@@ -31,8 +31,8 @@ PetscErrorCode DistributedLattice::Setup(MPI_Comm comm, const Lattice &lattice, 
                                 &particle_template_));
   PetscCall(BuildNaturalOrder());
 
-  GlobalId local[3] = {(GlobalId)cell_ids_.size(), (GlobalId)GhostCount(), (GlobalId)owned_count_}, maximum[3],
-           sum[3];
+  GlobalId local[3] = {(GlobalId)cell_ids_.size(), (GlobalId)GhostCount(), (GlobalId)owned_count_},
+           maximum[3], sum[3];
   PetscCallMPI(MPI_Allreduce(local, maximum, 3, MPI_INT64_T, MPI_MAX, comm));
   PetscCallMPI(MPI_Allreduce(local, sum, 3, MPI_INT64_T, MPI_SUM, comm));
   quality_.ranks = size_;
@@ -75,7 +75,8 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
   std::vector<PetscInt> local_index(extent[0] * extent[1] * extent[2], -2);
   for (GlobalId id : cell_ids_) {
     const auto c = lattice_.CellIndex(id);
-    for (int a = 0; a < 8; ++a) local_index[box_index(c[0] + (a & 1), c[1] + ((a >> 1) & 1), c[2] + (a >> 2))] = -1;
+    for (int a = 0; a < 8; ++a)
+      local_index[box_index(c[0] + (a & 1), c[1] + ((a >> 1) & 1), c[2] + (a >> 2))] = -1;
   }
   std::vector<GlobalId> ghosts;
   std::vector<std::array<GlobalId, 3>> ghost_positions;
@@ -103,7 +104,8 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
   for (size_t c = 0; c < cell_ids_.size(); ++c) {
     const auto index = lattice_.CellIndex(cell_ids_[c]);
     for (int a = 0; a < 8; ++a)
-      cell_corners_[8 * c + a] = local_index[box_index(index[0] + (a & 1), index[1] + ((a >> 1) & 1), index[2] + (a >> 2))];
+      cell_corners_[8 * c + a] =
+          local_index[box_index(index[0] + (a & 1), index[1] + ((a >> 1) & 1), index[2] + (a >> 2))];
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -117,23 +119,28 @@ static PetscErrorCode ExchangeRequests(MPI_Comm comm, MPI_Datatype request_type,
   PetscMPIInt size;
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_size(comm, &size));
-  std::vector<int> send_count(size), receive_count(size), send_offset(size + 1, 0), receive_offset(size + 1, 0);
-  for (int r = 0; r < size; ++r) send_count[r] = (int)request[r].size();
+  std::vector<int> send_count(size), receive_count(size), send_offset(size + 1, 0),
+      receive_offset(size + 1, 0);
+  for (int r = 0; r < size; ++r)
+    send_count[r] = (int)request[r].size();
   PetscCallMPI(MPI_Alltoall(send_count.data(), 1, MPI_INT, receive_count.data(), 1, MPI_INT, comm));
   for (int r = 0; r < size; ++r) {
     send_offset[r + 1] = send_offset[r] + send_count[r];
     receive_offset[r + 1] = receive_offset[r] + receive_count[r];
   }
   std::vector<Request> send(send_offset[size]), received(receive_offset[size]);
-  for (int r = 0; r < size; ++r) std::copy(request[r].begin(), request[r].end(), send.begin() + send_offset[r]);
-  PetscCallMPI(MPI_Alltoallv(send.data(), send_count.data(), send_offset.data(), request_type, received.data(),
-                             receive_count.data(), receive_offset.data(), request_type, comm));
+  for (int r = 0; r < size; ++r)
+    std::copy(request[r].begin(), request[r].end(), send.begin() + send_offset[r]);
+  PetscCallMPI(MPI_Alltoallv(send.data(), send_count.data(), send_offset.data(), request_type,
+                             received.data(), receive_count.data(), receive_offset.data(), request_type,
+                             comm));
   std::vector<Answer> answers(received.size()), returned(send.size());
   PetscCall(reply(received, receive_offset, answers));
   PetscCallMPI(MPI_Alltoallv(answers.data(), receive_count.data(), receive_offset.data(), answer_type,
                              returned.data(), send_count.data(), send_offset.data(), answer_type, comm));
   answer.assign(size, {});
-  for (int r = 0; r < size; ++r) answer[r].assign(returned.begin() + send_offset[r], returned.begin() + send_offset[r + 1]);
+  for (int r = 0; r < size; ++r)
+    answer[r].assign(returned.begin() + send_offset[r], returned.begin() + send_offset[r + 1]);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -158,14 +165,16 @@ PetscErrorCode DistributedLattice::BuildGhostIndices() {
         for (size_t n = 0; n < ids.size(); ++n) {
           const auto found = std::lower_bound(owned_begin, owned_end, ids[n]);
           PetscCheck(found != owned_end && *found == ids[n], PETSC_COMM_SELF, PETSC_ERR_PLIB,
-                     "particle %" PetscInt64_FMT " requested as a ghost is not owned here", (PetscInt64)ids[n]);
+                     "particle %" PetscInt64_FMT " requested as a ghost is not owned here",
+                     (PetscInt64)ids[n]);
           indices[n] = owned_offset_ + (PetscInt)(found - owned_begin);
         }
         PetscFunctionReturn(PETSC_SUCCESS);
       }));
   ghost_blocks_.assign(GhostCount(), -1);
   for (int r = 0; r < size_; ++r)
-    for (size_t n = 0; n < slot[r].size(); ++n) ghost_blocks_[slot[r][n]] = answer[r][n];
+    for (size_t n = 0; n < slot[r].size(); ++n)
+      ghost_blocks_[slot[r][n]] = answer[r][n];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -175,8 +184,10 @@ PetscErrorCode DistributedLattice::BuildNaturalOrder() {
   // balanced range of planes.
   const GlobalId planes = lattice_.Cells()[2] + 1;
   std::vector<GlobalId> plane_count(planes, 0), plane_total(planes, 0);
-  for (PetscInt p = 0; p < owned_count_; ++p) ++plane_count[lattice_.ParticleIndex(particle_ids_[p])[2]];
-  PetscCallMPI(MPI_Allreduce(plane_count.data(), plane_total.data(), (int)planes, MPI_INT64_T, MPI_SUM, comm_));
+  for (PetscInt p = 0; p < owned_count_; ++p)
+    ++plane_count[lattice_.ParticleIndex(particle_ids_[p])[2]];
+  PetscCallMPI(
+      MPI_Allreduce(plane_count.data(), plane_total.data(), (int)planes, MPI_INT64_T, MPI_SUM, comm_));
   const GlobalId total = std::accumulate(plane_total.begin(), plane_total.end(), GlobalId(0));
   std::vector<int> plane_rank(planes);
   GlobalId before = 0;
@@ -188,28 +199,30 @@ PetscErrorCode DistributedLattice::BuildNaturalOrder() {
   for (PetscInt p = 0; p < owned_count_; ++p)
     request[plane_rank[lattice_.ParticleIndex(particle_ids_[p])[2]]].push_back(particle_ids_[p]);
   std::vector<std::vector<PetscInt>> answer;
-  PetscCall(ExchangeRequests(comm_, MPI_INT64_T, MPIU_INT, request, answer,
-                             [&](const std::vector<GlobalId> &ids, const std::vector<int> &,
-                                 std::vector<PetscInt> &indices) -> PetscErrorCode {
-                               PetscFunctionBeginUser;
-                               natural_ids_ = ids;
-                               std::sort(natural_ids_.begin(), natural_ids_.end());
-                               GlobalId count = natural_ids_.size();
-                               natural_offset_ = 0;
-                               PetscCallMPI(MPI_Exscan(&count, &natural_offset_, 1, MPI_INT64_T, MPI_SUM, comm_));
-                               if (rank_ == 0) natural_offset_ = 0;
-                               for (size_t n = 0; n < ids.size(); ++n)
-                                 indices[n] = (PetscInt)(natural_offset_ + (std::lower_bound(natural_ids_.begin(),
-                                                                                             natural_ids_.end(), ids[n]) -
-                                                                            natural_ids_.begin()));
-                               PetscFunctionReturn(PETSC_SUCCESS);
-                             }));
+  PetscCall(ExchangeRequests(
+      comm_, MPI_INT64_T, MPIU_INT, request, answer,
+      [&](const std::vector<GlobalId> &ids, const std::vector<int> &,
+          std::vector<PetscInt> &indices) -> PetscErrorCode {
+        PetscFunctionBeginUser;
+        natural_ids_ = ids;
+        std::sort(natural_ids_.begin(), natural_ids_.end());
+        GlobalId count = natural_ids_.size();
+        natural_offset_ = 0;
+        PetscCallMPI(MPI_Exscan(&count, &natural_offset_, 1, MPI_INT64_T, MPI_SUM, comm_));
+        if (rank_ == 0) natural_offset_ = 0;
+        for (size_t n = 0; n < ids.size(); ++n)
+          indices[n] = (PetscInt)(natural_offset_ +
+                                  (std::lower_bound(natural_ids_.begin(), natural_ids_.end(), ids[n]) -
+                                   natural_ids_.begin()));
+        PetscFunctionReturn(PETSC_SUCCESS);
+      }));
   std::vector<PetscInt> from, to;
   for (int r = 0; r < size_; ++r)
     for (size_t n = 0; n < request[r].size(); ++n) {
-      const PetscInt local = (PetscInt)(std::lower_bound(particle_ids_.begin(), particle_ids_.begin() + owned_count_,
-                                                         request[r][n]) -
-                                        particle_ids_.begin());
+      const PetscInt local =
+          (PetscInt)(std::lower_bound(particle_ids_.begin(), particle_ids_.begin() + owned_count_,
+                                      request[r][n]) -
+                     particle_ids_.begin());
       from.push_back(owned_offset_ + local);
       to.push_back(answer[r][n]);
     }
@@ -226,7 +239,8 @@ PetscErrorCode DistributedLattice::BuildNaturalOrder() {
 
 std::vector<PetscInt> DistributedLattice::LocalToGlobalBlocks() const {
   std::vector<PetscInt> blocks(LocalCount());
-  for (PetscInt p = 0; p < owned_count_; ++p) blocks[p] = owned_offset_ + p;
+  for (PetscInt p = 0; p < owned_count_; ++p)
+    blocks[p] = owned_offset_ + p;
   std::copy(ghost_blocks_.begin(), ghost_blocks_.end(), blocks.begin() + owned_count_);
   return blocks;
 }

@@ -11,8 +11,9 @@
 #include <cstring>
 #include <vector>
 
-static const char help[] = "mss: hybrid 3D cubic mass-spring simulator.\n"
-                           "Usage: mss run SCENE.yaml [-option value ...]   (mss run SCENE.yaml -help lists options)\n";
+static const char help[] =
+    "mss: hybrid 3D cubic mass-spring simulator.\n"
+    "Usage: mss run SCENE.yaml [-option value ...]   (mss run SCENE.yaml -help lists options)\n";
 
 static int command_argc;
 static char **command_argv;
@@ -38,6 +39,10 @@ static PetscErrorCode RunScene(const char *scene_file, int *exit_code) {
                              summary.status.c_str(), summary.time, (int)summary.steps, summary.wall_seconds,
                              summary.loop_seconds, summary.volume_initial, summary.volume_final));
   *exit_code = simulation.Succeeded() ? mss::exit_success : mss::exit_run_failed;
+  if (!simulation.Succeeded())
+    PetscCall(PetscFPrintf(PETSC_COMM_WORLD, PETSC_STDERR,
+                           "mss: run failed: %s (summary in %s/summary.json)\n", summary.status.c_str(),
+                           scene.output_dir.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -49,7 +54,8 @@ int main(int argc, char **argv) {
   }
   const char *scene_file = argc > 2 && argv[2][0] != '-' ? argv[2] : nullptr;
   std::vector<char *> arguments = {argv[0]};
-  for (int a = scene_file ? 3 : 2; a < argc; ++a) arguments.push_back(argv[a]);
+  for (int a = scene_file ? 3 : 2; a < argc; ++a)
+    arguments.push_back(argv[a]);
   int petsc_argc = (int)arguments.size();
   arguments.push_back(nullptr);
   char **petsc_argv = arguments.data();

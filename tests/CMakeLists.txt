@@ -5,7 +5,7 @@ add_executable(kernel_tests kernel_test.cpp material_test.cpp lattice_test.cpp)
 target_link_libraries(kernel_tests PRIVATE mss_core GTest::gtest_main)
 add_test(NAME kernels COMMAND kernel_tests)
 
-set(MSS_MPIEXEC ${MPIEXEC_EXECUTABLE} --oversubscribe)
+set(MSS_MPIEXEC ${MPIEXEC_EXECUTABLE} --quiet --oversubscribe)
 execute_process(COMMAND id -u OUTPUT_VARIABLE MSS_USER_ID OUTPUT_STRIP_TRAILING_WHITESPACE)
 if(MSS_USER_ID STREQUAL "0")
   list(APPEND MSS_MPIEXEC --allow-run-as-root)
@@ -43,3 +43,45 @@ foreach(ranks 1 2 4)
                    -output_dir ${CMAKE_CURRENT_BINARY_DIR}/integrators-np${ranks})
   set_tests_properties(integrators.np${ranks} PROPERTIES PROCESSORS ${ranks})
 endforeach()
+
+# Checks that drive the mss program (Debian's python3 with numpy and h5py).
+set(MSS_PYTHON /usr/bin/python3)
+list(JOIN MSS_MPIEXEC " " MSS_MPIEXEC_STRING)
+set(MSS_RUNS ${PROJECT_SOURCE_DIR}/runs)
+set(MSS_CHECKS ${CMAKE_CURRENT_SOURCE_DIR}/run_checks.py)
+add_test(NAME rank_independence.explicit_masked
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/rank-explicit ${MSS_RUNS}/organ.yaml)
+add_test(NAME rank_independence.static
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/rank-static ${MSS_RUNS}/beam.yaml)
+add_test(NAME rank_independence.alpha2
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/rank-alpha2 ${MSS_RUNS}/beam.yaml -problem dynamic -ts_type alpha2
+                 -ts_dt 0.005 -ts_max_time 0.05 -damping_mass 10)
+add_test(NAME damped_beam_settles
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} damped-settling "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/settling ${MSS_RUNS}/beam.yaml)
+add_test(NAME bad_input
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} bad-input "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/bad-input ${MSS_RUNS}/tension.yaml)
+set_tests_properties(rank_independence.explicit_masked rank_independence.static rank_independence.alpha2
+                     damped_beam_settles bad_input PROPERTIES PROCESSORS 2)
+
+# Every scene in runs/ as a short smoke test at 2 ranks.
+file(GLOB MSS_SCENES ${MSS_RUNS}/*.yaml)
+foreach(scene ${MSS_SCENES})
+  get_filename_component(name ${scene} NAME_WE)
+  add_test(NAME smoke.${name}
+           COMMAND ${MSS_MPIEXEC} -n 2 $<TARGET_FILE:mss> run ${scene} -output_dir ${CMAKE_CURRENT_BINARY_DIR}/smoke/${name}
+                   -output_overwrite true -progress_interval 0)
+  set_tests_properties(smoke.${name} PROPERTIES PROCESSORS 2)
+endforeach()
+
+# The sources follow the project's .clang-format.
+find_program(CLANG_FORMAT NAMES clang-format clang-format-14)
+if(CLANG_FORMAT)
+  file(GLOB_RECURSE MSS_SOURCES ${PROJECT_SOURCE_DIR}/src/*.[ch]pp ${PROJECT_SOURCE_DIR}/partition/*.[ch]pp
+       ${PROJECT_SOURCE_DIR}/io/*.[ch]pp ${PROJECT_SOURCE_DIR}/tests/*.[ch]pp)
+  add_test(NAME format COMMAND ${CLANG_FORMAT} --dry-run -Werror ${MSS_SOURCES})
+endif()

@@ -23,7 +23,8 @@ static PetscErrorCode MeasureEffective(const Scene &base, double nu, Calibration
   const double strain = 1e-4;
   const double length[3] = {scene.cells[0] * scene.spacing, scene.cells[1] * scene.spacing,
                             scene.cells[2] * scene.spacing};
-  for (int face : {face_x0, face_y0, face_z0, face_z1}) scene.faces[face].kind = FaceKind::roller;
+  for (int face : {face_x0, face_y0, face_z0, face_z1})
+    scene.faces[face].kind = FaceKind::roller;
   scene.faces[face_z1].displacement = Eigen::Vector3d(0, 0, strain * length[2]);
   Simulation simulation;
   PetscCall(simulation.Setup(PETSC_COMM_WORLD, scene));
@@ -55,11 +56,12 @@ static PetscErrorCode RunTest(int &failures) {
   failures = 0;
   // The paper's volume energy kappa/2 (V - V0)^2 lacks the 1/V0 factor, so its effect depends on
   // the spacing: it matches the consistent form's scaling only at h = 1 m.
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
-                        "effective moduli, h = 0.01 m (paper calibration also at h = 1 m)\n%8s | %12s %12s | %14s "
-                        "%14s | %14s %14s | %s\n",
-                        "nu", "E_eff/E", "nu_eff/nu", "paper(1m) E/E", "paper(1m) nu/nu", "paper(1cm) E/E",
-                        "paper(1cm) nu/nu", "consistent within 1e-3"));
+  PetscCall(
+      PetscPrintf(PETSC_COMM_WORLD,
+                  "effective moduli, h = 0.01 m (paper calibration also at h = 1 m)\n%8s | %12s %12s | %14s "
+                  "%14s | %14s %14s | %s\n",
+                  "nu", "E_eff/E", "nu_eff/nu", "paper(1m) E/E", "paper(1m) nu/nu", "paper(1cm) E/E",
+                  "paper(1cm) nu/nu", "consistent within 1e-3"));
   for (double nu : {0.05, 0.25, 0.3, 0.45, 0.4999}) {
     Effective consistent, paper, paper_centimetre;
     PetscCall(MeasureEffective(scene, nu, Calibration::consistent, 0.01, consistent));
@@ -70,10 +72,11 @@ static PetscErrorCode RunTest(int &failures) {
     const bool ok = young_error < 1e-3 && poisson_error < 1e-3;
     failures += !ok;
     const double young = scene.material.young_modulus;
-    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%8.4f | %12.6f %12.6f | %14.6f %14.6f | %14.6f %14.6f | %s\n", nu,
-                          consistent.young_modulus / young, consistent.poisson_ratio / nu, paper.young_modulus / young,
-                          paper.poisson_ratio / nu, paper_centimetre.young_modulus / young,
-                          paper_centimetre.poisson_ratio / nu, ok ? "yes" : "NO"));
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%8.4f | %12.6f %12.6f | %14.6f %14.6f | %14.6f %14.6f | %s\n",
+                          nu, consistent.young_modulus / young, consistent.poisson_ratio / nu,
+                          paper.young_modulus / young, paper.poisson_ratio / nu,
+                          paper_centimetre.young_modulus / young, paper_centimetre.poisson_ratio / nu,
+                          ok ? "yes" : "NO"));
   }
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%s\n", failures ? "FAILED" : "PASSED"));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -45,7 +45,8 @@ static PetscErrorCode Run(const Scene &scene, const Options &options, RunResult 
 
 static double MaximumDifference(const std::vector<double> &a, const std::vector<double> &b) {
   double difference = 0;
-  for (size_t q = 0; q < a.size(); ++q) difference = std::max(difference, std::abs(a[q] - b[q]));
+  for (size_t q = 0; q < a.size(); ++q)
+    difference = std::max(difference, std::abs(a[q] - b[q]));
   return difference;
 }
 
@@ -75,11 +76,16 @@ static PetscErrorCode RunTest(int &failures) {
     initial_energy = energy.Elastic();
   }
   RunResult reference;
-  PetscCall(Run(scene, {{"-ts_type", "rk"}, {"-ts_rk_type", "5dp"}, {"-ts_adapt_type", "none"}, {"-ts_dt", "2e-6"},
-                        {"-ts_max_time", final_time}},
+  PetscCall(Run(scene,
+                {{"-ts_type", "rk"},
+                 {"-ts_rk_type", "5dp"},
+                 {"-ts_adapt_type", "none"},
+                 {"-ts_dt", "2e-6"},
+                 {"-ts_max_time", final_time}},
                 reference));
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "initial energy %.9e J, reference (rk 5dp, dt 2e-6) energy %.9e J\n",
-                        initial_energy, reference.energy));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                        "initial energy %.9e J, reference (rk 5dp, dt 2e-6) energy %.9e J\n", initial_energy,
+                        reference.energy));
 
   const std::vector<Method> methods = {
       {"velocity Verlet", {{"-ts_type", "basicsymplectic"}}, 2, 2e-4, true},
@@ -87,13 +93,19 @@ static PetscErrorCode RunTest(int &failures) {
       {"rk3bs", {{"-ts_type", "rk"}, {"-ts_rk_type", "3bs"}, {"-ts_adapt_type", "none"}}, 3, 4e-4, false},
       {"alpha2", {{"-ts_type", "alpha2"}, {"-ts_adapt_type", "none"}}, 2, 4e-4, false},
       {"crank-nicolson",
-       {{"-ts_type", "theta"}, {"-ts_theta_theta", "0.5"}, {"-ts_theta_endpoint", ""}, {"-ts_adapt_type", "none"}},
-       2, 4e-4, true},
+       {{"-ts_type", "theta"},
+        {"-ts_theta_theta", "0.5"},
+        {"-ts_theta_endpoint", ""},
+        {"-ts_adapt_type", "none"}},
+       2,
+       4e-4,
+       true},
       {"bdf2", {{"-ts_type", "bdf"}, {"-ts_bdf_order", "2"}, {"-ts_adapt_type", "none"}}, 2, 2e-4, false},
       {"backward euler", {{"-ts_type", "beuler"}, {"-ts_adapt_type", "none"}}, 1, 2e-4, false},
   };
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %10s %12s %12s %12s %8s %8s %12s %8s\n", "method", "dt", "error(dt)",
-                        "error(dt/2)", "error(dt/4)", "order", "nominal", "energy err", "e-order"));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "%-16s %10s %12s %12s %12s %8s %8s %12s %8s\n", "method", "dt",
+                        "error(dt)", "error(dt/2)", "error(dt/4)", "order", "nominal", "energy err",
+                        "e-order"));
   for (const Method &method : methods) {
     double error[3], energy_error[3];
     for (int level = 0; level < 3; ++level) {

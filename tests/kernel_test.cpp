@@ -15,7 +15,8 @@ namespace {
 ElementVectors RestElement(double spacing) {
   ElementVectors positions;
   for (int a = 0; a < corner_count; ++a)
-    for (int axis = 0; axis < 3; ++axis) positions(axis, a) = spacing * CornerOffset(a, axis);
+    for (int axis = 0; axis < 3; ++axis)
+      positions(axis, a) = spacing * CornerOffset(a, axis);
   return positions;
 }
 
@@ -24,20 +25,24 @@ ElementVectors DeformedElement(double spacing, double amplitude, unsigned seed) 
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   Eigen::Matrix3d gradient = Eigen::Matrix3d::Identity();
   for (int r = 0; r < 3; ++r)
-    for (int c = 0; c < 3; ++c) gradient(r, c) += 0.5 * amplitude * uniform(generator);
+    for (int c = 0; c < 3; ++c)
+      gradient(r, c) += 0.5 * amplitude * uniform(generator);
   ElementVectors positions = gradient * RestElement(spacing);
   for (int a = 0; a < corner_count; ++a)
-    for (int axis = 0; axis < 3; ++axis) positions(axis, a) += amplitude * spacing * uniform(generator);
+    for (int axis = 0; axis < 3; ++axis)
+      positions(axis, a) += amplitude * spacing * uniform(generator);
   return positions;
 }
 
 enum class Term { springs, volume };
 
 double Energy(Term term, const ElementConstants &constants, const ElementVectors &positions) {
-  return term == Term::springs ? SpringElementEnergy(constants, positions) : VolumeElementEnergy(constants, positions);
+  return term == Term::springs ? SpringElementEnergy(constants, positions)
+                               : VolumeElementEnergy(constants, positions);
 }
 
-ElementVectors Forces(Term term, const ElementConstants &constants, const ElementVectors &positions, double &energy) {
+ElementVectors Forces(Term term, const ElementConstants &constants, const ElementVectors &positions,
+                      double &energy) {
   ElementVectors forces = ElementVectors::Zero();
   energy = term == Term::springs ? AddSpringElementForces(constants, positions, forces)
                                  : AddVolumeElementForces(constants, positions, forces);
@@ -46,8 +51,10 @@ ElementVectors Forces(Term term, const ElementConstants &constants, const Elemen
 
 ElementHessian Hessian(Term term, const ElementConstants &constants, const ElementVectors &positions) {
   ElementHessian hessian = ElementHessian::Zero();
-  if (term == Term::springs) AddSpringElementHessian(constants, positions, hessian);
-  else AddVolumeElementHessian(constants, positions, hessian);
+  if (term == Term::springs)
+    AddSpringElementHessian(constants, positions, hessian);
+  else
+    AddVolumeElementHessian(constants, positions, hessian);
   return hessian;
 }
 
@@ -88,13 +95,15 @@ TEST_P(KernelDerivatives, ForcesAndHessianMatchFiniteDifferences) {
           ElementVectors plus = positions, minus = positions;
           plus(axis, a) += step;
           minus(axis, a) -= step;
-          const double gradient = (Energy(term, constants, plus) - Energy(term, constants, minus)) / (2 * step);
+          const double gradient =
+              (Energy(term, constants, plus) - Energy(term, constants, minus)) / (2 * step);
           EXPECT_NEAR(-gradient, forces(axis, a), 1e-6 * force_scale)
               << "term " << int(term) << " seed " << seed << " corner " << a << " axis " << axis;
           double unused;
           const ElementVectors derivative =
               (Forces(term, constants, plus, unused) - Forces(term, constants, minus, unused)) / (2 * step);
-          difference_hessian.col(3 * a + axis) = -Eigen::Map<const Eigen::Matrix<double, 24, 1>>(derivative.data());
+          difference_hessian.col(3 * a + axis) =
+              -Eigen::Map<const Eigen::Matrix<double, 24, 1>>(derivative.data());
         }
       EXPECT_LT((difference_hessian - hessian).cwiseAbs().maxCoeff(), 1e-6 * hessian_scale)
           << "term " << int(term) << " seed " << seed;

@@ -41,7 +41,7 @@ TEST(Material, BulkSpringsGiveLameModuliTwoFifthsOfSpringModulus) {
     const ElementConstants c = ComputeElementConstants(material, l);
     const double ke = 4 * c.edge_stiffness, kf = 2 * c.face_stiffness, kc = c.inner_stiffness;
     const double c11 = (ke + 2 * kf + 4.0 / 3.0 * kc) / l, c12 = (kf + 4.0 / 3.0 * kc) / l;
-    EXPECT_NEAR(c11, 3 * c12, 1e-9 * c11); // isotropic: C11 = C12 + 2 C44
+    EXPECT_NEAR(c11, 3 * c12, 1e-9 * c11);          // isotropic: C11 = C12 + 2 C44
     EXPECT_NEAR(c12, LameMu(material), 1e-9 * c12); // consistent calibration: springs carry mu
     EXPECT_NEAR(c12 + c.volume_modulus, LameLambda(material), 1e-9 * c12);
   }

@@ -23,15 +23,16 @@ static double Hash(GlobalId id, int component, std::uint64_t salt) {
   return 2.0 * (double)(z >> 11) / 9007199254740992.0 - 1.0;
 }
 
-static PetscErrorCode FillFromIds(const DistributedLattice &lattice, Vec reference, Vec result, double amplitude,
-                                  std::uint64_t salt) {
+static PetscErrorCode FillFromIds(const DistributedLattice &lattice, Vec reference, Vec result,
+                                  double amplitude, std::uint64_t salt) {
   PetscFunctionBeginUser;
   const PetscScalar *x0;
   PetscScalar *x;
   PetscCall(VecGetArrayRead(reference, &x0));
   PetscCall(VecGetArray(result, &x));
   for (PetscInt p = 0; p < lattice.OwnedCount(); ++p)
-    for (int d = 0; d < 3; ++d) x[3 * p + d] = x0[3 * p + d] + amplitude * Hash(lattice.ParticleIds()[p], d, salt);
+    for (int d = 0; d < 3; ++d)
+      x[3 * p + d] = x0[3 * p + d] + amplitude * Hash(lattice.ParticleIds()[p], d, salt);
   PetscCall(VecRestoreArray(result, &x));
   PetscCall(VecRestoreArrayRead(reference, &x0));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -53,8 +54,9 @@ static PetscErrorCode RunTest(int &failures) {
   PetscCall(distributed.Setup(PETSC_COMM_WORLD, lattice, max_blocks));
   const PartitionQuality &quality = distributed.Quality();
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
-                        "%s: %" PetscInt64_FMT " cells, %" PetscInt64_FMT " particles, %d ranks, block %d, cells/rank max %"
-                        PetscInt64_FMT " mean %.1f, ghosts/rank max %" PetscInt64_FMT " mean %.1f\n",
+                        "%s: %" PetscInt64_FMT " cells, %" PetscInt64_FMT
+                        " particles, %d ranks, block %d, cells/rank max %" PetscInt64_FMT
+                        " mean %.1f, ghosts/rank max %" PetscInt64_FMT " mean %.1f\n",
                         shape_name, (PetscInt64)distributed.GlobalCellCount(),
                         (PetscInt64)distributed.GlobalParticleCount(), (int)quality.ranks, quality.block_edge,
                         (PetscInt64)quality.cells_max, quality.cells_mean, (PetscInt64)quality.ghosts_max,
@@ -65,7 +67,8 @@ static PetscErrorCode RunTest(int &failures) {
   ForceModel model;
   const Eigen::Vector3d gravity(0.3, -1.0, -9.81);
   PetscCall(model.Setup(distributed, material, gravity));
-  Vec positions, forces, direction, product, natural_forces, natural_product, natural_positions, natural_direction;
+  Vec positions, forces, direction, product, natural_forces, natural_product, natural_positions,
+      natural_direction;
   PetscCall(distributed.CreateParticleVector(&positions));
   PetscCall(distributed.CreateParticleVector(&forces));
   PetscCall(distributed.CreateParticleVector(&direction));
@@ -111,7 +114,8 @@ static PetscErrorCode RunTest(int &failures) {
     PetscCall(VecGetSize(gathered[0], &gathered_size));
     if ((GlobalId)ids.size() * 3 != gathered_size) {
       ++failures;
-      PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL particle count %zu vs %d\n", ids.size(), (int)gathered_size / 3));
+      PetscCall(PetscPrintf(PETSC_COMM_SELF, "FAIL particle count %zu vs %d\n", ids.size(),
+                            (int)gathered_size / 3));
     } else {
       const PetscScalar *x, *f, *kv, *v;
       PetscCall(VecGetArrayRead(gathered[0], &x));
@@ -156,11 +160,14 @@ static PetscErrorCode RunTest(int &failures) {
         product_difference = std::max(product_difference, std::abs(kv[q] - reference_product[q]));
         product_scale = std::max(product_scale, std::abs(reference_product[q]));
       }
-      const double energy_difference = std::abs(energy.Potential() - reference_energy) / std::abs(reference_energy);
-      const double relative_force = force_difference / force_scale, relative_product = product_difference / product_scale;
-      PetscCall(PetscPrintf(PETSC_COMM_SELF,
-                            "relative difference to the serial loop: forces %.2e, stiffness action %.2e, energy %.2e\n",
-                            relative_force, relative_product, energy_difference));
+      const double energy_difference =
+          std::abs(energy.Potential() - reference_energy) / std::abs(reference_energy);
+      const double relative_force = force_difference / force_scale,
+                   relative_product = product_difference / product_scale;
+      PetscCall(PetscPrintf(
+          PETSC_COMM_SELF,
+          "relative difference to the serial loop: forces %.2e, stiffness action %.2e, energy %.2e\n",
+          relative_force, relative_product, energy_difference));
       failures += !(relative_force < 1e-12) + !(relative_product < 1e-12) + !(energy_difference < 1e-12);
       PetscCall(VecRestoreArrayRead(gathered[0], &x));
       PetscCall(VecRestoreArrayRead(gathered[1], &f));

@@ -8,7 +8,8 @@
 namespace mss {
 
 /// All values of a particle vector (bs 3) in natural particle order, on every rank.
-inline PetscErrorCode GatherNatural(const DistributedLattice &lattice, Vec particle_vector, std::vector<double> &values) {
+inline PetscErrorCode GatherNatural(const DistributedLattice &lattice, Vec particle_vector,
+                                    std::vector<double> &values) {
   PetscFunctionBeginUser;
   Vec natural, gathered;
   VecScatter to_all;
@@ -33,13 +34,15 @@ inline PetscErrorCode GatherNatural(const DistributedLattice &lattice, Vec parti
 inline PetscErrorCode SetOptions(const std::vector<std::pair<std::string, std::string>> &options) {
   PetscFunctionBeginUser;
   for (const auto &option : options)
-    PetscCall(PetscOptionsSetValue(nullptr, option.first.c_str(), option.second.empty() ? nullptr : option.second.c_str()));
+    PetscCall(PetscOptionsSetValue(nullptr, option.first.c_str(),
+                                   option.second.empty() ? nullptr : option.second.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 inline PetscErrorCode ClearOptions(const std::vector<std::pair<std::string, std::string>> &options) {
   PetscFunctionBeginUser;
-  for (const auto &option : options) PetscCall(PetscOptionsClearValue(nullptr, option.first.c_str()));
+  for (const auto &option : options)
+    PetscCall(PetscOptionsClearValue(nullptr, option.first.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

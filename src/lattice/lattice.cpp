@@ -9,11 +9,16 @@ namespace mss {
 
 const char *LatticeShapeName(LatticeShape shape) {
   switch (shape) {
-  case LatticeShape::box: return "box";
-  case LatticeShape::sphere: return "sphere";
-  case LatticeShape::cylinder: return "cylinder";
-  case LatticeShape::ellipsoid: return "ellipsoid";
-  default: return "mask";
+  case LatticeShape::box:
+    return "box";
+  case LatticeShape::sphere:
+    return "sphere";
+  case LatticeShape::cylinder:
+    return "cylinder";
+  case LatticeShape::ellipsoid:
+    return "ellipsoid";
+  default:
+    return "mask";
   }
 }
 

@@ -23,27 +23,48 @@ struct ElementSpring {
 /// All springs of one element, listed by kind.
 constexpr std::array<ElementSpring, element_spring_count> element_springs = {{
     // edges along i
-    {0, 1, SpringKind::edge}, {2, 3, SpringKind::edge}, {4, 5, SpringKind::edge}, {6, 7, SpringKind::edge},
+    {0, 1, SpringKind::edge},
+    {2, 3, SpringKind::edge},
+    {4, 5, SpringKind::edge},
+    {6, 7, SpringKind::edge},
     // edges along j
-    {0, 2, SpringKind::edge}, {1, 3, SpringKind::edge}, {4, 6, SpringKind::edge}, {5, 7, SpringKind::edge},
+    {0, 2, SpringKind::edge},
+    {1, 3, SpringKind::edge},
+    {4, 6, SpringKind::edge},
+    {5, 7, SpringKind::edge},
     // edges along k
-    {0, 4, SpringKind::edge}, {1, 5, SpringKind::edge}, {2, 6, SpringKind::edge}, {3, 7, SpringKind::edge},
+    {0, 4, SpringKind::edge},
+    {1, 5, SpringKind::edge},
+    {2, 6, SpringKind::edge},
+    {3, 7, SpringKind::edge},
     // face diagonals: faces k = 0, k = 1, j = 0, j = 1, i = 0, i = 1
-    {0, 3, SpringKind::face_diagonal}, {1, 2, SpringKind::face_diagonal},
-    {4, 7, SpringKind::face_diagonal}, {5, 6, SpringKind::face_diagonal},
-    {0, 5, SpringKind::face_diagonal}, {1, 4, SpringKind::face_diagonal},
-    {2, 7, SpringKind::face_diagonal}, {3, 6, SpringKind::face_diagonal},
-    {0, 6, SpringKind::face_diagonal}, {2, 4, SpringKind::face_diagonal},
-    {1, 7, SpringKind::face_diagonal}, {3, 5, SpringKind::face_diagonal},
+    {0, 3, SpringKind::face_diagonal},
+    {1, 2, SpringKind::face_diagonal},
+    {4, 7, SpringKind::face_diagonal},
+    {5, 6, SpringKind::face_diagonal},
+    {0, 5, SpringKind::face_diagonal},
+    {1, 4, SpringKind::face_diagonal},
+    {2, 7, SpringKind::face_diagonal},
+    {3, 6, SpringKind::face_diagonal},
+    {0, 6, SpringKind::face_diagonal},
+    {2, 4, SpringKind::face_diagonal},
+    {1, 7, SpringKind::face_diagonal},
+    {3, 5, SpringKind::face_diagonal},
     // inner diagonals
-    {0, 7, SpringKind::inner_diagonal}, {1, 6, SpringKind::inner_diagonal},
-    {2, 5, SpringKind::inner_diagonal}, {3, 4, SpringKind::inner_diagonal},
+    {0, 7, SpringKind::inner_diagonal},
+    {1, 6, SpringKind::inner_diagonal},
+    {2, 5, SpringKind::inner_diagonal},
+    {3, 4, SpringKind::inner_diagonal},
 }};
 
 /// Lattice offset (0 or 1) of corner a along axis (0 = i, 1 = j, 2 = k).
-constexpr int CornerOffset(int corner, int axis) { return (corner >> axis) & 1; }
+constexpr int CornerOffset(int corner, int axis) {
+  return (corner >> axis) & 1;
+}
 
 /// Side of corner a along axis: -1 on the low side, +1 on the high side.
-constexpr double CornerSide(int corner, int axis) { return CornerOffset(corner, axis) ? 1.0 : -1.0; }
+constexpr double CornerSide(int corner, int axis) {
+  return CornerOffset(corner, axis) ? 1.0 : -1.0;
+}
 
 } // namespace mss

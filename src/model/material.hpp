@@ -25,17 +25,17 @@ struct Material {
 
 /// Constants that one element needs, for a lattice spacing l.
 struct ElementConstants {
-  double spacing = 0;               ///< l
-  double edge_stiffness = 0;        ///< ke/4: an edge is shared by up to 4 elements
-  double face_stiffness = 0;        ///< kf/2: a face diagonal is shared by up to 2 elements
-  double inner_stiffness = 0;       ///< kc
-  double edge_length = 0;           ///< l
-  double face_length = 0;           ///< l sqrt(2)
-  double inner_length = 0;          ///< l sqrt(3)
-  double volume_modulus = 0;        ///< kappa = lambda - mu (may be negative for nu < 1/4)
-  double rest_volume = 0;           ///< V0 = l^3
-  double volume_energy_scale = 0;   ///< kappa / V0 (consistent) or kappa (paper): U = scale/2 (V-V0)^2
-  double corner_mass = 0;           ///< rho l^3 / 8, the lumped mass one element gives each corner
+  double spacing = 0;                 ///< l
+  double edge_stiffness = 0;          ///< ke/4: an edge is shared by up to 4 elements
+  double face_stiffness = 0;          ///< kf/2: a face diagonal is shared by up to 2 elements
+  double inner_stiffness = 0;         ///< kc
+  double edge_length = 0;             ///< l
+  double face_length = 0;             ///< l sqrt(2)
+  double inner_length = 0;            ///< l sqrt(3)
+  double volume_modulus = 0;          ///< kappa = lambda - mu (may be negative for nu < 1/4)
+  double rest_volume = 0;             ///< V0 = l^3
+  double volume_energy_scale = 0;     ///< kappa / V0 (consistent) or kappa (paper): U = scale/2 (V-V0)^2
+  double corner_mass = 0;             ///< rho l^3 / 8, the lumped mass one element gives each corner
   bool has_volume_correction = false; ///< false when switched off or when kappa == 0 (nu = 1/4)
 };
 

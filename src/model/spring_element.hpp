@@ -14,11 +14,15 @@ namespace detail {
 inline void SpringParameters(const ElementConstants &constants, SpringKind kind, double &stiffness,
                              double &rest_length) {
   switch (kind) {
-  case SpringKind::edge: stiffness = constants.edge_stiffness, rest_length = constants.edge_length; break;
+  case SpringKind::edge:
+    stiffness = constants.edge_stiffness, rest_length = constants.edge_length;
+    break;
   case SpringKind::face_diagonal:
     stiffness = constants.face_stiffness, rest_length = constants.face_length;
     break;
-  default: stiffness = constants.inner_stiffness, rest_length = constants.inner_length; break;
+  default:
+    stiffness = constants.inner_stiffness, rest_length = constants.inner_length;
+    break;
   }
 }
 } // namespace detail

@@ -14,7 +14,8 @@ namespace mss {
 inline Eigen::Matrix3d AveragedEdgeVectors(const ElementVectors &positions) {
   Eigen::Matrix3d edges = Eigen::Matrix3d::Zero();
   for (int corner = 0; corner < corner_count; ++corner)
-    for (int axis = 0; axis < 3; ++axis) edges.col(axis) += 0.25 * CornerSide(corner, axis) * positions.col(corner);
+    for (int axis = 0; axis < 3; ++axis)
+      edges.col(axis) += 0.25 * CornerSide(corner, axis) * positions.col(corner);
   return edges;
 }
 
@@ -69,7 +70,8 @@ inline void AddVolumeElementHessian(const ElementConstants &constants, const Ele
     return m;
   };
   Eigen::Matrix3d mixed[3][3];
-  for (int p = 0; p < 3; ++p) mixed[p][p].setZero();
+  for (int p = 0; p < 3; ++p)
+    mixed[p][p].setZero();
   mixed[0][1] = -skew(edges.col(2)); // d2V / dx dy, entry (alpha, beta) = eps_{alpha beta gamma} z_gamma
   mixed[1][2] = -skew(edges.col(0));
   mixed[2][0] = -skew(edges.col(1));

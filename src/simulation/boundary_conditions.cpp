@@ -5,7 +5,8 @@
 
 namespace mss {
 
-PetscErrorCode BoundaryConditions::Setup(const DistributedLattice &lattice, const Scene &scene, Vec reference) {
+PetscErrorCode BoundaryConditions::Setup(const DistributedLattice &lattice, const Scene &scene,
+                                         Vec reference) {
   PetscFunctionBeginUser;
   lattice_ = &lattice;
   const auto &cells = lattice.GetLattice().Cells();
@@ -14,7 +15,8 @@ PetscErrorCode BoundaryConditions::Setup(const DistributedLattice &lattice, cons
   reference_.assign(x0, x0 + 3 * lattice.OwnedCount());
   PetscCall(VecRestoreArrayRead(reference, &x0));
   std::map<PetscInt, Constraint> by_coordinate;
-  for (int face = 0; face < face_count; ++face) face_particles_[face].clear();
+  for (int face = 0; face < face_count; ++face)
+    face_particles_[face].clear();
   for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
     const auto index = lattice.GetLattice().ParticleIndex(lattice.ParticleIds()[p]);
     for (int face = 0; face < face_count; ++face) {
@@ -51,15 +53,16 @@ PetscErrorCode BoundaryConditions::SetPositions(Vec positions, double time, doub
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode BoundaryConditions::SetConstraintResidual(Vec positions, double time, double load, bool statics,
-                                                         double scale, Vec residual) const {
+PetscErrorCode BoundaryConditions::SetConstraintResidual(Vec positions, double time, double load,
+                                                         bool statics, double scale, Vec residual) const {
   const PetscScalar *x;
   PetscScalar *r;
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(positions, &x));
   PetscCall(VecGetArray(residual, &r));
   for (const Constraint &c : constraints_)
-    r[c.local] = scale * (x[c.local] - (c.reference + (statics ? load : RampFactor(c.ramp, time)) * c.displacement));
+    r[c.local] =
+        scale * (x[c.local] - (c.reference + (statics ? load : RampFactor(c.ramp, time)) * c.displacement));
   PetscCall(VecRestoreArray(residual, &r));
   PetscCall(VecRestoreArrayRead(positions, &x));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -69,7 +72,8 @@ PetscErrorCode BoundaryConditions::SetVelocities(Vec velocity, double time) cons
   PetscScalar *v;
   PetscFunctionBeginUser;
   PetscCall(VecGetArray(velocity, &v));
-  for (const Constraint &c : constraints_) v[c.local] = RampRate(c.ramp, time) * c.displacement;
+  for (const Constraint &c : constraints_)
+    v[c.local] = RampRate(c.ramp, time) * c.displacement;
   PetscCall(VecRestoreArray(velocity, &v));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -78,7 +82,8 @@ PetscErrorCode BoundaryConditions::SetConstrained(Vec vector, double value) cons
   PetscScalar *v;
   PetscFunctionBeginUser;
   PetscCall(VecGetArray(vector, &v));
-  for (const Constraint &c : constraints_) v[c.local] = value;
+  for (const Constraint &c : constraints_)
+    v[c.local] = value;
   PetscCall(VecRestoreArray(vector, &v));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -89,7 +94,8 @@ PetscErrorCode BoundaryConditions::CopyConstrained(Vec source, Vec vector) const
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(source, &s));
   PetscCall(VecGetArray(vector, &v));
-  for (const Constraint &c : constraints_) v[c.local] = s[c.local];
+  for (const Constraint &c : constraints_)
+    v[c.local] = s[c.local];
   PetscCall(VecRestoreArray(vector, &v));
   PetscCall(VecRestoreArrayRead(source, &s));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -105,7 +111,8 @@ PetscErrorCode BoundaryConditions::Measure(Vec positions, Vec forces,
   std::vector<double> local(8 * face_count, 0.0), global(8 * face_count);
   for (int face = 0; face < face_count; ++face) {
     for (PetscInt p : face_particles_[face])
-      for (int d = 0; d < 3; ++d) local[8 * face + d] += x[3 * p + d] - reference_[3 * p + d];
+      for (int d = 0; d < 3; ++d)
+        local[8 * face + d] += x[3 * p + d] - reference_[3 * p + d];
     local[8 * face + 6] = (double)face_particles_[face].size();
   }
   for (const Constraint &c : constraints_) {
@@ -114,13 +121,15 @@ PetscErrorCode BoundaryConditions::Measure(Vec positions, Vec forces,
   }
   PetscCall(VecRestoreArrayRead(forces, &f));
   PetscCall(VecRestoreArrayRead(positions, &x));
-  PetscCallMPI(MPI_Allreduce(local.data(), global.data(), (int)local.size(), MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
+  PetscCallMPI(
+      MPI_Allreduce(local.data(), global.data(), (int)local.size(), MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
   for (int face = 0; face < face_count; ++face) {
     const double *g = global.data() + 8 * face;
     FaceMeasure &m = faces[face];
     m.particles = (GlobalId)g[6];
     m.constrained = (GlobalId)g[7];
-    m.mean_displacement = m.particles ? Eigen::Vector3d(Eigen::Vector3d(g[0], g[1], g[2]) / g[6]) : Eigen::Vector3d::Zero();
+    m.mean_displacement =
+        m.particles ? Eigen::Vector3d(Eigen::Vector3d(g[0], g[1], g[2]) / g[6]) : Eigen::Vector3d::Zero();
     m.reaction = Eigen::Vector3d(g[3], g[4], g[5]);
   }
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -108,8 +108,8 @@ PetscErrorCode MomentumRate(TS, PetscReal time, Vec positions, Vec rate, void *c
 }
 
 // Generalized-alpha residual M a + C v - F(x); constrained rows: scale (x - x_prescribed(t)).
-PetscErrorCode SecondOrderResidual(TS, PetscReal time, Vec positions, Vec velocity, Vec acceleration, Vec residual,
-                                   void *context) {
+PetscErrorCode SecondOrderResidual(TS, PetscReal time, Vec positions, Vec velocity, Vec acceleration,
+                                   Vec residual, void *context) {
   DynamicContext &c = *(DynamicContext *)context;
   Simulation &s = *c.simulation;
   PetscFunctionBeginUser;
@@ -123,7 +123,8 @@ PetscErrorCode SecondOrderResidual(TS, PetscReal time, Vec positions, Vec veloci
 }
 
 PetscErrorCode SecondOrderJacobian(TS, PetscReal, Vec positions, Vec, Vec, PetscReal shift_velocity,
-                                   PetscReal shift_acceleration, Mat jacobian, Mat preconditioner, void *context) {
+                                   PetscReal shift_acceleration, Mat jacobian, Mat preconditioner,
+                                   void *context) {
   DynamicContext &c = *(DynamicContext *)context;
   Simulation &s = *c.simulation;
   const Scene &scene = s.GetScene();
@@ -140,7 +141,8 @@ PetscErrorCode SecondOrderJacobian(TS, PetscReal, Vec positions, Vec, Vec, Petsc
   PetscCall(MatDiagonalSet(preconditioner, diagonal, ADD_VALUES));
   PetscCall(VecDestroy(&diagonal));
   const std::vector<PetscInt> &rows = s.Conditions().ConstrainedRows();
-  PetscCall(MatZeroRowsColumns(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale, nullptr, nullptr));
+  PetscCall(MatZeroRowsColumns(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale,
+                               nullptr, nullptr));
   if (jacobian != preconditioner) {
     PetscCall(MatAssemblyBegin(jacobian, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(jacobian, MAT_FINAL_ASSEMBLY));
@@ -158,32 +160,46 @@ PetscErrorCode CurrentState(DynamicContext &c, TS ts) {
     PetscCall(TS2GetSolution(ts, &positions, &velocity));
     PetscCall(VecCopy(positions, c.positions));
     PetscCall(VecCopy(velocity, c.velocity));
-  } else PetscCall(UnpackState(c, solution, c.positions, c.velocity));
+  } else
+    PetscCall(UnpackState(c, solution, c.positions, c.velocity));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Monitor(TS ts, PetscInt step, PetscReal time, Vec state, void *context) {
-  DynamicContext &c = *(DynamicContext *)context;
-  Simulation &s = *c.simulation;
+// After every step: blow-up and inverted-cell checks (a failure stops TSSolve), and progress.
+PetscErrorCode PostStep(TS ts) {
+  DynamicContext *context_pointer;
   PetscFunctionBeginUser;
-  if (step == 0 || !c.failure.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(TSGetApplicationContext(ts, &context_pointer));
+  DynamicContext &c = *context_pointer;
+  Simulation &s = *c.simulation;
+  PetscInt step;
+  PetscReal time;
+  Vec state;
+  PetscCall(TSGetStepNumber(ts, &step));
+  PetscCall(TSGetTime(ts, &time));
+  PetscCall(TSGetSolution(ts, &state));
+  if (!c.failure.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   PetscReal norm;
   PetscCall(VecNorm(state, NORM_INFINITY, &norm));
   char message[512] = "";
   if (PetscIsInfOrNanReal(norm)) {
-    std::snprintf(message, sizeof(message), "blow-up: non-finite positions or velocities at step %d, t = %.6g",
-                  (int)step, (double)time);
+    std::snprintf(
+        message, sizeof(message),
+        "blow-up: non-finite positions or velocities at step %d, t = %.6g; reduce ts_dt (stable estimate "
+        "%.4g) or use an implicit ts_type",
+        (int)step, (double)time, s.Summary().stable_dt);
   } else if (step % c.check_interval == 0) {
     PetscCall(CurrentState(c, ts));
     VolumeStatistics volume;
     PetscCall(s.Model().ComputeVolumeStatistics(c.positions, volume));
     if (!(volume.minimum_ratio > 0)) {
       const auto cell = s.Lattice().GetLattice().CellIndex(volume.minimum_cell);
-      std::snprintf(message, sizeof(message),
-                    "inverted cell: V/V0 = %.4g at cell (%lld, %lld, %lld) (id %lld), step %d, t = %.6g; reduce "
-                    "ts_dt or use an implicit ts_type",
-                    volume.minimum_ratio, (long long)cell[0], (long long)cell[1], (long long)cell[2],
-                    (long long)volume.minimum_cell, (int)step, (double)time);
+      std::snprintf(
+          message, sizeof(message),
+          "inverted cell: V/V0 = %.4g at cell (%lld, %lld, %lld) (id %lld), step %d, t = %.6g; reduce "
+          "ts_dt or use an implicit ts_type",
+          volume.minimum_ratio, (long long)cell[0], (long long)cell[1], (long long)cell[2],
+          (long long)volume.minimum_cell, (int)step, (double)time);
     }
   }
   if (message[0]) {
@@ -195,8 +211,9 @@ PetscErrorCode Monitor(TS ts, PetscInt step, PetscReal time, Vec state, void *co
   const double now = MPI_Wtime();
   if (s.GetScene().progress_interval > 0 && now >= c.next_progress) {
     const double elapsed = now - c.start_wall, fraction = time / c.final_time;
-    PetscCall(s.Print("mss: t = %.6g of %.6g s, step %d, %.1f steps/s, %.0f s left\n", (double)time, c.final_time,
-                      (int)step, step / elapsed, fraction > 0 ? elapsed * (1 - fraction) / fraction : 0.0));
+    PetscCall(s.Print("mss: t = %.6g of %.6g s, step %d, %.1f steps/s, %.0f s left\n", (double)time,
+                      c.final_time, (int)step, step / elapsed,
+                      fraction > 0 ? elapsed * (1 - fraction) / fraction : 0.0));
     c.next_progress = now + s.GetScene().progress_interval;
   }
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -235,7 +252,8 @@ PetscErrorCode RunDynamic(Simulation &s) {
   {
     PetscScalar *v;
     PetscCall(VecGetArray(s.Velocities(), &v));
-    for (PetscInt q = 0; q < c.coordinates; ++q) v[q] = scene.initial_velocity[q % 3];
+    for (PetscInt q = 0; q < c.coordinates; ++q)
+      v[q] = scene.initial_velocity[q % 3];
     PetscCall(VecRestoreArray(s.Velocities(), &v));
   }
   PetscCall(s.Conditions().SetVelocities(s.Velocities(), 0.0));
@@ -340,7 +358,8 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_max_time", &max_time, nullptr));
   if (!dt_given) dt = is_explicit ? 0.5 * verlet_limit : max_time / 200;
   PetscCall(TSSetTimeStep(ts, dt));
-  PetscCall(TSMonitorSet(ts, Monitor, &c, nullptr));
+  PetscCall(TSSetApplicationContext(ts, &c));
+  PetscCall(TSSetPostStep(ts, PostStep));
   PetscCall(TSSetFromOptions(ts));
   PetscCall(CheckUnusedOptions(comm, true));
   PetscCall(TSGetTimeStep(ts, &dt));
@@ -355,7 +374,8 @@ PetscErrorCode RunDynamic(Simulation &s) {
     subtype = rk_type;
   } else if (!std::strcmp(type, TSBASICSYMPLECTIC)) {
     TSBasicSymplecticType symplectic_type = TSBASICSYMPLECTICVELVERLET;
-    PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_basicsymplectic_type", type_name, sizeof(type_name), nullptr));
+    PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_basicsymplectic_type", type_name,
+                                    sizeof(type_name), nullptr));
     subtype = std::strcmp(type, TSBASICSYMPLECTIC) ? "" : symplectic_type;
     PetscBool given;
     PetscCall(PetscOptionsHasName(nullptr, nullptr, "-ts_basicsymplectic_type", &given));
@@ -390,19 +410,22 @@ PetscErrorCode RunDynamic(Simulation &s) {
     PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &adaptive));
     adaptive = (PetscBool)!adaptive;
     if (adaptive && limit > 0) PetscCall(TSAdaptSetStepLimits(adapt, PETSC_DEFAULT, limit));
-    PetscCheck(scene.force_dt || (limit > 0 && dt <= limit), comm, PETSC_ERR_USER_INPUT,
-               "ts_dt = %g exceeds the explicit stable limit %g of %s (omega_max = %g rad/s): reduce ts_dt, use an "
-               "implicit ts_type (alpha2, bdf, beuler, theta), or pass -force_dt true",
-               dt, limit, summary.integrator.c_str(), omega);
+    PetscCheck(
+        scene.force_dt || (limit > 0 && dt <= limit), comm, PETSC_ERR_USER_INPUT,
+        "ts_dt = %g exceeds the explicit stable limit %g of %s (omega_max = %g rad/s): reduce ts_dt, use an "
+        "implicit ts_type (alpha2, bdf, beuler, theta), or pass -force_dt true",
+        dt, limit, summary.integrator.c_str(), omega);
   } else {
-    PetscCall(s.Print("mss: implicit %s: dt = %.4g (explicit Verlet limit would be %.4g)\n", summary.integrator.c_str(),
-                      dt, verlet_limit));
+    PetscCall(s.Print("mss: implicit %s: dt = %.4g (explicit Verlet limit would be %.4g)\n",
+                      summary.integrator.c_str(), dt, verlet_limit));
   }
 
   c.start_wall = MPI_Wtime();
   c.next_progress = c.start_wall + scene.progress_interval;
-  if (state) PetscCall(TSSolve(ts, state));
-  else PetscCall(TSSolve(ts, nullptr));
+  if (state)
+    PetscCall(TSSolve(ts, state));
+  else
+    PetscCall(TSSolve(ts, nullptr));
 
   TSConvergedReason reason;
   PetscCall(TSGetConvergedReason(ts, &reason));
@@ -419,11 +442,12 @@ PetscErrorCode RunDynamic(Simulation &s) {
   summary.rejected_steps = rejected;
   summary.nonlinear_iterations = nonlinear;
   summary.linear_iterations = linear;
-  if (!c.failure.empty()) summary.status = c.failure;
+  if (!c.failure.empty())
+    summary.status = c.failure;
   else if (reason < 0) {
     char message[256];
-    std::snprintf(message, sizeof(message), "time stepping failed at step %d, t = %.6g: %s", (int)steps, (double)time,
-                  TSConvergedReasons[reason]);
+    std::snprintf(message, sizeof(message), "time stepping failed at step %d, t = %.6g: %s", (int)steps,
+                  (double)time, TSConvergedReasons[reason]);
     summary.status = message;
     PetscCall(s.Print("mss: %s\n", message));
   }

@@ -14,7 +14,7 @@ namespace {
 struct ImplicitOperator {
   DynamicContext *context = nullptr;
   double shift = 0;
-  Mat schur = nullptr;  ///< K + s ((s + a) M + b K0), constrained rows and columns -> scale
+  Mat schur = nullptr; ///< K + s ((s + a) M + b K0), constrained rows and columns -> scale
   KSP inner = nullptr;
   Vec work_x = nullptr, work_v = nullptr, work_y = nullptr, work_z = nullptr;
 };
@@ -34,7 +34,9 @@ PetscErrorCode ApplyDampedMass(ImplicitOperator &op, Vec v, Vec y) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Split(ImplicitOperator &op, Vec state, Vec x, Vec v) { return UnpackState(*op.context, state, x, v); }
+PetscErrorCode Split(ImplicitOperator &op, Vec state, Vec x, Vec v) {
+  return UnpackState(*op.context, state, x, v);
+}
 
 PetscErrorCode JacobianMultiply(Mat jacobian, Vec input, Vec output) {
   ImplicitOperator *op;
@@ -134,7 +136,8 @@ PetscErrorCode ImplicitResidual(TS, PetscReal time, Vec state, Vec state_rate, V
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode ImplicitJacobian(TS, PetscReal, Vec state, Vec, PetscReal shift, Mat jacobian, Mat, void *context) {
+PetscErrorCode ImplicitJacobian(TS, PetscReal, Vec state, Vec, PetscReal shift, Mat jacobian, Mat,
+                                void *context) {
   DynamicContext &c = *(DynamicContext *)context;
   Simulation &s = *c.simulation;
   const Scene &scene = s.GetScene();
@@ -146,7 +149,8 @@ PetscErrorCode ImplicitJacobian(TS, PetscReal, Vec state, Vec, PetscReal shift, 
   // schur = K + s ((s + a) M + b K0)
   PetscCall(MatCopy(c.stiffness, op.schur, SAME_NONZERO_PATTERN));
   if (c.reference_stiffness)
-    PetscCall(MatAXPY(op.schur, shift * scene.damping_stiffness, c.reference_stiffness, SAME_NONZERO_PATTERN));
+    PetscCall(
+        MatAXPY(op.schur, shift * scene.damping_stiffness, c.reference_stiffness, SAME_NONZERO_PATTERN));
   Vec diagonal;
   PetscCall(VecDuplicate(c.velocity, &diagonal));
   PetscCall(VecCopy(s.Model().LumpedMass(), diagonal));
@@ -154,7 +158,8 @@ PetscErrorCode ImplicitJacobian(TS, PetscReal, Vec state, Vec, PetscReal shift, 
   PetscCall(MatDiagonalSet(op.schur, diagonal, ADD_VALUES));
   PetscCall(VecDestroy(&diagonal));
   const std::vector<PetscInt> &rows = s.Conditions().ConstrainedRows();
-  PetscCall(MatZeroRowsColumns(op.schur, (PetscInt)rows.size(), rows.data(), c.constraint_scale, nullptr, nullptr));
+  PetscCall(
+      MatZeroRowsColumns(op.schur, (PetscInt)rows.size(), rows.data(), c.constraint_scale, nullptr, nullptr));
   PetscCall(KSPSetOperators(op.inner, op.schur, op.schur));
   PetscCall(MatAssemblyBegin(jacobian, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(jacobian, MAT_FINAL_ASSEMBLY));

@@ -59,7 +59,8 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
   for (PetscInt p = 0; p < lattice.LocalCount(); ++p) {
     const auto index = lattice.GetLattice().ParticleIndex(ids[p]);
     const auto position = lattice.GetLattice().ParticlePosition(index[0], index[1], index[2]);
-    for (int d = 0; d < 3; ++d) values[3 * p + d] = position[d];
+    for (int d = 0; d < 3; ++d)
+      values[3 * p + d] = position[d];
   }
   PetscCall(VecRestoreArray(local, &values));
   PetscCall(VecGhostRestoreLocalForm(reference_, &local));
@@ -71,7 +72,8 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
   const auto &corners = lattice.Corners();
   for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
     for (int a = 0; a < corner_count; ++a)
-      for (int d = 0; d < 3; ++d) values[3 * corners[8 * c + a] + d] += constants_.corner_mass;
+      for (int d = 0; d < 3; ++d)
+        values[3 * corners[8 * c + a] + d] += constants_.corner_mass;
   PetscCall(VecRestoreArray(local, &values));
   PetscCall(VecGhostRestoreLocalForm(mass_, &local));
   PetscCall(VecGhostUpdateBegin(mass_, ADD_VALUES, SCATTER_REVERSE));
@@ -120,9 +122,12 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
     GatherCorners(x, cell, element);
     element_forces.setZero();
     energies[0] += AddSpringElementForces(constants_, element, element_forces);
-    if (constants_.has_volume_correction) energies[1] += AddVolumeElementForces(constants_, element, element_forces);
-    if (has_gravity_) energies[2] += AddGravityElementForces(constants_, scaled_gravity_, element, element_forces);
-    for (int a = 0; a < corner_count; ++a) Eigen::Map<Eigen::Vector3d>(f + 3 * cell[a]) += element_forces.col(a);
+    if (constants_.has_volume_correction)
+      energies[1] += AddVolumeElementForces(constants_, element, element_forces);
+    if (has_gravity_)
+      energies[2] += AddGravityElementForces(constants_, scaled_gravity_, element, element_forces);
+    for (int a = 0; a < corner_count; ++a)
+      Eigen::Map<Eigen::Vector3d>(f + 3 * cell[a]) += element_forces.col(a);
   }
   PetscCall(VecRestoreArray(force_local, &f));
   PetscCall(VecRestoreArrayRead(position_local, &x));
@@ -179,7 +184,8 @@ PetscErrorCode ForceModel::CreateStiffnessMatrix(Mat *stiffness) const {
   const PetscInt *corners = lattice_->Corners().data();
   const ElementHessian zero = ElementHessian::Zero();
   for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c)
-    PetscCall(MatSetValuesBlockedLocal(preallocator, 8, corners + 8 * c, 8, corners + 8 * c, zero.data(), ADD_VALUES));
+    PetscCall(MatSetValuesBlockedLocal(preallocator, 8, corners + 8 * c, 8, corners + 8 * c, zero.data(),
+                                       ADD_VALUES));
   PetscCall(MatAssemblyBegin(preallocator, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(preallocator, MAT_FINAL_ASSEMBLY));
 
@@ -225,7 +231,8 @@ PetscErrorCode ForceModel::AssembleStiffness(Vec positions, Mat stiffness) const
     AddSpringElementHessian(constants_, element, hessian);
     if (constants_.has_volume_correction) AddVolumeElementHessian(constants_, element, hessian);
     // The element Hessian is symmetric, so its column-major storage is also row-major.
-    PetscCall(MatSetValuesBlockedLocal(stiffness, 8, corners + 8 * c, 8, corners + 8 * c, hessian.data(), ADD_VALUES));
+    PetscCall(MatSetValuesBlockedLocal(stiffness, 8, corners + 8 * c, 8, corners + 8 * c, hessian.data(),
+                                       ADD_VALUES));
   }
   PetscCall(VecRestoreArrayRead(position_local, &x));
   PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
@@ -256,7 +263,8 @@ PetscErrorCode ForceModel::ComputeCellFields(Vec positions, std::vector<double> 
       const double rest = spring.kind == SpringKind::edge            ? constants_.edge_length
                           : spring.kind == SpringKind::face_diagonal ? constants_.face_length
                                                                      : constants_.inner_length;
-      strain = std::max(strain, std::abs((element.col(spring.second) - element.col(spring.first)).norm() / rest - 1.0));
+      strain = std::max(
+          strain, std::abs((element.col(spring.second) - element.col(spring.first)).norm() / rest - 1.0));
     }
     spring_strain[c] = strain;
   }
@@ -279,15 +287,18 @@ PetscErrorCode ForceModel::ComputeVolumeStatistics(Vec positions, VolumeStatisti
     local_total += volume_ratio[c] * constants_.rest_volume;
     local_strain = std::max(local_strain, spring_strain[c]);
     // NaN compares false: make it the minimum so that a blow-up is reported at its cell.
-    if (!(volume_ratio[c] >= local_minimum.value)) local_minimum.value = volume_ratio[c], minimum_cell = (PetscInt)c;
+    if (!(volume_ratio[c] >= local_minimum.value))
+      local_minimum.value = volume_ratio[c], minimum_cell = (PetscInt)c;
   }
   if (minimum_cell >= 0 && std::isnan(local_minimum.value)) local_minimum.value = -1e300;
   PetscCallMPI(MPI_Comm_rank(lattice_->Comm(), &local_minimum.rank));
-  PetscCallMPI(MPI_Allreduce(&local_minimum, &global_minimum, 1, MPI_DOUBLE_INT, MPI_MINLOC, lattice_->Comm()));
+  PetscCallMPI(
+      MPI_Allreduce(&local_minimum, &global_minimum, 1, MPI_DOUBLE_INT, MPI_MINLOC, lattice_->Comm()));
   GlobalId cell = minimum_cell >= 0 ? lattice_->CellIds()[minimum_cell] : -1;
   PetscCallMPI(MPI_Bcast(&cell, 1, MPI_INT64_T, global_minimum.rank, lattice_->Comm()));
   PetscCallMPI(MPI_Allreduce(&local_total, &statistics.total, 1, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
-  PetscCallMPI(MPI_Allreduce(&local_strain, &statistics.maximum_spring_strain, 1, MPI_DOUBLE, MPI_MAX, lattice_->Comm()));
+  PetscCallMPI(MPI_Allreduce(&local_strain, &statistics.maximum_spring_strain, 1, MPI_DOUBLE, MPI_MAX,
+                             lattice_->Comm()));
   statistics.minimum_ratio = global_minimum.value;
   statistics.minimum_cell = cell;
   PetscFunctionReturn(PETSC_SUCCESS);

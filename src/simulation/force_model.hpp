@@ -27,9 +27,9 @@ struct ModelEnergy {
 
 /// Cell volume statistics, over all ranks.
 struct VolumeStatistics {
-  double total = 0;            ///< sum of the approximate cell volumes V
-  double minimum_ratio = 1;    ///< min V/V0
-  GlobalId minimum_cell = -1;  ///< natural id of the cell with min V/V0
+  double total = 0;           ///< sum of the approximate cell volumes V
+  double minimum_ratio = 1;   ///< min V/V0
+  GlobalId minimum_cell = -1; ///< natural id of the cell with min V/V0
   double maximum_spring_strain = 0;
 };
 
@@ -41,7 +41,8 @@ public:
   ~ForceModel();
 
   /// The lattice must outlive the model.
-  PetscErrorCode Setup(const DistributedLattice &lattice, const Material &material, const Eigen::Vector3d &gravity);
+  PetscErrorCode Setup(const DistributedLattice &lattice, const Material &material,
+                       const Eigen::Vector3d &gravity);
 
   const DistributedLattice &Lattice() const { return *lattice_; }
   const ElementConstants &Constants() const { return constants_; }

@@ -46,8 +46,10 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(PetscLogStagePush(stages_.setup));
 
   mss::Lattice lattice;
-  if (scene.shape == LatticeShape::mask) PetscCall(ReadMaskLattice(comm, scene.mask_file, scene.spacing, lattice));
-  else lattice = mss::Lattice::Shape(scene.shape, scene.cells, scene.spacing);
+  if (scene.shape == LatticeShape::mask)
+    PetscCall(ReadMaskLattice(comm, scene.mask_file, scene.spacing, lattice));
+  else
+    lattice = mss::Lattice::Shape(scene.shape, scene.cells, scene.spacing);
   const std::string lattice_error = lattice.Validate();
   PetscCheck(lattice_error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", lattice_error.c_str());
   PetscCall(PrepareOutputDirectory(comm, scene.output_dir, scene.output_overwrite));
@@ -61,7 +63,8 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   if (scene.initial_stretch.squaredNorm() > 0) {
     PetscScalar *x;
     PetscCall(VecGetArray(positions_, &x));
-    for (PetscInt q = 0; q < 3 * distributed_.OwnedCount(); ++q) x[q] *= 1.0 + scene.initial_stretch[q % 3];
+    for (PetscInt q = 0; q < 3 * distributed_.OwnedCount(); ++q)
+      x[q] *= 1.0 + scene.initial_stretch[q % 3];
     PetscCall(VecRestoreArray(positions_, &x));
   }
   PetscCall(conditions_.SetPositions(positions_, 0.0, 0.0, scene.problem == ProblemKind::statics));
@@ -85,13 +88,15 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   VolumeStatistics volume;
   PetscCall(model_.ComputeVolumeStatistics(model_.ReferencePositions(), volume));
   summary_.volume_initial = volume.total;
-  PetscCall(Print("mss: %lld cells, %lld particles on %d ranks (cells/rank max %lld mean %.1f, ghosts/rank max %lld "
-                  "mean %.1f, METIS blocks of %d^3 cells, partition %.3f s, set-up %.3f s)\n",
-                  (long long)summary_.cells, (long long)summary_.particles, size, (long long)quality.cells_max,
-                  quality.cells_mean, (long long)quality.ghosts_max, quality.ghosts_mean, quality.block_edge,
-                  quality.partition_seconds, quality.setup_seconds));
+  PetscCall(Print(
+      "mss: %lld cells, %lld particles on %d ranks (cells/rank max %lld mean %.1f, ghosts/rank max %lld "
+      "mean %.1f, METIS blocks of %d^3 cells, partition %.3f s, set-up %.3f s)\n",
+      (long long)summary_.cells, (long long)summary_.particles, size, (long long)quality.cells_max,
+      quality.cells_mean, (long long)quality.ghosts_max, quality.ghosts_mean, quality.block_edge,
+      quality.partition_seconds, quality.setup_seconds));
   std::string terms;
-  for (const std::string &term : summary_.active_terms) terms += (terms.empty() ? "" : ", ") + term;
+  for (const std::string &term : summary_.active_terms)
+    terms += (terms.empty() ? "" : ", ") + term;
   PetscCall(Print("mss: active terms: %s\n", terms.c_str()));
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -102,8 +107,10 @@ PetscErrorCode Simulation::Run() {
   summary_.setup_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(PetscLogStagePush(stages_.solve));
   const double start = MPI_Wtime();
-  if (scene_.problem == ProblemKind::statics) PetscCall(RunStatic(*this));
-  else PetscCall(RunDynamic(*this));
+  if (scene_.problem == ProblemKind::statics)
+    PetscCall(RunStatic(*this));
+  else
+    PetscCall(RunDynamic(*this));
   summary_.loop_seconds = MPI_Wtime() - start;
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -151,14 +158,15 @@ PetscErrorCode Simulation::Finish() {
       PetscCall(distributed_.CreateNaturalVector(&natural_velocities));
       PetscCall(distributed_.ToNatural(velocities_, natural_velocities));
     }
-    PetscCall(WriteStateFile(distributed_, scene_.output_dir + "/final.h5", natural_positions, natural_velocities,
-                             summary_.time, summary_.steps));
+    PetscCall(WriteStateFile(distributed_, scene_.output_dir + "/final.h5", natural_positions,
+                             natural_velocities, summary_.time, summary_.steps));
     PetscCall(VecDestroy(&natural_positions));
     PetscCall(VecDestroy(&natural_velocities));
   } else {
     // Never write non-finite fields: the summary records the failure, final.h5 is not written.
     if (summary_.status == "ok") summary_.status = "non-finite positions";
-    for (int face = 0; face < face_count; ++face) summary_.faces[face].condition = FaceKindName(scene_.faces[face].kind);
+    for (int face = 0; face < face_count; ++face)
+      summary_.faces[face].condition = FaceKindName(scene_.faces[face].kind);
   }
   summary_.wall_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(WriteSummary(comm_, scene_.output_dir, summary_));

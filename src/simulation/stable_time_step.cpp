@@ -14,7 +14,8 @@ namespace mss {
 double MaximumAngularFrequency(const ElementConstants &constants) {
   ElementVectors rest;
   for (int a = 0; a < corner_count; ++a)
-    for (int axis = 0; axis < 3; ++axis) rest(axis, a) = constants.spacing * CornerOffset(a, axis);
+    for (int axis = 0; axis < 3; ++axis)
+      rest(axis, a) = constants.spacing * CornerOffset(a, axis);
   ElementHessian hessian = ElementHessian::Zero();
   AddSpringElementHessian(constants, rest, hessian);
   if (constants.has_volume_correction) AddVolumeElementHessian(constants, rest, hessian);

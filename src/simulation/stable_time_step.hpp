@@ -14,9 +14,9 @@ namespace mss {
 double MaximumAngularFrequency(const ElementConstants &constants);
 
 /// Stability bound, in units of 1/omega_max, of an explicit TS type on the imaginary axis
-/// (undamped oscillation): 2 for symplectic Euler and velocity Verlet, sqrt(3) for 3rd-order RK, 2 sqrt(2) for RK4.
-/// Returns 0 for methods that are not stable there (forward Euler, RK2), which then need
-/// damping or -force_dt.
+/// (undamped oscillation): 2 for symplectic Euler and velocity Verlet, sqrt(3) for 3rd-order RK, 2 sqrt(2)
+/// for RK4. Returns 0 for methods that are not stable there (forward Euler, RK2), which then need damping or
+/// -force_dt.
 double ExplicitStabilityBound(const std::string &ts_type, const std::string &subtype);
 
 } // namespace mss

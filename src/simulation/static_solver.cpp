@@ -54,7 +54,8 @@ PetscErrorCode StaticJacobian(SNES, Vec x, Mat jacobian, Mat preconditioner, voi
 }
 
 // x = x_previous + d + dx with d the prescribed increment and K_ff dx_f = F_f(x_previous, load) - (K d)_f.
-PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous, double previous_load, Vec x) {
+PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous, double previous_load,
+                       Vec x) {
   Simulation &s = *c.simulation;
   Vec increment, right_hand_side, correction;
   PetscFunctionBeginUser;
@@ -161,10 +162,11 @@ PetscErrorCode RunStatic(Simulation &s) {
     PetscCall(VecCopy(previous, s.Positions()));
     if (++retries > scene.load_retries) {
       char message[512];
-      std::snprintf(message, sizeof(message),
-                    "static solve failed: the load step from %.6g to %.6g did not converge (%s) after %d halvings; "
-                    "increase load_steps or change -snes_/-ksp_/-pc_ options",
-                    load, c.load, SNESConvergedReasons[reason], (int)scene.load_retries);
+      std::snprintf(
+          message, sizeof(message),
+          "static solve failed: the load step from %.6g to %.6g did not converge (%s) after %d halvings; "
+          "increase load_steps or change -snes_/-ksp_/-pc_ options",
+          load, c.load, SNESConvergedReasons[reason], (int)scene.load_retries);
       summary.status = message;
       PetscCall(s.Print("mss: %s\n", message));
       break;
