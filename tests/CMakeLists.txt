@@ -62,11 +62,14 @@ add_test(NAME rank_independence.alpha2
 add_test(NAME damped_beam_settles
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} damped-settling "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/settling ${MSS_RUNS}/beam.yaml)
+add_test(NAME mask_file
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} mask "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/mask ${MSS_RUNS}/tension.yaml)
 add_test(NAME bad_input
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} bad-input "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/bad-input ${MSS_RUNS}/tension.yaml)
 set_tests_properties(rank_independence.explicit_masked rank_independence.static rank_independence.alpha2
-                     damped_beam_settles bad_input PROPERTIES PROCESSORS 2)
+                     damped_beam_settles mask_file bad_input PROPERTIES PROCESSORS 2)
 
 # Every scene in runs/ as a short smoke test at 2 ranks.
 file(GLOB MSS_SCENES ${MSS_RUNS}/*.yaml)

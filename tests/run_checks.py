@@ -6,6 +6,9 @@
       within 1e-10 relative.
   run_checks.py damped-settling MPIEXEC MSS WORKDIR SCENE
       a damped dynamic run of the scene settles to its static solution.
+  run_checks.py mask MPIEXEC MSS WORKDIR SCENE
+      a voxel mask from an HDF5 file selects exactly its cells and their particles; malformed masks
+      are refused cleanly.
   run_checks.py bad-input MPIEXEC MSS WORKDIR SCENE
       bad input exits non-zero with one clear line on stderr and leaves earlier output untouched.
 
@@ -162,6 +165,60 @@ def bad_input(mpiexec, mss, workdir, scene):
     return failures
 
 
+def mask(mpiexec, mss, workdir, scene):
+    """A voxel mask from an HDF5 file: an L-shaped body (cells with value 1 exist)."""
+    shape = (6, 5, 4)
+    values = np.zeros(shape, dtype=np.uint8)
+    values[:, :2, :] = 1
+    values[:2, :, :] = 1
+    path = os.path.join(workdir, "l-shape.h5")
+    with h5py.File(path, "w") as f:
+        f["mask"] = values
+    directory = os.path.join(workdir, "run")
+    run(mpiexec, mss, 2, scene, directory, ["-lattice_mask", path, "-lattice_spacing", "0.01"])
+    with open(os.path.join(directory, "summary.json")) as f:
+        summary = json.load(f)
+    ids, positions, _, _, _ = read_final(directory)
+    # particles: corners of existing cells
+    used = set()
+    for i, j, k in zip(*np.nonzero(values)):
+        for a in range(8):
+            used.add((i + (a & 1)) + (shape[0] + 1) * ((j + ((a >> 1) & 1)) + (shape[1] + 1) * (k + (a >> 2))))
+    failures = 0
+    ok = summary["cells"] == int(values.sum()) and summary["particles"] == len(used) and \
+        sorted(used) == list(ids) and summary["status"] == "ok"
+    failures += not ok
+    print("L-shaped mask: %d cells (mask has %d), %d particles (expected %d), ids %s: %s"
+          % (summary["cells"], values.sum(), summary["particles"], len(used),
+             "match" if sorted(used) == list(ids) else "DIFFER", "ok" if ok else "FAILED"))
+    bad_values = values.copy()
+    bad_values[0, 0, 0] = 2
+    cases = [("bad-value.h5", {"mask": bad_values}, "0 (no cell) or 1"),
+             ("no-dataset.h5", {"other": values}, "no dataset 'mask'"),
+             ("two-d.h5", {"mask": values[:, :, 0]}, "3-D")]
+    for name, datasets, expected in cases:
+        bad_path = os.path.join(workdir, name)
+        with h5py.File(bad_path, "w") as f:
+            for key, value in datasets.items():
+                f[key] = value
+        result = run(mpiexec, mss, 2, scene, os.path.join(workdir, "bad"), ["-lattice_mask", bad_path], check=False)
+        lines = [line for line in result.stderr.splitlines() if line.strip()]
+        ok = result.returncode == 2 and len(lines) == 1 and expected in lines[0]
+        failures += not ok
+        print("%s: exit %d: %s [%s]" % (name, result.returncode, lines[0] if lines else "", "ok" if ok else "FAILED"))
+    corrupt = os.path.join(workdir, "corrupt.h5")
+    with open(path, "rb") as f:
+        data = f.read()
+    with open(corrupt, "wb") as f:
+        f.write(data[: len(data) // 3])
+    result = run(mpiexec, mss, 2, scene, os.path.join(workdir, "bad"), ["-lattice_mask", corrupt], check=False)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    ok = result.returncode == 2 and len(lines) == 1
+    failures += not ok
+    print("truncated mask file: exit %d: %s [%s]" % (result.returncode, lines[0] if lines else "", "ok" if ok else "FAILED"))
+    return failures
+
+
 def main():
     check, mpiexec, mss, workdir, scene = sys.argv[1:6]
     options = sys.argv[6:]
@@ -170,6 +227,8 @@ def main():
         failures = rank_independence(mpiexec, mss, workdir, scene, options)
     elif check == "damped-settling":
         failures = damped_settling(mpiexec, mss, workdir, scene)
+    elif check == "mask":
+        failures = mask(mpiexec, mss, workdir, scene)
     elif check == "bad-input":
         failures = bad_input(mpiexec, mss, workdir, scene)
     else:

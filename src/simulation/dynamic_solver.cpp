@@ -200,6 +200,25 @@ PetscErrorCode PostStep(TS ts) {
           "ts_dt or use an implicit ts_type",
           volume.minimum_ratio, (long long)cell[0], (long long)cell[1], (long long)cell[2],
           (long long)volume.minimum_cell, (int)step, (double)time);
+    } else if (time >= c.loading_end) {
+      // A passive system does not gain energy once loading has ended: growth means instability.
+      ModelEnergy energy;
+      PetscCall(s.Model().ComputeEnergy(c.positions, energy));
+      Vec momentum;
+      PetscCall(VecDuplicate(c.velocity, &momentum));
+      PetscCall(VecPointwiseMult(momentum, s.Model().LumpedMass(), c.velocity));
+      PetscScalar twice_kinetic;
+      PetscCall(VecDot(momentum, c.velocity, &twice_kinetic));
+      PetscCall(VecDestroy(&momentum));
+      const double total = energy.Potential() + 0.5 * twice_kinetic;
+      const Scene &scene = s.GetScene();
+      const double floor = 1e-9 * scene.material.young_modulus * s.Summary().volume_initial;
+      if (!c.has_reference_energy) c.reference_energy = total, c.has_reference_energy = true;
+      else if (total > c.reference_energy + 0.5 * std::abs(c.reference_energy) + floor)
+        std::snprintf(message, sizeof(message),
+                      "energy growth: total energy %.6g J exceeds %.6g J (end of loading) at step %d, t = %.6g; "
+                      "reduce ts_dt (stable estimate %.4g) or use an implicit ts_type",
+                      total, c.reference_energy, (int)step, (double)time, s.Summary().stable_dt);
     }
   }
   if (message[0]) {
@@ -420,6 +439,8 @@ PetscErrorCode RunDynamic(Simulation &s) {
                       summary.integrator.c_str(), dt, verlet_limit));
   }
 
+  for (const FaceCondition &face : scene.faces)
+    if (face.kind != FaceKind::free) c.loading_end = std::max(c.loading_end, face.ramp);
   c.start_wall = MPI_Wtime();
   c.next_progress = c.start_wall + scene.progress_interval;
   if (state)
