@@ -42,6 +42,7 @@ add_library(mss_core
   io/output_directory.cpp
   io/state_file.cpp
   io/summary.cpp
+  io/frames.cpp
 )
 target_include_directories(mss_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
                                            ${METIS_INCLUDE_DIR})

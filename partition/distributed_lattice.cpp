@@ -11,6 +11,8 @@ DistributedLattice::~DistributedLattice() {
   VecDestroy(&particle_template_);
   VecDestroy(&natural_template_);
   VecScatterDestroy(&to_natural_);
+  VecScatterDestroy(&cell_to_natural_);
+  VecScatterDestroy(&cell_block_to_natural_);
 }
 
 PetscErrorCode DistributedLattice::Setup(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks) {
@@ -178,62 +180,165 @@ PetscErrorCode DistributedLattice::BuildGhostIndices() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode DistributedLattice::BuildNaturalOrder() {
+// The natural order of items (particles or cells) with sorted global ids on each rank: ranks
+// take contiguous, balanced ranges of k-planes (natural ids grow plane by plane). Returns this
+// rank's chunk of natural ids, its offset, and for every local item its natural position.
+static PetscErrorCode BuildNaturalLayout(MPI_Comm comm, const std::vector<GlobalId> &ids,
+                                         const std::vector<GlobalId> &plane_of_item, GlobalId planes,
+                                         std::vector<GlobalId> &natural_ids, GlobalId &natural_offset,
+                                         std::vector<PetscInt> &destination) {
+  PetscMPIInt rank, size;
   PetscFunctionBeginUser;
-  // Natural order is by particle id, i.e. k-planes in order; give each rank a contiguous,
-  // balanced range of planes.
-  const GlobalId planes = lattice_.Cells()[2] + 1;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  PetscCallMPI(MPI_Comm_size(comm, &size));
   std::vector<GlobalId> plane_count(planes, 0), plane_total(planes, 0);
-  for (PetscInt p = 0; p < owned_count_; ++p)
-    ++plane_count[lattice_.ParticleIndex(particle_ids_[p])[2]];
+  for (GlobalId plane : plane_of_item)
+    ++plane_count[plane];
   PetscCallMPI(
-      MPI_Allreduce(plane_count.data(), plane_total.data(), (int)planes, MPI_INT64_T, MPI_SUM, comm_));
+      MPI_Allreduce(plane_count.data(), plane_total.data(), (int)planes, MPI_INT64_T, MPI_SUM, comm));
   const GlobalId total = std::accumulate(plane_total.begin(), plane_total.end(), GlobalId(0));
   std::vector<int> plane_rank(planes);
   GlobalId before = 0;
   for (GlobalId p = 0; p < planes; ++p) {
-    plane_rank[p] = (int)std::min<GlobalId>(size_ - 1, (before * size_) / std::max<GlobalId>(total, 1));
+    plane_rank[p] = (int)std::min<GlobalId>(size - 1, (before * size) / std::max<GlobalId>(total, 1));
     before += plane_total[p];
   }
-  std::vector<std::vector<GlobalId>> request(size_);
-  for (PetscInt p = 0; p < owned_count_; ++p)
-    request[plane_rank[lattice_.ParticleIndex(particle_ids_[p])[2]]].push_back(particle_ids_[p]);
+  std::vector<std::vector<GlobalId>> request(size);
+  std::vector<std::vector<size_t>> slot(size);
+  for (size_t n = 0; n < ids.size(); ++n) {
+    request[plane_rank[plane_of_item[n]]].push_back(ids[n]);
+    slot[plane_rank[plane_of_item[n]]].push_back(n);
+  }
   std::vector<std::vector<PetscInt>> answer;
   PetscCall(ExchangeRequests(
-      comm_, MPI_INT64_T, MPIU_INT, request, answer,
-      [&](const std::vector<GlobalId> &ids, const std::vector<int> &,
+      comm, MPI_INT64_T, MPIU_INT, request, answer,
+      [&](const std::vector<GlobalId> &received, const std::vector<int> &,
           std::vector<PetscInt> &indices) -> PetscErrorCode {
         PetscFunctionBeginUser;
-        natural_ids_ = ids;
-        std::sort(natural_ids_.begin(), natural_ids_.end());
-        GlobalId count = natural_ids_.size();
-        natural_offset_ = 0;
-        PetscCallMPI(MPI_Exscan(&count, &natural_offset_, 1, MPI_INT64_T, MPI_SUM, comm_));
-        if (rank_ == 0) natural_offset_ = 0;
-        for (size_t n = 0; n < ids.size(); ++n)
-          indices[n] = (PetscInt)(natural_offset_ +
-                                  (std::lower_bound(natural_ids_.begin(), natural_ids_.end(), ids[n]) -
-                                   natural_ids_.begin()));
+        natural_ids = received;
+        std::sort(natural_ids.begin(), natural_ids.end());
+        GlobalId count = natural_ids.size();
+        natural_offset = 0;
+        PetscCallMPI(MPI_Exscan(&count, &natural_offset, 1, MPI_INT64_T, MPI_SUM, comm));
+        if (rank == 0) natural_offset = 0;
+        for (size_t n = 0; n < received.size(); ++n)
+          indices[n] = (PetscInt)(natural_offset +
+                                  (std::lower_bound(natural_ids.begin(), natural_ids.end(), received[n]) -
+                                   natural_ids.begin()));
         PetscFunctionReturn(PETSC_SUCCESS);
       }));
-  std::vector<PetscInt> from, to;
-  for (int r = 0; r < size_; ++r)
-    for (size_t n = 0; n < request[r].size(); ++n) {
-      const PetscInt local =
-          (PetscInt)(std::lower_bound(particle_ids_.begin(), particle_ids_.begin() + owned_count_,
-                                      request[r][n]) -
-                     particle_ids_.begin());
-      from.push_back(owned_offset_ + local);
-      to.push_back(answer[r][n]);
-    }
-  PetscCall(VecCreateMPI(comm_, 3 * (PetscInt)natural_ids_.size(), PETSC_DETERMINE, &natural_template_));
-  PetscCall(VecSetBlockSize(natural_template_, 3));
+  destination.assign(ids.size(), -1);
+  for (int r = 0; r < size; ++r)
+    for (size_t n = 0; n < slot[r].size(); ++n)
+      destination[slot[r][n]] = answer[r][n];
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// A scatter from a vector laid out like `source` (block size bs, local items in order) to
+// `target` (natural order), item n going to natural position destination[n].
+static PetscErrorCode CreateNaturalScatter(MPI_Comm comm, Vec source, Vec target, PetscInt bs, PetscInt first,
+                                           const std::vector<PetscInt> &destination, VecScatter *scatter) {
+  PetscFunctionBeginUser;
+  std::vector<PetscInt> from(destination.size());
+  for (size_t n = 0; n < from.size(); ++n)
+    from[n] = first + (PetscInt)n;
   IS from_set, to_set;
-  PetscCall(ISCreateBlock(comm_, 3, (PetscInt)from.size(), from.data(), PETSC_COPY_VALUES, &from_set));
-  PetscCall(ISCreateBlock(comm_, 3, (PetscInt)to.size(), to.data(), PETSC_COPY_VALUES, &to_set));
-  PetscCall(VecScatterCreate(particle_template_, from_set, natural_template_, to_set, &to_natural_));
+  PetscCall(ISCreateBlock(comm, bs, (PetscInt)from.size(), from.data(), PETSC_COPY_VALUES, &from_set));
+  PetscCall(
+      ISCreateBlock(comm, bs, (PetscInt)destination.size(), destination.data(), PETSC_COPY_VALUES, &to_set));
+  PetscCall(VecScatterCreate(source, from_set, target, to_set, scatter));
   PetscCall(ISDestroy(&from_set));
   PetscCall(ISDestroy(&to_set));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DistributedLattice::BuildNaturalOrder() {
+  PetscFunctionBeginUser;
+  // particles
+  std::vector<GlobalId> owned(particle_ids_.begin(), particle_ids_.begin() + owned_count_),
+      planes(owned_count_);
+  for (PetscInt p = 0; p < owned_count_; ++p)
+    planes[p] = lattice_.ParticleIndex(owned[p])[2];
+  std::vector<PetscInt> destination;
+  PetscCall(BuildNaturalLayout(comm_, owned, planes, lattice_.Cells()[2] + 1, natural_ids_, natural_offset_,
+                               destination));
+  PetscCall(VecCreateMPI(comm_, 3 * (PetscInt)natural_ids_.size(), PETSC_DETERMINE, &natural_template_));
+  PetscCall(VecSetBlockSize(natural_template_, 3));
+  PetscCall(CreateNaturalScatter(comm_, particle_template_, natural_template_, 3, owned_offset_, destination,
+                                 &to_natural_));
+  // cells
+  planes.resize(cell_ids_.size());
+  for (size_t c = 0; c < cell_ids_.size(); ++c)
+    planes[c] = lattice_.CellIndex(cell_ids_[c])[2];
+  PetscCall(BuildNaturalLayout(comm_, cell_ids_, planes, lattice_.Cells()[2], natural_cell_ids_,
+                               natural_cell_offset_, destination));
+  PetscInt cell_count = (PetscInt)cell_ids_.size(), cell_offset = 0;
+  PetscCallMPI(MPI_Exscan(&cell_count, &cell_offset, 1, MPIU_INT, MPI_SUM, comm_));
+  if (rank_ == 0) cell_offset = 0;
+  for (int bs : {1, 8}) {
+    Vec cells, natural_cells;
+    PetscCall(VecCreateMPI(comm_, bs * cell_count, PETSC_DETERMINE, &cells));
+    PetscCall(VecCreateMPI(comm_, bs * (PetscInt)natural_cell_ids_.size(), PETSC_DETERMINE, &natural_cells));
+    PetscCall(VecSetBlockSize(cells, bs));
+    PetscCall(VecSetBlockSize(natural_cells, bs));
+    VecScatter &scatter = bs == 1 ? cell_to_natural_ : cell_block_to_natural_;
+    PetscCall(CreateNaturalScatter(comm_, cells, natural_cells, bs, cell_offset, destination, &scatter));
+    PetscCall(VecDestroy(&cells));
+    PetscCall(VecDestroy(&natural_cells));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DistributedLattice::CreateCellVector(PetscInt bs, Vec *vector) const {
+  PetscFunctionBeginUser;
+  PetscCall(VecCreateMPI(comm_, bs * LocalCellCount(), PETSC_DETERMINE, vector));
+  PetscCall(VecSetBlockSize(*vector, bs));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DistributedLattice::CreateNaturalCellVector(PetscInt bs, Vec *vector) const {
+  PetscFunctionBeginUser;
+  PetscCall(VecCreateMPI(comm_, bs * (PetscInt)natural_cell_ids_.size(), PETSC_DETERMINE, vector));
+  PetscCall(VecSetBlockSize(*vector, bs));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DistributedLattice::CellsToNatural(Vec cell_vector, Vec natural_vector) const {
+  PetscInt bs;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetBlockSize(cell_vector, &bs));
+  PetscCheck(bs == 1 || bs == 8, comm_, PETSC_ERR_ARG_WRONG, "cell vectors have block size 1 or 8");
+  VecScatter scatter = bs == 1 ? cell_to_natural_ : cell_block_to_natural_;
+  PetscCall(VecScatterBegin(scatter, cell_vector, natural_vector, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterEnd(scatter, cell_vector, natural_vector, INSERT_VALUES, SCATTER_FORWARD));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DistributedLattice::NaturalParticleIndices(std::vector<GlobalId> &indices) const {
+  PetscFunctionBeginUser;
+  Vec natural, particles;
+  PetscCall(CreateNaturalVector(&natural));
+  PetscCall(CreateParticleVector(&particles));
+  PetscScalar *values;
+  PetscCall(VecGetArray(natural, &values));
+  for (size_t n = 0; n < natural_ids_.size(); ++n)
+    for (int d = 0; d < 3; ++d)
+      values[3 * n + d] = (PetscScalar)(natural_offset_ + (GlobalId)n);
+  PetscCall(VecRestoreArray(natural, &values));
+  PetscCall(FromNatural(natural, particles));
+  PetscCall(VecGhostUpdateBegin(particles, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGhostUpdateEnd(particles, INSERT_VALUES, SCATTER_FORWARD));
+  Vec local;
+  const PetscScalar *read;
+  PetscCall(VecGhostGetLocalForm(particles, &local));
+  PetscCall(VecGetArrayRead(local, &read));
+  indices.resize(LocalCount());
+  for (PetscInt p = 0; p < LocalCount(); ++p)
+    indices[p] = (GlobalId)read[3 * p];
+  PetscCall(VecRestoreArrayRead(local, &read));
+  PetscCall(VecGhostRestoreLocalForm(particles, &local));
+  PetscCall(VecDestroy(&natural));
+  PetscCall(VecDestroy(&particles));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -71,6 +71,16 @@ public:
   /// Global offset (in particles) of this rank's part of the natural vector.
   GlobalId NaturalOffset() const { return natural_offset_; }
 
+  /// Cell vectors: one value (bs 1) or 8 values (bs 8) per local cell, in local cell order.
+  PetscErrorCode CreateCellVector(PetscInt bs, Vec *vector) const;
+  /// The same in the natural cell order (by natural cell id, increasing).
+  PetscErrorCode CreateNaturalCellVector(PetscInt bs, Vec *vector) const;
+  PetscErrorCode CellsToNatural(Vec cell_vector, Vec natural_vector) const;
+  const std::vector<GlobalId> &NaturalCellIds() const { return natural_cell_ids_; }
+  GlobalId NaturalCellOffset() const { return natural_cell_offset_; }
+  /// Position of every local particle (owned and ghosts) in the natural particle order. Collective.
+  PetscErrorCode NaturalParticleIndices(std::vector<GlobalId> &indices) const;
+
   const PartitionQuality &Quality() const { return quality_; }
 
 private:
@@ -92,6 +102,9 @@ private:
   GlobalId natural_offset_ = 0;
   Vec particle_template_ = nullptr, natural_template_ = nullptr;
   VecScatter to_natural_ = nullptr;
+  std::vector<GlobalId> natural_cell_ids_;
+  GlobalId natural_cell_offset_ = 0;
+  VecScatter cell_to_natural_ = nullptr, cell_block_to_natural_ = nullptr;
   PartitionQuality quality_;
 };
 

@@ -31,9 +31,9 @@ struct DynamicContext {
   double constraint_scale = 1;       ///< scale of the constraint rows (a typical stiffness)
   // monitoring
   double start_wall = 0, next_progress = 0, final_time = 0;
-  double reference_energy = 0;    ///< total energy at the first check after all ramps ended
+  double reference_energy = 0; ///< total energy at the first check after all ramps ended
   bool has_reference_energy = false;
-  double loading_end = 0;          ///< time when the last displacement ramp ends
+  double loading_end = 0; ///< time when the last displacement ramp ends
   PetscInt check_interval = 20;
   std::string failure;
 };

@@ -213,12 +213,14 @@ PetscErrorCode PostStep(TS ts) {
       const double total = energy.Potential() + 0.5 * twice_kinetic;
       const Scene &scene = s.GetScene();
       const double floor = 1e-9 * scene.material.young_modulus * s.Summary().volume_initial;
-      if (!c.has_reference_energy) c.reference_energy = total, c.has_reference_energy = true;
+      if (!c.has_reference_energy)
+        c.reference_energy = total, c.has_reference_energy = true;
       else if (total > c.reference_energy + 0.5 * std::abs(c.reference_energy) + floor)
-        std::snprintf(message, sizeof(message),
-                      "energy growth: total energy %.6g J exceeds %.6g J (end of loading) at step %d, t = %.6g; "
-                      "reduce ts_dt (stable estimate %.4g) or use an implicit ts_type",
-                      total, c.reference_energy, (int)step, (double)time, s.Summary().stable_dt);
+        std::snprintf(
+            message, sizeof(message),
+            "energy growth: total energy %.6g J exceeds %.6g J (end of loading) at step %d, t = %.6g; "
+            "reduce ts_dt (stable estimate %.4g) or use an implicit ts_type",
+            total, c.reference_energy, (int)step, (double)time, s.Summary().stable_dt);
     }
   }
   if (message[0]) {
@@ -226,6 +228,10 @@ PetscErrorCode PostStep(TS ts) {
     PetscCall(s.Print("mss: %s\n", message));
     PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
     PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  if (s.FrameDue(time)) {
+    PetscCall(CurrentState(c, ts));
+    PetscCall(s.WriteFrame(time, c.positions));
   }
   const double now = MPI_Wtime();
   if (s.GetScene().progress_interval > 0 && now >= c.next_progress) {
@@ -259,8 +265,6 @@ PetscErrorCode RunDynamic(Simulation &s) {
   const Scene &scene = s.GetScene();
   MPI_Comm comm = s.Comm();
   PetscFunctionBeginUser;
-  PetscCheck(scene.output_interval == 0, comm, PETSC_ERR_SUP,
-             "output_interval > 0 (frames) is not available yet: set output_interval 0");
   DynamicContext c;
   c.simulation = &s;
   c.coordinates = 3 * s.Lattice().OwnedCount();

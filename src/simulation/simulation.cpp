@@ -68,6 +68,10 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
     PetscCall(VecRestoreArray(positions_, &x));
   }
   PetscCall(conditions_.SetPositions(positions_, 0.0, 0.0, scene.problem == ProblemKind::statics));
+  if (scene.output_interval > 0) {
+    frames_ = std::make_unique<FrameWriter>();
+    PetscCall(frames_->Setup(model_, scene.output_dir));
+  }
 
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(comm, &size));
@@ -102,11 +106,27 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+bool Simulation::FrameDue(double time) const {
+  return frames_ && time >= next_frame_time_ - 1e-9 * scene_.output_interval;
+}
+
+PetscErrorCode Simulation::WriteFrame(double time, Vec positions) {
+  PetscFunctionBeginUser;
+  if (!frames_) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(PetscLogStagePush(stages_.output));
+  PetscCall(frames_->Write(time, positions));
+  PetscCall(PetscLogStagePop());
+  while (next_frame_time_ <= time + 1e-9 * scene_.output_interval)
+    next_frame_time_ += scene_.output_interval;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Simulation::Run() {
   PetscFunctionBeginUser;
   summary_.setup_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(PetscLogStagePush(stages_.solve));
   const double start = MPI_Wtime();
+  PetscCall(WriteFrame(0.0, positions_));
   if (scene_.problem == ProblemKind::statics)
     PetscCall(RunStatic(*this));
   else

@@ -4,10 +4,13 @@
 // final.h5.
 #pragma once
 
+#include "io/frames.hpp"
 #include "io/scene.hpp"
 #include "io/summary.hpp"
 #include "simulation/boundary_conditions.hpp"
 #include "simulation/force_model.hpp"
+
+#include <memory>
 
 namespace mss {
 
@@ -45,6 +48,10 @@ public:
   /// Velocities exist only for dynamic problems (created by the dynamic solver).
   Vec &Velocities() { return velocities_; }
   RunSummary &MutableSummary() { return summary_; }
+  /// Writes a frame when frames were asked for (output_interval > 0); else does nothing.
+  PetscErrorCode WriteFrame(double time, Vec positions);
+  /// Whether a frame is due at `time` (dynamic: every output_interval of simulated time).
+  bool FrameDue(double time) const;
   /// Prints on rank 0.
   PetscErrorCode Print(const char *format, ...) const;
 
@@ -57,6 +64,8 @@ private:
   Vec positions_ = nullptr, forces_ = nullptr, velocities_ = nullptr;
   RunSummary summary_;
   RunStages stages_;
+  std::unique_ptr<FrameWriter> frames_; ///< only when output_interval > 0
+  double next_frame_time_ = 0;
   double start_seconds_ = 0;
 };
 

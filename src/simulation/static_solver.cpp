@@ -156,6 +156,7 @@ PetscErrorCode RunStatic(Simulation &s) {
       ++steps;
       PetscCall(s.Print("mss: load %.4g converged in %d Newton iterations (%s)\n", load, (int)iterations,
                         SNESConvergedReasons[reason]));
+      PetscCall(s.WriteFrame(load, s.Positions())); // static frames: one per load step
       continue;
     }
     ++summary.rejected_steps;

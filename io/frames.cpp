@@ -1,0 +1,198 @@
+// XDMF + HDF5 frame output.
+#include "io/frames.hpp"
+
+#include "io/hdf5_call.hpp"
+#include "io/output_directory.hpp"
+#include "io/state_file.hpp"
+
+#include <sys/stat.h>
+
+#include <cstdio>
+#include <sstream>
+
+namespace mss {
+
+FrameWriter::~FrameWriter() {
+  VecDestroy(&natural_positions_);
+  VecDestroy(&natural_reference_);
+  VecDestroy(&cell_values_);
+  VecDestroy(&natural_cell_values_);
+}
+
+// Collectively writes `file` via a temporary name; `write` fills the open HDF5 file.
+template <typename Writer>
+static PetscErrorCode WriteHdf5Atomically(MPI_Comm comm, const std::string &file, Writer write) {
+  PetscFunctionBeginUser;
+  hid_t handle;
+  const std::string temporary = file + ".tmp";
+  PetscCall(CreateParallelFile(comm, temporary, &handle));
+  PetscCall(write(handle));
+  Hdf5Call(H5Fclose(handle));
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  int renamed = 1;
+  if (rank == 0) renamed = std::rename(temporary.c_str(), file.c_str()) == 0;
+  PetscCallMPI(MPI_Bcast(&renamed, 1, MPI_INT, 0, comm));
+  PetscCheck(renamed, comm, PETSC_ERR_FILE_WRITE, "cannot rename '%s'", temporary.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode FrameWriter::Setup(const ForceModel &model, const std::string &directory) {
+  PetscFunctionBeginUser;
+  model_ = &model;
+  directory_ = directory;
+  const DistributedLattice &lattice = model.Lattice();
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
+  if (rank == 0) mkdir((directory + "/frames").c_str(), 0755);
+  PetscCallMPI(MPI_Barrier(lattice.Comm()));
+  PetscCall(lattice.CreateNaturalVector(&natural_positions_));
+  PetscCall(lattice.CreateNaturalVector(&natural_reference_));
+  PetscCall(lattice.ToNatural(model.ReferencePositions(), natural_reference_));
+  PetscCall(lattice.CreateCellVector(1, &cell_values_));
+  PetscCall(lattice.CreateNaturalCellVector(1, &natural_cell_values_));
+
+  // Connectivity in VTK/XDMF hexahedron order, as natural particle indices.
+  std::vector<GlobalId> particle_index;
+  PetscCall(lattice.NaturalParticleIndices(particle_index));
+  static const int vtk_order[8] = {0, 1, 3, 2, 4, 5, 7, 6};
+  Vec topology, natural_topology;
+  PetscCall(lattice.CreateCellVector(8, &topology));
+  PetscCall(lattice.CreateNaturalCellVector(8, &natural_topology));
+  PetscScalar *values;
+  PetscCall(VecGetArray(topology, &values));
+  const auto &corners = lattice.Corners();
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
+    for (int a = 0; a < 8; ++a)
+      values[8 * c + a] = (PetscScalar)particle_index[corners[8 * c + vtk_order[a]]];
+  PetscCall(VecRestoreArray(topology, &values));
+  PetscCall(lattice.CellsToNatural(topology, natural_topology));
+  const GlobalId cells = lattice.GlobalCellCount(), local_cells = (GlobalId)lattice.NaturalCellIds().size();
+  std::vector<std::int64_t> connectivity(8 * local_cells);
+  const PetscScalar *read;
+  PetscCall(VecGetArrayRead(natural_topology, &read));
+  for (size_t n = 0; n < connectivity.size(); ++n)
+    connectivity[n] = (std::int64_t)read[n];
+  PetscCall(VecRestoreArrayRead(natural_topology, &read));
+  PetscCall(VecDestroy(&topology));
+  PetscCall(VecDestroy(&natural_topology));
+
+  PetscCall(
+      WriteHdf5Atomically(lattice.Comm(), directory + "/frames/mesh.h5", [&](hid_t file) -> PetscErrorCode {
+        PetscFunctionBeginUser;
+        hsize_t dims[2] = {(hsize_t)cells, 8}, start[2] = {(hsize_t)lattice.NaturalCellOffset(), 0},
+                count[2] = {(hsize_t)local_cells, 8};
+        hid_t file_space = H5Screate_simple(2, dims, nullptr),
+              memory_space = H5Screate_simple(2, count, nullptr);
+        hid_t dataset =
+            H5Dcreate2(file, "topology", H5T_NATIVE_INT64, file_space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
+        if (local_cells > 0)
+          Hdf5Call(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr));
+        else
+          H5Sselect_none(file_space), H5Sselect_none(memory_space);
+        hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
+        Hdf5Call(H5Pset_dxpl_mpio(transfer, H5FD_MPIO_COLLECTIVE));
+        Hdf5Call(
+            H5Dwrite(dataset, H5T_NATIVE_INT64, memory_space, file_space, transfer, connectivity.data()));
+        H5Pclose(transfer);
+        H5Dclose(dataset);
+        H5Sclose(memory_space);
+        H5Sclose(file_space);
+        PetscCall(WriteInt64Dataset(file, "cell_id", cells, lattice.NaturalCellOffset(), local_cells,
+                                    lattice.NaturalCellIds().data()));
+        const GlobalId particles = lattice.GlobalParticleCount(),
+                       local = (GlobalId)lattice.NaturalIds().size();
+        PetscCall(WriteInt64Dataset(file, "particle_id", particles, lattice.NaturalOffset(), local,
+                                    lattice.NaturalIds().data()));
+        const PetscScalar *x;
+        PetscCall(VecGetArrayRead(natural_reference_, &x));
+        PetscCall(WriteDoubleDataset(file, "reference", particles, 3, lattice.NaturalOffset(), local, x));
+        PetscCall(VecRestoreArrayRead(natural_reference_, &x));
+        PetscFunctionReturn(PETSC_SUCCESS);
+      }));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+static std::string DataItem(const std::string &dimensions, const char *type, const std::string &path) {
+  return "<DataItem Dimensions=\"" + dimensions + "\" NumberType=\"" + type +
+         "\" Precision=\"8\" Format=\"HDF\">" + path + "</DataItem>";
+}
+
+PetscErrorCode FrameWriter::Write(double time, Vec positions) {
+  PetscFunctionBeginUser;
+  const DistributedLattice &lattice = model_->Lattice();
+  const PetscInt frame = (PetscInt)times_.size();
+  char name[64];
+  std::snprintf(name, sizeof(name), "frames/frame-%06d.h5", (int)frame);
+  PetscCall(lattice.ToNatural(positions, natural_positions_));
+  std::vector<double> volume_ratio, spring_strain;
+  PetscCall(model_->ComputeCellFields(positions, volume_ratio, spring_strain));
+  const GlobalId particles = lattice.GlobalParticleCount(), local = (GlobalId)lattice.NaturalIds().size();
+  const GlobalId cells = lattice.GlobalCellCount(), local_cells = (GlobalId)lattice.NaturalCellIds().size();
+  PetscCall(WriteHdf5Atomically(lattice.Comm(), directory_ + "/" + name, [&](hid_t file) -> PetscErrorCode {
+    PetscFunctionBeginUser;
+    const PetscScalar *x, *x0;
+    PetscCall(VecGetArrayRead(natural_positions_, &x));
+    PetscCall(VecGetArrayRead(natural_reference_, &x0));
+    PetscCall(WriteDoubleDataset(file, "position", particles, 3, lattice.NaturalOffset(), local, x));
+    std::vector<double> displacement(3 * local);
+    for (size_t q = 0; q < displacement.size(); ++q)
+      displacement[q] = x[q] - x0[q];
+    PetscCall(WriteDoubleDataset(file, "displacement", particles, 3, lattice.NaturalOffset(), local,
+                                 displacement.data()));
+    PetscCall(VecRestoreArrayRead(natural_reference_, &x0));
+    PetscCall(VecRestoreArrayRead(natural_positions_, &x));
+    for (int field = 0; field < 2; ++field) {
+      const std::vector<double> &values = field == 0 ? volume_ratio : spring_strain;
+      PetscScalar *cell;
+      PetscCall(VecGetArray(cell_values_, &cell));
+      std::copy(values.begin(), values.end(), cell);
+      PetscCall(VecRestoreArray(cell_values_, &cell));
+      PetscCall(lattice.CellsToNatural(cell_values_, natural_cell_values_));
+      const PetscScalar *natural;
+      PetscCall(VecGetArrayRead(natural_cell_values_, &natural));
+      PetscCall(WriteDoubleDataset(file, field == 0 ? "volume_ratio" : "spring_strain", cells, 1,
+                                   lattice.NaturalCellOffset(), local_cells, natural));
+      PetscCall(VecRestoreArrayRead(natural_cell_values_, &natural));
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }));
+  times_.push_back(time);
+
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
+  int written = 1;
+  if (rank == 0) {
+    const std::string node_vectors = std::to_string(particles) + " 3", cell_count = std::to_string(cells);
+    std::ostringstream xdmf;
+    xdmf.precision(17);
+    xdmf << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+         << "  <Grid Name=\"mss\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (size_t f = 0; f < times_.size(); ++f) {
+      char file[64];
+      std::snprintf(file, sizeof(file), "frames/frame-%06d.h5", (int)f);
+      const std::string path(file);
+      xdmf << "   <Grid Name=\"frame-" << f << "\" GridType=\"Uniform\">\n"
+           << "    <Time Value=\"" << times_[f] << "\"/>\n"
+           << "    <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"" << cells << "\">"
+           << DataItem(cell_count + " 8", "Int", "frames/mesh.h5:/topology") << "</Topology>\n"
+           << "    <Geometry GeometryType=\"XYZ\">" << DataItem(node_vectors, "Float", path + ":/position")
+           << "</Geometry>\n"
+           << "    <Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">"
+           << DataItem(node_vectors, "Float", path + ":/displacement") << "</Attribute>\n"
+           << "    <Attribute Name=\"volume_ratio\" AttributeType=\"Scalar\" Center=\"Cell\">"
+           << DataItem(cell_count, "Float", path + ":/volume_ratio") << "</Attribute>\n"
+           << "    <Attribute Name=\"spring_strain\" AttributeType=\"Scalar\" Center=\"Cell\">"
+           << DataItem(cell_count, "Float", path + ":/spring_strain") << "</Attribute>\n"
+           << "   </Grid>\n";
+    }
+    xdmf << "  </Grid>\n </Domain>\n</Xdmf>\n";
+    written = WriteFileAtomically(directory_, "frames.xdmf", xdmf.str());
+  }
+  PetscCallMPI(MPI_Bcast(&written, 1, MPI_INT, 0, lattice.Comm()));
+  PetscCheck(written, lattice.Comm(), PETSC_ERR_FILE_WRITE, "cannot write '%s/frames.xdmf'",
+             directory_.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss
