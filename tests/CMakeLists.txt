@@ -65,6 +65,15 @@ add_test(NAME damped_beam_settles
 add_test(NAME mask_file
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} mask "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/mask ${MSS_RUNS}/tension.yaml)
+find_program(PVPYTHON pvpython)
+if(PVPYTHON)
+  add_test(NAME paraview_frames
+           COMMAND ${MSS_PYTHON} ${MSS_CHECKS} paraview-frames "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                   ${CMAKE_CURRENT_BINARY_DIR}/paraview ${MSS_RUNS}/organ.yaml)
+  set_tests_properties(paraview_frames PROPERTIES PROCESSORS 2)
+else()
+  message(WARNING "pvpython not found (Debian package python3-paraview): the ParaView frames test is left out")
+endif()
 add_test(NAME bad_input
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} bad-input "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/bad-input ${MSS_RUNS}/tension.yaml)

@@ -9,6 +9,8 @@
   run_checks.py mask MPIEXEC MSS WORKDIR SCENE
       a voxel mask from an HDF5 file selects exactly its cells and their particles; malformed masks
       are refused cleanly.
+  run_checks.py paraview-frames MPIEXEC MSS WORKDIR SCENE
+      frames.xdmf opens in ParaView (pvpython) and matches the run's own records.
   run_checks.py bad-input MPIEXEC MSS WORKDIR SCENE
       bad input exits non-zero with one clear line on stderr and leaves earlier output untouched.
 
@@ -219,6 +221,26 @@ def mask(mpiexec, mss, workdir, scene):
     return failures
 
 
+def paraview_frames(mpiexec, mss, workdir, scene):
+    """Frames written at 2 ranks, read back by ParaView's own XDMF reader (pvpython)."""
+    directory = os.path.join(workdir, "run")
+    run(mpiexec, mss, 2, scene, directory, ["-output_interval", "0.05"])
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "paraview_frames.py")
+    result = subprocess.run(["pvpython", "--force-offscreen-rendering", script, directory], capture_output=True,
+                            text=True, timeout=300)
+    print(result.stdout)
+    if result.returncode != 0:
+        print(result.stderr)
+    # the plotting script draws the same run
+    plotter = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "runs", "plot_run.py")
+    png = os.path.join(directory, "plots.png")
+    plot = subprocess.run(["/usr/bin/python3", plotter, directory, "--output", png], capture_output=True, text=True,
+                          timeout=300)
+    plotted = plot.returncode == 0 and os.path.getsize(png) > 10000
+    print("runs/plot_run.py: %s" % ("wrote %s" % png if plotted else "FAILED\n" + plot.stderr))
+    return 0 if result.returncode == 0 and plotted else 1
+
+
 def main():
     check, mpiexec, mss, workdir, scene = sys.argv[1:6]
     options = sys.argv[6:]
@@ -227,6 +249,8 @@ def main():
         failures = rank_independence(mpiexec, mss, workdir, scene, options)
     elif check == "damped-settling":
         failures = damped_settling(mpiexec, mss, workdir, scene)
+    elif check == "paraview-frames":
+        failures = paraview_frames(mpiexec, mss, workdir, scene)
     elif check == "mask":
         failures = mask(mpiexec, mss, workdir, scene)
     elif check == "bad-input":

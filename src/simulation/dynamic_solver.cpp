@@ -231,7 +231,7 @@ PetscErrorCode PostStep(TS ts) {
   }
   if (s.FrameDue(time)) {
     PetscCall(CurrentState(c, ts));
-    PetscCall(s.WriteFrame(time, c.positions));
+    PetscCall(s.WriteFrame(time, c.positions, c.velocity));
   }
   const double now = MPI_Wtime();
   if (s.GetScene().progress_interval > 0 && now >= c.next_progress) {
@@ -280,6 +280,7 @@ PetscErrorCode RunDynamic(Simulation &s) {
     PetscCall(VecRestoreArray(s.Velocities(), &v));
   }
   PetscCall(s.Conditions().SetVelocities(s.Velocities(), 0.0));
+  PetscCall(s.WriteFrame(0.0, s.Positions(), s.Velocities()));
 
   // Integrator and step chosen before TSSetFromOptions so that the defaults fit the formulation.
   char type_name[64] = TSBASICSYMPLECTIC;

@@ -110,14 +110,56 @@ bool Simulation::FrameDue(double time) const {
   return frames_ && time >= next_frame_time_ - 1e-9 * scene_.output_interval;
 }
 
-PetscErrorCode Simulation::WriteFrame(double time, Vec positions) {
+PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) {
   PetscFunctionBeginUser;
   if (!frames_) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCall(PetscLogStagePush(stages_.output));
   PetscCall(frames_->Write(time, positions));
+  // history.csv: one row per frame
+  ModelEnergy energy;
+  Vec work_positions, work_forces;
+  PetscCall(VecDuplicate(positions_, &work_positions));
+  PetscCall(VecDuplicate(forces_, &work_forces));
+  PetscCall(VecCopy(positions, work_positions));
+  PetscCall(model_.ComputeForces(work_positions, work_forces, &energy));
+  std::array<FaceMeasure, face_count> faces;
+  PetscCall(conditions_.Measure(work_positions, work_forces, faces));
+  VolumeStatistics volume;
+  PetscCall(model_.ComputeVolumeStatistics(work_positions, volume));
+  double kinetic = 0;
+  if (velocity) {
+    PetscCall(VecPointwiseMult(work_forces, model_.LumpedMass(), velocity));
+    PetscCall(VecDot(work_forces, velocity, &kinetic));
+    kinetic *= 0.5;
+  }
+  PetscCall(VecDestroy(&work_positions));
+  PetscCall(VecDestroy(&work_forces));
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
+  if (rank == 0) {
+    const std::string path = scene_.output_dir + "/history.csv";
+    std::FILE *file = std::fopen(path.c_str(), frames_->FrameCount() == 1 ? "w" : "a");
+    if (file) {
+      if (frames_->FrameCount() == 1) {
+        std::fprintf(file, "time,volume,minimum_volume_ratio,maximum_spring_strain,energy_elastic,energy_kinetic,"
+                           "energy_gravity");
+        for (int face = 0; face < face_count; ++face)
+          std::fprintf(file, ",%s_reaction_x,%s_reaction_y,%s_reaction_z,%s_displacement_x,%s_displacement_y,"
+                             "%s_displacement_z",
+                       FaceName(face), FaceName(face), FaceName(face), FaceName(face), FaceName(face), FaceName(face));
+        std::fprintf(file, "\n");
+      }
+      std::fprintf(file, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", time, volume.total, volume.minimum_ratio,
+                   volume.maximum_spring_strain, energy.Elastic(), kinetic, energy.gravity);
+      for (int face = 0; face < face_count; ++face)
+        for (const Eigen::Vector3d &v : {faces[face].reaction, faces[face].mean_displacement})
+          std::fprintf(file, ",%.17g,%.17g,%.17g", v.x(), v.y(), v.z());
+      std::fprintf(file, "\n");
+      std::fclose(file);
+    }
+  }
   PetscCall(PetscLogStagePop());
-  while (next_frame_time_ <= time + 1e-9 * scene_.output_interval)
-    next_frame_time_ += scene_.output_interval;
+  while (next_frame_time_ <= time + 1e-9 * scene_.output_interval) next_frame_time_ += scene_.output_interval;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -126,7 +168,6 @@ PetscErrorCode Simulation::Run() {
   summary_.setup_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(PetscLogStagePush(stages_.solve));
   const double start = MPI_Wtime();
-  PetscCall(WriteFrame(0.0, positions_));
   if (scene_.problem == ProblemKind::statics)
     PetscCall(RunStatic(*this));
   else

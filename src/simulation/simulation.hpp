@@ -48,8 +48,9 @@ public:
   /// Velocities exist only for dynamic problems (created by the dynamic solver).
   Vec &Velocities() { return velocities_; }
   RunSummary &MutableSummary() { return summary_; }
-  /// Writes a frame when frames were asked for (output_interval > 0); else does nothing.
-  PetscErrorCode WriteFrame(double time, Vec positions);
+  /// Writes a frame and a row of DIR/history.csv (time, volume, energies, face reactions) when
+  /// frames were asked for (output_interval > 0); else does nothing. velocity may be null.
+  PetscErrorCode WriteFrame(double time, Vec positions, Vec velocity);
   /// Whether a frame is due at `time` (dynamic: every output_interval of simulated time).
   bool FrameDue(double time) const;
   /// Prints on rank 0.

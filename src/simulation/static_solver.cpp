@@ -134,6 +134,7 @@ PetscErrorCode RunStatic(Simulation &s) {
     s.MutableSummary().integrator = std::string("snes newtonls, ksp ") + ksp_type + ", pc " + pc_type;
   }
 
+  PetscCall(s.WriteFrame(0.0, s.Positions(), nullptr));
   Vec previous;
   PetscCall(VecDuplicate(s.Positions(), &previous));
   double load = 0, increment = 1.0 / scene.load_steps;
@@ -156,7 +157,7 @@ PetscErrorCode RunStatic(Simulation &s) {
       ++steps;
       PetscCall(s.Print("mss: load %.4g converged in %d Newton iterations (%s)\n", load, (int)iterations,
                         SNESConvergedReasons[reason]));
-      PetscCall(s.WriteFrame(load, s.Positions())); // static frames: one per load step
+      PetscCall(s.WriteFrame(load, s.Positions(), nullptr)); // static frames: one per load step
       continue;
     }
     ++summary.rejected_steps;
