@@ -37,12 +37,16 @@ add_library(mss_core
   src/simulation/static_solver.cpp
   src/simulation/dynamic_solver.cpp
   src/simulation/first_order_implicit.cpp
+  src/simulation/alpha2_state.cpp
+  src/simulation/linear_solver.cpp
+  src/common/signals.cpp
   io/scene.cpp
   io/mask_file.cpp
   io/output_directory.cpp
   io/state_file.cpp
   io/summary.cpp
   io/frames.cpp
+  io/checkpoint.cpp
 )
 target_include_directories(mss_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
                                            ${METIS_INCLUDE_DIR})

@@ -113,6 +113,27 @@ PetscErrorCode FrameWriter::Setup(const ForceModel &model, const std::string &di
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode FrameWriter::ContinueSeries(const std::vector<double> &times) {
+  PetscFunctionBeginUser;
+  times_ = times;
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(model_->Lattice().Comm(), &rank));
+  if (rank == 0) { // keep the header and one row per frame already written
+    const std::string path = directory_ + "/history.csv";
+    std::FILE *file = std::fopen(path.c_str(), "r");
+    std::string kept;
+    if (file) {
+      char line[1 << 14];
+      size_t rows = 0;
+      while (rows <= times.size() && std::fgets(line, sizeof(line), file))
+        kept += line, ++rows;
+      std::fclose(file);
+    }
+    if (!kept.empty()) WriteFileAtomically(directory_, "history.csv", kept);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 static std::string DataItem(const std::string &dimensions, const char *type, const std::string &path) {
   return "<DataItem Dimensions=\"" + dimensions + "\" NumberType=\"" + type +
          "\" Precision=\"8\" Format=\"HDF\">" + path + "</DataItem>";

@@ -25,6 +25,9 @@ public:
   /// Writes one frame at `time` and updates frames.xdmf. Collective.
   PetscErrorCode Write(double time, Vec positions);
   PetscInt FrameCount() const { return (PetscInt)times_.size(); }
+  const std::vector<double> &Times() const { return times_; }
+  /// After a restart: the frames already written (their files stay); history.csv is cut to them.
+  PetscErrorCode ContinueSeries(const std::vector<double> &times);
 
 private:
   const ForceModel *model_ = nullptr;

@@ -166,6 +166,17 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
              scene.output_interval);
   PetscCall(PetscOptionsBool("-output_overwrite", "replace the results of an earlier run in output_dir",
                              nullptr, scene.output_overwrite, &scene.output_overwrite, nullptr));
+  PetscCall(PetscOptionsReal("-checkpoint_interval", "simulated time between checkpoints (0: none)", nullptr,
+                             scene.checkpoint_interval, &scene.checkpoint_interval, nullptr));
+  PetscCheck(scene.checkpoint_interval >= 0, comm, PETSC_ERR_USER_INPUT,
+             "checkpoint_interval = %g must be >= 0", scene.checkpoint_interval);
+  PetscCall(PetscOptionsInt("-checkpoint_keep", "number of newest checkpoints kept", nullptr,
+                            scene.checkpoint_keep, &scene.checkpoint_keep, nullptr));
+  PetscCheck(scene.checkpoint_keep >= 1, comm, PETSC_ERR_USER_INPUT, "checkpoint_keep = %d must be >= 1",
+             (int)scene.checkpoint_keep);
+  PetscCheck(scene.checkpoint_interval == 0 || scene.problem == ProblemKind::dynamic, comm,
+             PETSC_ERR_USER_INPUT,
+             "checkpoint_interval applies to dynamic problems: set problem dynamic or checkpoint_interval 0");
   PetscCall(PetscOptionsReal("-progress_interval", "wall seconds between progress lines (0: none)", nullptr,
                              scene.progress_interval, &scene.progress_interval, nullptr));
   PetscOptionsEnd();

@@ -64,7 +64,9 @@ struct Scene {
   std::string output_dir = "output";
   double output_interval = 0;
   PetscBool output_overwrite = PETSC_FALSE;
-  double progress_interval = 5; ///< seconds of wall time between progress lines; 0: none
+  double progress_interval = 5;   ///< seconds of wall time between progress lines; 0: none
+  double checkpoint_interval = 0; ///< simulated seconds between checkpoints; 0: none
+  PetscInt checkpoint_keep = 2;   ///< newest checkpoints kept
 
   bool HasDamping() const { return damping_mass != 0 || damping_stiffness != 0; }
   bool HasConstraints() const;

@@ -32,6 +32,11 @@ static PetscErrorCode WriteDataset(hid_t location, const char *name, hid_t type,
   hid_t dataset = H5Dcreate2(location, name, type, file_space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
   PetscCheck(dataset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot create the HDF5 dataset '%s'",
              name);
+  if (rows == 0) { // an empty dataset: nothing to write
+    H5Dclose(dataset);
+    H5Sclose(file_space);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   hid_t memory_space = H5Screate_simple(rank, count, nullptr);
   if (local_rows > 0)
     Hdf5Call(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr));
@@ -39,7 +44,11 @@ static PetscErrorCode WriteDataset(hid_t location, const char *name, hid_t type,
     H5Sselect_none(file_space), H5Sselect_none(memory_space);
   hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
   Hdf5Call(H5Pset_dxpl_mpio(transfer, H5FD_MPIO_COLLECTIVE));
-  Hdf5Call(H5Dwrite(dataset, type, memory_space, file_space, transfer, values));
+  static const double nothing = 0; // HDF5 wants a buffer even when this rank writes no rows
+  PetscCheck(H5Dwrite(dataset, type, memory_space, file_space, transfer, values ? values : &nothing) >= 0,
+             PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+             "cannot write the HDF5 dataset '%s' (%lld rows from row %lld)", name, (long long)local_rows,
+             (long long)row_offset);
   H5Pclose(transfer);
   H5Sclose(memory_space);
   H5Dclose(dataset);

@@ -1,27 +1,85 @@
 // mss: the hybrid 3D cubic mass-spring simulator.
 //   mpirun -n 4 build/mss run SCENE.yaml [-key value ...]
+//   mpirun -n 2 build/mss restart DIR/checkpoint-00001000.h5 [-key value ...]
 // 1. read the scene (YAML options file, overridden by the command line),
 // 2. build the METIS-partitioned lattice, the model and the boundary conditions,
 // 3. solve the static problem (SNES) or integrate the dynamic one (TS),
 // 4. write summary.json and final.h5.
 #include "common/errors.hpp"
+#include "common/signals.hpp"
+#include "io/checkpoint.hpp"
 #include "io/scene.hpp"
 #include "simulation/simulation.hpp"
 
 #include <cstring>
 #include <vector>
 
-static const char help[] =
-    "mss: hybrid 3D cubic mass-spring simulator.\n"
-    "Usage: mss run SCENE.yaml [-option value ...]   (mss run SCENE.yaml -help lists options)\n";
-
 static int command_argc;
 static char **command_argv;
 
-static PetscErrorCode RunScene(const char *scene_file, int *exit_code) {
+static const char help[] =
+    "mss: hybrid 3D cubic mass-spring simulator.\n"
+    "Usage: mss run SCENE.yaml [-option value ...]   (mss run SCENE.yaml -help lists options)\n"
+    "       mss restart CHECKPOINT.h5 [-option value ...]\n";
+
+// Options that change the physics cannot change on restart (lattice_mask may move: the
+// particle ids in the checkpoint are checked against the lattice anyway).
+static bool ChangesPhysics(const std::string &name) {
+  for (const char *prefix : {"lattice_", "material_", "gravity", "bc_", "damping_", "initial_", "problem"})
+    if (name.rfind(prefix, 0) == 0) return name != "lattice_mask";
+  return false;
+}
+
+static bool LooksLikeValue(const char *text) {
+  if (text[0] != '-') return true;
+  char *end;
+  std::strtod(text, &end);
+  return end != text;
+}
+
+static PetscErrorCode CheckRestartOptions(const mss::CheckpointHeader &header, const char *checkpoint) {
+  PetscOptions saved;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsCreate(&saved));
+  PetscCall(PetscOptionsInsertString(saved, header.options.c_str()));
+  std::string refused;
+  for (int a = 1; a < command_argc && refused.empty(); ++a) {
+    if (command_argv[a][0] != '-' || LooksLikeValue(command_argv[a])) continue;
+    const std::string name = command_argv[a] + 1;
+    if (!ChangesPhysics(name)) continue;
+    const std::string value =
+        a + 1 < command_argc && LooksLikeValue(command_argv[a + 1]) ? command_argv[a + 1] : "";
+    char stored[PETSC_MAX_PATH_LEN] = "";
+    PetscBool present;
+    PetscCall(PetscOptionsGetString(saved, nullptr, command_argv[a], stored, sizeof(stored), &present));
+    if (!present || value != stored) refused = name;
+  }
+  PetscCall(PetscOptionsDestroy(&saved));
+  PetscCheck(
+      refused.empty(), PETSC_COMM_WORLD, PETSC_ERR_USER_INPUT,
+      "option '%s' changes the physics and cannot change on restart from '%s': start a new run with mss run "
+      "instead",
+      refused.c_str(), checkpoint);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Runs a scene, or continues a run from a checkpoint, and writes its results.
+static PetscErrorCode RunSimulation(const char *scene_file, const char *checkpoint, int *exit_code) {
   PetscFunctionBeginUser;
   mss::Scene scene;
-  if (scene_file) {
+  mss::CheckpointHeader header;
+  if (checkpoint) {
+    // The run's own options first, then the command line again so that it wins.
+    PetscCall(mss::ReadCheckpointHeader(PETSC_COMM_WORLD, checkpoint, header));
+    PetscCall(CheckRestartOptions(header, checkpoint));
+    PetscCall(PetscOptionsInsertString(nullptr, header.options.c_str()));
+    // continue with the step size the run had reached (adaptive runs change it), unless given anew
+    char dt[32];
+    std::snprintf(dt, sizeof(dt), "%.17g", header.dt);
+    PetscCall(PetscOptionsSetValue(nullptr, "-ts_dt", dt));
+    PetscCall(PetscOptionsInsert(nullptr, &command_argc, &command_argv, nullptr));
+  } else if (scene_file) {
+    // The scene file first, then the command line again so that it wins.
     PetscCall(mss::InsertSceneFile(PETSC_COMM_WORLD, scene_file));
     scene.file = scene_file;
     PetscCall(PetscOptionsInsert(nullptr, &command_argc, &command_argv, nullptr));
@@ -31,6 +89,7 @@ static PetscErrorCode RunScene(const char *scene_file, int *exit_code) {
   PetscCall(PetscOptionsHasHelp(nullptr, &help_requested));
   if (help_requested) PetscFunctionReturn(PETSC_SUCCESS);
   mss::Simulation simulation;
+  if (checkpoint) simulation.SetRestart(checkpoint, header);
   PetscCall(simulation.Setup(PETSC_COMM_WORLD, scene));
   PetscCall(simulation.Run());
   PetscCall(simulation.Finish());
@@ -38,34 +97,45 @@ static PetscErrorCode RunScene(const char *scene_file, int *exit_code) {
   PetscCall(simulation.Print("mss: %s: t = %g, %d steps, %.3f s (loop %.3f s), volume %.9g -> %.9g\n",
                              summary.status.c_str(), summary.time, (int)summary.steps, summary.wall_seconds,
                              summary.loop_seconds, summary.volume_initial, summary.volume_final));
-  *exit_code = simulation.Succeeded() ? mss::exit_success : mss::exit_run_failed;
+  const bool interrupted = summary.status.rfind("interrupted", 0) == 0;
+  *exit_code = simulation.Succeeded() ? mss::exit_success
+               : interrupted          ? mss::exit_interrupted
+                                      : mss::exit_run_failed;
   if (!simulation.Succeeded())
-    PetscCall(PetscFPrintf(PETSC_COMM_WORLD, PETSC_STDERR,
-                           "mss: run failed: %s (summary in %s/summary.json)\n", summary.status.c_str(),
+    PetscCall(PetscFPrintf(PETSC_COMM_WORLD, PETSC_STDERR, "mss: %s: %s (summary in %s/summary.json)\n",
+                           interrupted ? "stopped" : "run failed", summary.status.c_str(),
                            scene.output_dir.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 int main(int argc, char **argv) {
-  if (argc < 2 || std::strcmp(argv[1], "run") != 0) {
-    std::fprintf(stderr, "%s", argc < 2 ? help : "mss: error: unknown command (the command is 'run')\n");
+  const bool run = argc >= 2 && !std::strcmp(argv[1], "run"),
+             restart = argc >= 2 && !std::strcmp(argv[1], "restart");
+  if (!run && !restart) {
+    std::fprintf(stderr, "%s",
+                 argc < 2 ? help : "mss: error: unknown command (the commands are 'run' and 'restart')\n");
     if (argc >= 2) std::fprintf(stderr, "%s", help);
     return mss::exit_input_error;
   }
-  const char *scene_file = argc > 2 && argv[2][0] != '-' ? argv[2] : nullptr;
+  const char *file = argc > 2 && argv[2][0] != '-' ? argv[2] : nullptr;
+  if (restart && !file) {
+    std::fprintf(stderr,
+                 "mss: error: restart needs a checkpoint file: mss restart DIR/checkpoint-NNNNNNNN.h5\n");
+    return mss::exit_input_error;
+  }
   std::vector<char *> arguments = {argv[0]};
-  for (int a = scene_file ? 3 : 2; a < argc; ++a)
+  for (int a = file ? 3 : 2; a < argc; ++a)
     arguments.push_back(argv[a]);
   int petsc_argc = (int)arguments.size();
   arguments.push_back(nullptr);
   char **petsc_argv = arguments.data();
   PetscCall(PetscInitialize(&petsc_argc, &petsc_argv, nullptr, help));
   PetscCall(mss::InstallErrorHandler());
-  int exit_code = mss::exit_success;
-  // The scene file first, then the command line again so that it wins.
+  mss::InstallStopSignalHandlers();
   command_argc = petsc_argc;
   command_argv = petsc_argv;
-  PetscErrorCode error = RunScene(scene_file, &exit_code);
+  int exit_code = mss::exit_success;
+  PetscErrorCode error = RunSimulation(run ? file : nullptr, restart ? file : nullptr, &exit_code);
   if (error) {
     PetscMPIInt rank;
     MPI_Comm_rank(PETSC_COMM_WORLD, &rank);

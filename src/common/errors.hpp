@@ -16,6 +16,7 @@ enum ExitCode {
   exit_internal_error = 1, ///< a bug or a library failure
   exit_input_error = 2,    ///< bad input: an option, a file, a directory
   exit_run_failed = 3,     ///< the run stopped: blow-up, inverted cell, solver failure
+  exit_interrupted = 4,    ///< SIGTERM/SIGUSR1: a checkpoint was written, the run can be restarted
 };
 
 /// Replaces PETSc's traceback handler by one that records the first error message.

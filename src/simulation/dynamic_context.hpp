@@ -36,6 +36,12 @@ struct DynamicContext {
   double loading_end = 0; ///< time when the last displacement ramp ends
   PetscInt check_interval = 20;
   std::string failure;
+  // checkpoints
+  double next_checkpoint = 0;
+  bool restore_alpha2 = false; ///< restart: hand TSALPHA2 its saved state before the first step
+  bool alpha2_accessible = false;
+  Vec alpha2_state[3] = {nullptr, nullptr, nullptr}; ///< acceleration, previous x, previous v
+  bool interrupted = false;
 };
 
 /// U = [x; v] <-> (x, v), owned coordinates.

@@ -5,6 +5,9 @@
 // inverted cells; a run that fails stops with a message naming the step, the time and the cell.
 #include "simulation/dynamic_context.hpp"
 
+#include "common/signals.hpp"
+#include "simulation/alpha2_state.hpp"
+#include "simulation/linear_solver.hpp"
 #include "simulation/stable_time_step.hpp"
 
 #include <cmath>
@@ -165,6 +168,52 @@ PetscErrorCode CurrentState(DynamicContext &c, TS ts) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// Writes a checkpoint of the current TS state (positions, velocities and the integrator's own
+// state where it carries one).
+PetscErrorCode WriteDynamicCheckpoint(DynamicContext &c, TS ts, std::string &path) {
+  Simulation &s = *c.simulation;
+  PetscFunctionBeginUser;
+  PetscInt step;
+  PetscReal time, dt;
+  PetscCall(TSGetStepNumber(ts, &step));
+  PetscCall(TSGetTime(ts, &time));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(CurrentState(c, ts));
+  std::vector<std::pair<std::string, Vec>> vectors = {{"position", c.positions}, {"velocity", c.velocity}};
+  PetscReal previous_time = time;
+  if (c.cached_velocity) vectors.push_back({"cached_velocity", c.cached_velocity});
+  if (c.formulation == Formulation::second_order_implicit && c.alpha2_accessible) {
+    for (Vec &v : c.alpha2_state)
+      if (!v) PetscCall(VecDuplicate(c.velocity, &v));
+    PetscCall(GetAlpha2State(ts, c.alpha2_state[0], c.alpha2_state[1], c.alpha2_state[2], &previous_time));
+    vectors.push_back({"acceleration", c.alpha2_state[0]});
+    vectors.push_back({"previous_position", c.alpha2_state[1]});
+    vectors.push_back({"previous_velocity", c.alpha2_state[2]});
+  }
+  PetscCall(s.WriteCheckpoint(time, step, dt, previous_time, vectors, path));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Before every step: after a restart, hand TSALPHA2 the state it had at the checkpoint.
+PetscErrorCode PreStep(TS ts) {
+  DynamicContext *context_pointer;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetApplicationContext(ts, &context_pointer));
+  DynamicContext &c = *context_pointer;
+  if (!c.restore_alpha2) PetscFunctionReturn(PETSC_SUCCESS);
+  c.restore_alpha2 = false;
+  PetscCall(Alpha2StateAccessible(ts, &c.alpha2_accessible));
+  const Simulation &s = *c.simulation;
+  if (c.alpha2_accessible)
+    PetscCall(SetAlpha2State(ts, s.RestartVector("acceleration"), s.RestartVector("previous_position"),
+                             s.RestartVector("previous_velocity"), s.RestartHeader().previous_time));
+  else
+    PetscCall(s.Print(
+        "mss: warning: cannot restore TSALPHA2's state in this PETSc: the restart starts alpha2 afresh "
+        "(not bitwise identical)\n"));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // After every step: blow-up and inverted-cell checks (a failure stops TSSolve), and progress.
 PetscErrorCode PostStep(TS ts) {
   DynamicContext *context_pointer;
@@ -223,6 +272,25 @@ PetscErrorCode PostStep(TS ts) {
             total, c.reference_energy, (int)step, (double)time, s.Summary().stable_dt);
     }
   }
+  if (!message[0]) {
+    bool stop;
+    PetscCall(StopRequested(s.Comm(), &stop));
+    const double interval = s.GetScene().checkpoint_interval;
+    const bool due = interval > 0 && time >= c.next_checkpoint - 1e-9 * interval;
+    if (c.formulation == Formulation::second_order_implicit && !c.alpha2_accessible)
+      PetscCall(Alpha2StateAccessible(ts, &c.alpha2_accessible));
+    if (stop || due) {
+      std::string path;
+      PetscCall(WriteDynamicCheckpoint(c, ts, path));
+      while (interval > 0 && c.next_checkpoint <= time + 1e-9 * interval)
+        c.next_checkpoint += interval;
+      if (stop) {
+        std::snprintf(message, sizeof(message), "stopped by signal at step %d, t = %.6g; checkpoint %s",
+                      (int)step, (double)time, path.c_str());
+        c.interrupted = true;
+      }
+    }
+  }
   if (message[0]) {
     c.failure = message;
     PetscCall(s.Print("mss: %s\n", message));
@@ -272,15 +340,18 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(VecDuplicate(s.Positions(), &c.positions));
   PetscCall(VecDuplicate(s.Positions(), &c.velocity));
   PetscCall(VecDuplicate(s.Positions(), &s.Velocities()));
-  {
+  const double start_time = s.IsRestart() ? s.RestartHeader().time : 0.0;
+  if (s.IsRestart())
+    PetscCall(VecCopy(s.RestartVector("velocity"), s.Velocities()));
+  else {
     PetscScalar *v;
     PetscCall(VecGetArray(s.Velocities(), &v));
     for (PetscInt q = 0; q < c.coordinates; ++q)
       v[q] = scene.initial_velocity[q % 3];
     PetscCall(VecRestoreArray(s.Velocities(), &v));
+    PetscCall(s.Conditions().SetVelocities(s.Velocities(), 0.0));
+    PetscCall(s.WriteFrame(0.0, s.Positions(), s.Velocities()));
   }
-  PetscCall(s.Conditions().SetVelocities(s.Velocities(), 0.0));
-  PetscCall(s.WriteFrame(0.0, s.Positions(), s.Velocities()));
 
   // Integrator and step chosen before TSSetFromOptions so that the defaults fit the formulation.
   char type_name[64] = TSBASICSYMPLECTIC;
@@ -329,7 +400,8 @@ PetscErrorCode RunDynamic(Simulation &s) {
       PetscCall(TSBasicSymplecticSetType(ts, TSBASICSYMPLECTICVELVERLET));
       if (scene.HasDamping()) {
         PetscCall(VecDuplicate(c.velocity, &c.cached_velocity));
-        PetscCall(VecCopy(s.Velocities(), c.cached_velocity));
+        Vec cached = s.RestartVector("cached_velocity");
+        PetscCall(VecCopy(cached ? cached : s.Velocities(), c.cached_velocity));
       }
     } else {
       PetscCall(TSSetRHSFunction(ts, nullptr, FirstOrderRightHandSide, &c));
@@ -358,20 +430,10 @@ PetscErrorCode RunDynamic(Simulation &s) {
     // Default linear solver of the implicit methods, as for static problems.
     SNES snes;
     KSP ksp;
-    PC pc;
     PetscCall(TSGetSNES(ts, &snes));
     PetscCall(SNESGetKSP(snes, &ksp));
-    PetscCall(KSPGetPC(ksp, &pc));
-    if (c.formulation == Formulation::second_order_implicit) {
-      if (s.Lattice().GlobalParticleCount() <= 300000) {
-        PetscCall(KSPSetType(ksp, KSPPREONLY));
-        PetscCall(PCSetType(pc, PCLU));
-        PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
-      } else {
-        PetscCall(KSPSetType(ksp, KSPCG));
-        PetscCall(PCSetType(pc, PCGAMG));
-      }
-    }
+    if (c.formulation == Formulation::second_order_implicit)
+      PetscCall(SetDefaultLinearSolver(ksp, s.Lattice().GlobalParticleCount()));
     const double force_scale = scene.material.young_modulus * scene.spacing * scene.spacing;
     PetscCall(SNESSetTolerances(snes, 1e-10 * force_scale, 1e-10, 1e-14, 50, PETSC_DEFAULT));
   }
@@ -382,8 +444,17 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_max_time", &max_time, nullptr));
   if (!dt_given) dt = is_explicit ? 0.5 * verlet_limit : max_time / 200;
   PetscCall(TSSetTimeStep(ts, dt));
+  if (s.IsRestart()) {
+    PetscCall(TSSetTime(ts, start_time));
+    PetscCall(TSSetStepNumber(ts, s.RestartHeader().step));
+    c.restore_alpha2 = c.formulation == Formulation::second_order_implicit && s.RestartVector("acceleration");
+  }
+  if (scene.checkpoint_interval > 0)
+    c.next_checkpoint =
+        (std::floor(start_time / scene.checkpoint_interval * (1 + 1e-12)) + 1) * scene.checkpoint_interval;
   PetscCall(TSSetApplicationContext(ts, &c));
   PetscCall(TSSetPostStep(ts, PostStep));
+  PetscCall(TSSetPreStep(ts, PreStep));
   PetscCall(TSSetFromOptions(ts));
   PetscCall(CheckUnusedOptions(comm, true));
   PetscCall(TSGetTimeStep(ts, &dt));
@@ -492,6 +563,9 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(MatDestroy(&c.reference_stiffness));
   PetscCall(MatDestroy(&c.stiffness));
   PetscCall(DestroyFirstOrderImplicit(c));
+  for (Vec &v : c.alpha2_state)
+    PetscCall(VecDestroy(&v));
+  if (c.interrupted) summary.status = "interrupted: " + c.failure;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -6,6 +6,7 @@
 //   (K + s ((s + a) M + b K0)) dx = r_v + ((s + a) M + b K0) r_x,   dv = s dx - r_x,
 // a particle-sized symmetric system solved by an inner KSP (prefix schur_; MUMPS or GAMG).
 #include "simulation/dynamic_context.hpp"
+#include "simulation/linear_solver.hpp"
 
 namespace mss {
 
@@ -205,17 +206,7 @@ PetscErrorCode SetupFirstOrderImplicit(DynamicContext &c, TS ts, Vec state) {
   PetscCall(PCShellSetName(pc, "mss Schur elimination of the velocity"));
   PetscCall(KSPCreate(s.Comm(), &op.inner));
   PetscCall(KSPSetOptionsPrefix(op.inner, "schur_"));
-  PC inner_pc;
-  PetscCall(KSPGetPC(op.inner, &inner_pc));
-  if (s.Lattice().GlobalParticleCount() <= 300000) {
-    PetscCall(KSPSetType(op.inner, KSPPREONLY));
-    PetscCall(PCSetType(inner_pc, PCLU));
-    PetscCall(PCFactorSetMatSolverType(inner_pc, MATSOLVERMUMPS));
-  } else {
-    PetscCall(KSPSetType(op.inner, KSPCG));
-    PetscCall(PCSetType(inner_pc, PCGAMG));
-    PetscCall(KSPSetTolerances(op.inner, 1e-8, PETSC_DEFAULT, PETSC_DEFAULT, 1000));
-  }
+  PetscCall(SetDefaultLinearSolver(op.inner, s.Lattice().GlobalParticleCount()));
   PetscCall(KSPSetFromOptions(op.inner));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -5,11 +5,15 @@
 #include "io/output_directory.hpp"
 #include "io/state_file.hpp"
 
+#include <climits>
 #include <cstdarg>
+#include <cstdlib>
 
 namespace mss {
 
 Simulation::~Simulation() {
+  for (auto &entry : restart_vectors_)
+    VecDestroy(&entry.second);
   VecDestroy(&positions_);
   VecDestroy(&forces_);
   VecDestroy(&velocities_);
@@ -52,7 +56,15 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
     lattice = mss::Lattice::Shape(scene.shape, scene.cells, scene.spacing);
   const std::string lattice_error = lattice.Validate();
   PetscCheck(lattice_error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", lattice_error.c_str());
-  PetscCall(PrepareOutputDirectory(comm, scene.output_dir, scene.output_overwrite));
+  // A restart continues its run: it may replace the results in the checkpoint's own directory.
+  bool overwrite = scene.output_overwrite;
+  if (IsRestart()) {
+    char here[PATH_MAX], there[PATH_MAX];
+    const std::string checkpoint_directory = restart_path_.substr(0, restart_path_.find_last_of('/') + 1);
+    if (realpath(scene.output_dir.c_str(), here) && realpath((checkpoint_directory + ".").c_str(), there))
+      overwrite = overwrite || std::string(here) == std::string(there);
+  }
+  PetscCall(PrepareOutputDirectory(comm, scene.output_dir, overwrite));
 
   PetscCall(distributed_.Setup(comm, lattice, scene.partition_max_blocks));
   PetscCall(model_.Setup(distributed_, scene.material, scene.gravity));
@@ -68,9 +80,22 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
     PetscCall(VecRestoreArray(positions_, &x));
   }
   PetscCall(conditions_.SetPositions(positions_, 0.0, 0.0, scene.problem == ProblemKind::statics));
+  if (IsRestart()) {
+    PetscCall(ReadCheckpointVectors(distributed_, restart_path_, restart_header_, restart_vectors_));
+    PetscCheck(RestartVector("position") && RestartVector("velocity"), comm, PETSC_ERR_USER_INPUT,
+               "the checkpoint '%s' has no position or velocity dataset", restart_path_.c_str());
+    PetscCall(VecCopy(RestartVector("position"), positions_));
+    summary_.time = restart_header_.time;
+    summary_.steps = restart_header_.step;
+  }
   if (scene.output_interval > 0) {
     frames_ = std::make_unique<FrameWriter>();
     PetscCall(frames_->Setup(model_, scene.output_dir));
+    if (IsRestart()) {
+      // continue the series: the frames written before the checkpoint stay, later ones are redone
+      PetscCall(frames_->ContinueSeries(restart_header_.frame_times));
+      next_frame_time_ = restart_header_.frame_times.size() * scene.output_interval;
+    }
   }
 
   PetscMPIInt size;
@@ -141,16 +166,20 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
     std::FILE *file = std::fopen(path.c_str(), frames_->FrameCount() == 1 ? "w" : "a");
     if (file) {
       if (frames_->FrameCount() == 1) {
-        std::fprintf(file, "time,volume,minimum_volume_ratio,maximum_spring_strain,energy_elastic,energy_kinetic,"
-                           "energy_gravity");
+        std::fprintf(file,
+                     "time,volume,minimum_volume_ratio,maximum_spring_strain,energy_elastic,energy_kinetic,"
+                     "energy_gravity");
         for (int face = 0; face < face_count; ++face)
-          std::fprintf(file, ",%s_reaction_x,%s_reaction_y,%s_reaction_z,%s_displacement_x,%s_displacement_y,"
-                             "%s_displacement_z",
-                       FaceName(face), FaceName(face), FaceName(face), FaceName(face), FaceName(face), FaceName(face));
+          std::fprintf(file,
+                       ",%s_reaction_x,%s_reaction_y,%s_reaction_z,%s_displacement_x,%s_displacement_y,"
+                       "%s_displacement_z",
+                       FaceName(face), FaceName(face), FaceName(face), FaceName(face), FaceName(face),
+                       FaceName(face));
         std::fprintf(file, "\n");
       }
-      std::fprintf(file, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", time, volume.total, volume.minimum_ratio,
-                   volume.maximum_spring_strain, energy.Elastic(), kinetic, energy.gravity);
+      std::fprintf(file, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", time, volume.total,
+                   volume.minimum_ratio, volume.maximum_spring_strain, energy.Elastic(), kinetic,
+                   energy.gravity);
       for (int face = 0; face < face_count; ++face)
         for (const Eigen::Vector3d &v : {faces[face].reaction, faces[face].mean_displacement})
           std::fprintf(file, ",%.17g,%.17g,%.17g", v.x(), v.y(), v.z());
@@ -159,7 +188,30 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
     }
   }
   PetscCall(PetscLogStagePop());
-  while (next_frame_time_ <= time + 1e-9 * scene_.output_interval) next_frame_time_ += scene_.output_interval;
+  while (next_frame_time_ <= time + 1e-9 * scene_.output_interval)
+    next_frame_time_ += scene_.output_interval;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt, double previous_time,
+                                           const std::vector<std::pair<std::string, Vec>> &vectors,
+                                           std::string &path) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogStagePush(stages_.output));
+  CheckpointHeader header;
+  header.time = time;
+  header.step = step;
+  header.dt = dt;
+  header.previous_time = previous_time;
+  header.integrator = summary_.integrator;
+  char *options;
+  PetscCall(PetscOptionsGetAll(nullptr, &options));
+  header.options = options;
+  PetscCall(PetscFree(options));
+  if (frames_) header.frame_times = frames_->Times();
+  PetscCall(
+      mss::WriteCheckpoint(distributed_, scene_.output_dir, header, vectors, scene_.checkpoint_keep, path));
+  PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

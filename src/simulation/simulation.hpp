@@ -4,12 +4,14 @@
 // final.h5.
 #pragma once
 
+#include "io/checkpoint.hpp"
 #include "io/frames.hpp"
 #include "io/scene.hpp"
 #include "io/summary.hpp"
 #include "simulation/boundary_conditions.hpp"
 #include "simulation/force_model.hpp"
 
+#include <map>
 #include <memory>
 
 namespace mss {
@@ -25,6 +27,22 @@ public:
   Simulation(const Simulation &) = delete;
   Simulation &operator=(const Simulation &) = delete;
   ~Simulation();
+
+  /// Makes Setup continue from a checkpoint (call before Setup).
+  void SetRestart(const std::string &path, const CheckpointHeader &header) {
+    restart_path_ = path;
+    restart_header_ = header;
+  }
+  bool IsRestart() const { return !restart_path_.empty(); }
+  const CheckpointHeader &RestartHeader() const { return restart_header_; }
+  /// The particle vectors read from the checkpoint (position, velocity, integrator state), or null.
+  Vec RestartVector(const std::string &name) const {
+    auto found = restart_vectors_.find(name);
+    return found == restart_vectors_.end() ? nullptr : found->second;
+  }
+  /// Writes a checkpoint of the named vectors at (time, step, dt). Collective.
+  PetscErrorCode WriteCheckpoint(double time, PetscInt step, double dt, double previous_time,
+                                 const std::vector<std::pair<std::string, Vec>> &vectors, std::string &path);
 
   /// Builds the lattice, partition, model and boundary conditions; checks the output directory.
   PetscErrorCode Setup(MPI_Comm comm, const Scene &scene);
@@ -66,6 +84,9 @@ private:
   RunSummary summary_;
   RunStages stages_;
   std::unique_ptr<FrameWriter> frames_; ///< only when output_interval > 0
+  std::string restart_path_;
+  CheckpointHeader restart_header_;
+  std::map<std::string, Vec> restart_vectors_;
   double next_frame_time_ = 0;
   double start_seconds_ = 0;
 };

@@ -4,6 +4,7 @@
 // load increment starts from the linear response of the whole body to the increment (MODEL.md):
 // K_ff dx_f = -(r_f + K_fc dx_c) at the last converged state; a failed increment is retried at
 // half the size, up to load_retries times.
+#include "simulation/linear_solver.hpp"
 #include "simulation/simulation.hpp"
 
 #include <petscsnes.h>
@@ -112,17 +113,7 @@ PetscErrorCode RunStatic(Simulation &s) {
   PC pc;
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetPC(ksp, &pc));
-  // Default linear solver: a direct MUMPS factorization up to 300k particles (robust at
-  // nu -> 1/2), else CG with smoothed-aggregation AMG using the rigid-body near-null space.
-  if (s.Lattice().GlobalParticleCount() <= 300000) {
-    PetscCall(KSPSetType(ksp, KSPPREONLY));
-    PetscCall(PCSetType(pc, PCLU));
-    PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
-  } else {
-    PetscCall(KSPSetType(ksp, KSPCG));
-    PetscCall(PCSetType(pc, PCGAMG));
-    PetscCall(KSPSetTolerances(ksp, 1e-8, PETSC_DEFAULT, PETSC_DEFAULT, 1000));
-  }
+  PetscCall(SetDefaultLinearSolver(ksp, s.Lattice().GlobalParticleCount()));
   PetscCall(SNESSetFromOptions(snes));
   PetscCall(CheckUnusedOptions(s.Comm(), true));
   {

@@ -1,0 +1,36 @@
+// Default linear solver choice.
+#include "simulation/linear_solver.hpp"
+
+namespace mss {
+
+PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles) {
+  PC pc;
+  PetscMPIInt size;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)ksp), &size));
+  PetscCall(KSPGetPC(ksp, &pc));
+  if (particles <= direct_solver_particle_limit) {
+    PetscCall(KSPSetType(ksp, KSPPREONLY));
+    if (size == 1) {
+      PetscCall(PCSetType(pc, PCLU));
+      PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+    } else {
+      PetscCall(PCSetType(pc, PCREDUNDANT));
+      PetscCall(PCRedundantSetNumber(pc, size));
+      KSP inner;
+      PC inner_pc;
+      PetscCall(PCRedundantGetKSP(pc, &inner));
+      PetscCall(KSPSetType(inner, KSPPREONLY));
+      PetscCall(KSPGetPC(inner, &inner_pc));
+      PetscCall(PCSetType(inner_pc, PCLU));
+      PetscCall(PCFactorSetMatSolverType(inner_pc, MATSOLVERMUMPS));
+    }
+  } else {
+    PetscCall(KSPSetType(ksp, KSPCG));
+    PetscCall(PCSetType(pc, PCGAMG));
+    PetscCall(KSPSetTolerances(ksp, 1e-8, PETSC_DEFAULT, PETSC_DEFAULT, 2000));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss
