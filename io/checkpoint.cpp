@@ -184,7 +184,7 @@ PetscErrorCode BroadcastString(MPI_Comm comm, std::string &text) {
 PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::string &directory,
                                const CheckpointHeader &header,
                                const std::vector<std::pair<std::string, Vec>> &vectors, PetscInt keep,
-                               std::string &path) {
+                               double test_pause, std::string &path) {
   PetscFunctionBeginUser;
   MPI_Comm comm = lattice.Comm();
   PetscMPIInt rank;
@@ -213,6 +213,10 @@ PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::str
     PetscCall(WriteDoubleDataset(file, vectors[v].first.c_str(), rows, 3, offset, local, x));
     PetscCall(VecRestoreArrayRead(natural, &x));
     names += (v ? "," : "") + vectors[v].first;
+    if (v == 0 && test_pause > 0) {
+      Hdf5Call(H5Fflush(file, H5F_SCOPE_GLOBAL));
+      usleep((useconds_t)(test_pause * 1e6));
+    }
   }
   PetscCall(VecDestroy(&natural));
   std::uint64_t checksum = 0;

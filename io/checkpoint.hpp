@@ -28,11 +28,12 @@ struct CheckpointHeader {
 };
 
 /// Writes a checkpoint of the named particle vectors (bs 3, PETSc particle layout). Collective.
-/// Returns the file name through path.
+/// Returns the file name through path. test_pause > 0 (fault-injection tests only) sleeps that
+/// long after the first dataset is written, so that a test can kill the run mid-write.
 PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::string &directory,
                                const CheckpointHeader &header,
                                const std::vector<std::pair<std::string, Vec>> &vectors, PetscInt keep,
-                               std::string &path);
+                               double test_pause, std::string &path);
 
 /// Reads and checks the header of a checkpoint (rank 0 reads, all ranks get it). A missing,
 /// truncated, foreign or version-mismatched file is an input error naming the file.

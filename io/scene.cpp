@@ -174,6 +174,9 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                             scene.checkpoint_keep, &scene.checkpoint_keep, nullptr));
   PetscCheck(scene.checkpoint_keep >= 1, comm, PETSC_ERR_USER_INPUT, "checkpoint_keep = %d must be >= 1",
              (int)scene.checkpoint_keep);
+  PetscCall(PetscOptionsReal("-checkpoint_test_pause",
+                             "testing: seconds to sleep half-way through each checkpoint", nullptr,
+                             scene.checkpoint_test_pause, &scene.checkpoint_test_pause, nullptr));
   PetscCheck(scene.checkpoint_interval == 0 || scene.problem == ProblemKind::dynamic, comm,
              PETSC_ERR_USER_INPUT,
              "checkpoint_interval applies to dynamic problems: set problem dynamic or checkpoint_interval 0");

@@ -64,9 +64,10 @@ struct Scene {
   std::string output_dir = "output";
   double output_interval = 0;
   PetscBool output_overwrite = PETSC_FALSE;
-  double progress_interval = 5;   ///< seconds of wall time between progress lines; 0: none
-  double checkpoint_interval = 0; ///< simulated seconds between checkpoints; 0: none
-  PetscInt checkpoint_keep = 2;   ///< newest checkpoints kept
+  double progress_interval = 5;     ///< seconds of wall time between progress lines; 0: none
+  double checkpoint_interval = 0;   ///< simulated seconds between checkpoints; 0: none
+  PetscInt checkpoint_keep = 2;     ///< newest checkpoints kept
+  double checkpoint_test_pause = 0; ///< testing only: seconds to sleep in the middle of each write
 
   bool HasDamping() const { return damping_mass != 0 || damping_stiffness != 0; }
   bool HasConstraints() const;

@@ -74,6 +74,10 @@ if(PVPYTHON)
 else()
   message(WARNING "pvpython not found (Debian package python3-paraview): the ParaView frames test is left out")
 endif()
+add_test(NAME checkpoint_restart
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} checkpoint "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/checkpoint ${CMAKE_CURRENT_SOURCE_DIR}/scenes/checkpoint_block.yaml)
+set_tests_properties(checkpoint_restart PROPERTIES PROCESSORS 2 TIMEOUT 600)
 add_test(NAME bad_input
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} bad-input "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/bad-input ${MSS_RUNS}/tension.yaml)

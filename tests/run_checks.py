@@ -9,6 +9,9 @@
   run_checks.py mask MPIEXEC MSS WORKDIR SCENE
       a voxel mask from an HDF5 file selects exactly its cells and their particles; malformed masks
       are refused cleanly.
+  run_checks.py checkpoint MPIEXEC MSS WORKDIR SCENE
+      continuous vs restarted runs (bitwise at the same rank count, 1e-10 across 4 -> 2 -> 3 ranks),
+      kill -9 during a checkpoint write, SIGTERM, and refused bad checkpoints.
   run_checks.py paraview-frames MPIEXEC MSS WORKDIR SCENE
       frames.xdmf opens in ParaView (pvpython) and matches the run's own records.
   run_checks.py bad-input MPIEXEC MSS WORKDIR SCENE
@@ -241,6 +244,150 @@ def paraview_frames(mpiexec, mss, workdir, scene):
     return 0 if result.returncode == 0 and plotted else 1
 
 
+def restart(mpiexec, mss, ranks, checkpoint, directory, options=(), check=True):
+    command = shlex.split(mpiexec) + ["-n", str(ranks), mss, "restart", checkpoint, "-output_dir", directory,
+                                      "-output_overwrite", "true"] + list(options)
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    if check and result.returncode != 0:
+        sys.exit("FAILED: %s\nexit %d\n%s\n%s" % (" ".join(command), result.returncode, result.stdout, result.stderr))
+    return result
+
+
+def checkpoints_in(directory):
+    return sorted(f for f in os.listdir(directory) if f.startswith("checkpoint-") and f.endswith(".h5"))
+
+
+def compare_final(a, b):
+    _, xa, va, ta, sa = read_final(a)
+    _, xb, vb, tb, sb = read_final(b)
+    return (np.array_equal(xa, xb) and np.array_equal(va, vb) and ta == tb and sa == sb,
+            np.abs(xa - xb).max() / np.abs(xa).max(), np.abs(va - vb).max() / max(np.abs(va).max(), 1e-300))
+
+
+def checkpoint(mpiexec, mss, workdir, scene):
+    """Continuous vs checkpoint-and-restart runs, kill -9 mid-write, SIGTERM, and bad checkpoints."""
+    import signal
+    import time
+    failures = 0
+
+    def report(name, ok, detail=""):
+        nonlocal failures
+        failures += not ok
+        print("%-62s %s %s" % (name, "ok" if ok else "FAILED", detail))
+
+    # 1. same rank count: bitwise, for explicit Verlet (damped) and adaptive generalized-alpha
+    for label, options in (("velocity Verlet", []),
+                           ("alpha2, adaptive dt", ["-ts_type", "alpha2", "-ts_adapt_type", "basic", "-ts_dt", "2e-3",
+                                                    "-ts_rtol", "1e-2", "-ts_atol", "1e-4"])):
+        tag = label.split()[0].strip(",")
+        continuous = os.path.join(workdir, tag + "-continuous")
+        run(mpiexec, mss, 2, scene, continuous, options)
+        first = os.path.join(continuous, checkpoints_in(continuous)[0])
+        resumed = os.path.join(workdir, tag + "-restart")
+        restart(mpiexec, mss, 2, first, resumed)
+        same, dx, dv = compare_final(continuous, resumed)
+        report("%s: restart at 2 ranks bitwise identical" % label, same, "(positions %.1e, velocities %.1e)" % (dx, dv))
+
+    # 2. across rank counts 4 -> 2 -> 3, within 1e-10
+    continuous = os.path.join(workdir, "ranks-continuous")
+    run(mpiexec, mss, 4, scene, continuous, [])
+    second = os.path.join(workdir, "ranks-2")
+    restart(mpiexec, mss, 2, os.path.join(continuous, checkpoints_in(continuous)[0]), second)
+    third = os.path.join(workdir, "ranks-3")
+    later = [f for f in checkpoints_in(second)]
+    restart(mpiexec, mss, 3, os.path.join(second, later[1]), third)
+    _, dx, dv = compare_final(continuous, third)
+    report("restart chain 4 -> 2 -> 3 ranks within 1e-10", dx < 1e-10, "(positions %.1e, velocities %.1e)" % (dx, dv))
+
+    # 3. kill -9 while a checkpoint is being written: the previous one stays readable
+    killed = os.path.join(workdir, "killed")
+    command = shlex.split(mpiexec) + ["-n", "2", mss, "run", scene, "-output_dir", killed, "-output_overwrite", "true",
+                                      "-checkpoint_test_pause", "2"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline:
+        names = os.listdir(killed) if os.path.isdir(killed) else []
+        if any(n.endswith(".h5") and n.startswith("checkpoint-") for n in names) and \
+                any(n.endswith(".h5.tmp") for n in names):
+            break
+        time.sleep(0.05)
+    os.killpg(process.pid, signal.SIGKILL)
+    process.wait()
+    names = os.listdir(killed)
+    complete = checkpoints_in(killed)
+    partial = [n for n in names if n.endswith(".h5.tmp")]
+    report("SIGKILL mid-write leaves the previous checkpoint and a partial .tmp",
+           len(complete) >= 1 and len(partial) == 1, "(%s, %s)" % (complete, partial))
+    resumed = os.path.join(workdir, "killed-restart")
+    result = restart(mpiexec, mss, 2, os.path.join(killed, complete[-1]), resumed, ["-checkpoint_test_pause", "0"],
+                     check=False)
+    reference = os.path.join(workdir, "velocity-continuous")
+    same = result.returncode == 0 and compare_final(reference, resumed)[0]
+    report("restart from it reaches the continuous run's final state", same)
+
+    # 4. SIGTERM: checkpoint at the end of the step, distinct exit code, and the restart completes
+    stopped = os.path.join(workdir, "stopped")
+    command = shlex.split(mpiexec) + ["-n", "2", mss, "run", scene, "-output_dir", stopped, "-output_overwrite", "true",
+                                      "-ts_max_time", "50", "-checkpoint_interval", "0.5"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                               start_new_session=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (os.path.isdir(stopped) and checkpoints_in(stopped)):
+        time.sleep(0.05)
+    marker = os.path.abspath(stopped)
+    for line in subprocess.run(["pgrep", "-f", marker], capture_output=True, text=True).stdout.split():
+        if int(line) != process.pid:
+            try:
+                os.kill(int(line), signal.SIGTERM)
+            except ProcessLookupError:
+                pass
+    output, errors = process.communicate(timeout=120)
+    with open(os.path.join(stopped, "summary.json")) as f:
+        status = json.load(f)["status"]
+    report("SIGTERM: exit code 4, a new checkpoint, status 'interrupted'",
+           process.returncode == 4 and status.startswith("interrupted") and len(checkpoints_in(stopped)) >= 2,
+           "(exit %d, %d checkpoints, %s)" % (process.returncode, len(checkpoints_in(stopped)), status[:60]))
+
+    # 5. bad checkpoints are refused with one line, and nothing is overwritten
+    good = os.path.join(reference, checkpoints_in(reference)[0])
+    with open(good, "rb") as f:
+        data = f.read()
+    bad = {}
+    bad["truncated"] = os.path.join(workdir, "truncated.h5")
+    with open(bad["truncated"], "wb") as f:
+        f.write(data[: len(data) // 2])
+    bad["corrupted data"] = os.path.join(workdir, "corrupted.h5")
+    with open(bad["corrupted data"], "wb") as f:
+        f.write(data)
+    with h5py.File(bad["corrupted data"], "r+") as f:
+        f["position"][3, 1] = f["position"][3, 1] * (1 + 1e-12)
+    bad["wrong version"] = os.path.join(workdir, "version.h5")
+    with open(bad["wrong version"], "wb") as f:
+        f.write(data)
+    with h5py.File(bad["wrong version"], "r+") as f:
+        f.attrs.modify("format_version", np.int32(99))
+    bad["foreign HDF5 file"] = os.path.join(reference, "final.h5")
+    bad["not HDF5"] = os.path.join(reference, "summary.json")
+    bad["missing"] = os.path.join(workdir, "no-such-checkpoint.h5")
+    expected = {"truncated": "truncated", "corrupted data": "checksum", "wrong version": "version 99",
+                "foreign HDF5 file": "not an mss checkpoint", "not HDF5": "not an HDF5 file", "missing": "cannot read"}
+    target = os.path.join(workdir, "untouched")
+    run(mpiexec, mss, 1, scene, target, [])
+    before = {name: open(os.path.join(target, name), "rb").read() for name in sorted(os.listdir(target))}
+    for name, path in bad.items():
+        result = restart(mpiexec, mss, 2, path, target, check=False)
+        lines = [line for line in result.stderr.splitlines() if line.strip()]
+        ok = result.returncode == 2 and len(lines) == 1 and expected[name] in lines[0]
+        report("%s checkpoint refused" % name, ok, "(exit %d: %s)" % (result.returncode, lines[0] if lines else ""))
+    result = restart(mpiexec, mss, 2, good, target, ["-material_E", "1"], check=False)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    report("restart changing material_E refused", result.returncode == 2 and len(lines) == 1 and
+           "material_E" in lines[0], "(%s)" % (lines[0] if lines else ""))
+    after = {name: open(os.path.join(target, name), "rb").read() for name in sorted(os.listdir(target))}
+    report("the output directory of the refused restarts is untouched", before == after)
+    return failures
+
+
 def main():
     check, mpiexec, mss, workdir, scene = sys.argv[1:6]
     options = sys.argv[6:]
@@ -251,6 +398,8 @@ def main():
         failures = damped_settling(mpiexec, mss, workdir, scene)
     elif check == "paraview-frames":
         failures = paraview_frames(mpiexec, mss, workdir, scene)
+    elif check == "checkpoint":
+        failures = checkpoint(mpiexec, mss, workdir, scene)
     elif check == "mask":
         failures = mask(mpiexec, mss, workdir, scene)
     elif check == "bad-input":

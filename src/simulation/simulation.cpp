@@ -209,8 +209,13 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   header.options = options;
   PetscCall(PetscFree(options));
   if (frames_) header.frame_times = frames_->Times();
-  PetscCall(
-      mss::WriteCheckpoint(distributed_, scene_.output_dir, header, vectors, scene_.checkpoint_keep, path));
+  const double start = MPI_Wtime();
+  PetscCall(mss::WriteCheckpoint(distributed_, scene_.output_dir, header, vectors, scene_.checkpoint_keep,
+                                 scene_.checkpoint_test_pause, path));
+  const double seconds = MPI_Wtime() - start;
+  const double megabytes = (double)distributed_.GlobalParticleCount() * (8.0 + 24.0 * vectors.size()) / 1e6;
+  PetscCall(Print("mss: checkpoint %s: step %lld, t = %.6g, %.1f MB in %.3f s (%.0f MB/s)\n", path.c_str(),
+                  (long long)step, time, megabytes, seconds, megabytes / seconds));
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
