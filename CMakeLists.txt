@@ -37,7 +37,7 @@ add_library(mss_core
   src/simulation/static_solver.cpp
   src/simulation/dynamic_solver.cpp
   src/simulation/first_order_implicit.cpp
-  src/simulation/alpha2_state.cpp
+  src/simulation/integrator_state.cpp
   src/simulation/linear_solver.cpp
   src/common/signals.cpp
   io/scene.cpp

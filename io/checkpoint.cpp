@@ -46,6 +46,8 @@ std::uint64_t HeaderChecksum(const CheckpointHeader &h) {
     sum += Term(1001, c, (unsigned char)text[c]);
   for (size_t f = 0; f < h.frame_times.size(); ++f)
     sum += Term(1002, f, Bits(h.frame_times[f]));
+  for (size_t f = 0; f < h.integrator_scalars.size(); ++f)
+    sum += Term(999, f, Bits(h.integrator_scalars[f]));
   for (size_t v = 0; v < h.vectors.size(); ++v)
     for (size_t c = 0; c < h.vectors[v].size(); ++c)
       sum += Term(1003 + v, c, (unsigned char)h.vectors[v][c]);
@@ -113,6 +115,22 @@ bool ReadNumbers(hid_t location, const char *name, hid_t type, void *value, size
   return ok;
 }
 
+// A small 1-D double dataset, read on one rank.
+bool ReadSmallDataset(hid_t file, const char *name, std::vector<double> &values) {
+  hid_t dataset = H5Dopen2(file, name, H5P_DEFAULT);
+  if (dataset < 0) return false;
+  hid_t space = H5Dget_space(dataset);
+  hsize_t count = 0;
+  bool good = H5Sget_simple_extent_ndims(space) == 1;
+  if (good) H5Sget_simple_extent_dims(space, &count, nullptr);
+  values.assign(count, 0.0);
+  if (good && count > 0)
+    good = H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, values.data()) >= 0;
+  H5Sclose(space);
+  H5Dclose(dataset);
+  return good;
+}
+
 std::string ReadHeaderOnRank0(const std::string &path, CheckpointHeader &h, std::uint64_t &checksum) {
   if (access(path.c_str(), R_OK) != 0) return "cannot read the checkpoint file '" + path + "'";
   DisableHdf5Errors();
@@ -124,7 +142,6 @@ std::string ReadHeaderOnRank0(const std::string &path, CheckpointHeader &h, std:
   int version = 0;
   long long step = 0, counts[2] = {0, 0};
   double numbers[3];
-  hsize_t frames = 0;
   if (!ReadString(file, "format", format) || format != checkpoint_format_name)
     error = "'" + path + "' is not an mss checkpoint (no format attribute '" + checkpoint_format_name + "')";
   else if (!ReadNumbers(file, "format_version", H5T_NATIVE_INT, &version, 1, nullptr))
@@ -139,21 +156,9 @@ std::string ReadHeaderOnRank0(const std::string &path, CheckpointHeader &h, std:
            !ReadString(file, "options", h.options) || !ReadString(file, "integrator", h.integrator) ||
            !ReadString(file, "vectors", names))
     error = "'" + path + "' misses checkpoint attributes: it is corrupted";
-  else {
-    hid_t dataset = H5Dopen2(file, "frame_times", H5P_DEFAULT);
-    bool good = dataset >= 0;
-    if (good) {
-      hid_t space = H5Dget_space(dataset);
-      good = H5Sget_simple_extent_ndims(space) == 1;
-      if (good) H5Sget_simple_extent_dims(space, &frames, nullptr);
-      h.frame_times.assign(frames, 0.0);
-      if (good && frames > 0)
-        good = H5Dread(dataset, H5T_NATIVE_DOUBLE, H5S_ALL, H5S_ALL, H5P_DEFAULT, h.frame_times.data()) >= 0;
-      H5Sclose(space);
-      H5Dclose(dataset);
-    }
-    if (!good) error = "'" + path + "' has no readable frame_times: it is corrupted";
-  }
+  else if (!ReadSmallDataset(file, "frame_times", h.frame_times) ||
+           !ReadSmallDataset(file, "integrator_scalars", h.integrator_scalars))
+    error = "'" + path + "' has no readable frame_times or integrator_scalars: it is corrupted";
   H5Fclose(file);
   if (!error.empty()) return error;
   h.format_version = version;
@@ -241,6 +246,9 @@ PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::str
   const GlobalId frames = (GlobalId)complete.frame_times.size();
   PetscCall(WriteDoubleDataset(file, "frame_times", frames, 1, 0, rank == 0 ? frames : 0,
                                complete.frame_times.data()));
+  const GlobalId scalars = (GlobalId)complete.integrator_scalars.size();
+  PetscCall(WriteDoubleDataset(file, "integrator_scalars", scalars, 1, 0, rank == 0 ? scalars : 0,
+                               complete.integrator_scalars.data()));
   PetscCall(WriteStringAttribute(file, "options", complete.options));
   PetscCall(WriteStringAttribute(file, "integrator", complete.integrator));
   PetscCall(WriteStringAttribute(file, "vectors", names));
@@ -292,6 +300,10 @@ PetscErrorCode ReadCheckpointHeader(MPI_Comm comm, const std::string &path, Chec
   header.step = (PetscInt)integers[0], header.particles = integers[1], header.cells = integers[2];
   header.frame_times.resize(integers[3]);
   PetscCallMPI(MPI_Bcast(header.frame_times.data(), (int)integers[3], MPI_DOUBLE, 0, comm));
+  int scalars = (int)header.integrator_scalars.size();
+  PetscCallMPI(MPI_Bcast(&scalars, 1, MPI_INT, 0, comm));
+  header.integrator_scalars.resize(scalars);
+  PetscCallMPI(MPI_Bcast(header.integrator_scalars.data(), scalars, MPI_DOUBLE, 0, comm));
   PetscCall(BroadcastString(comm, header.options));
   PetscCall(BroadcastString(comm, header.integrator));
   std::string names;

@@ -23,8 +23,9 @@ struct CheckpointHeader {
   std::string integrator; ///< TS type the state belongs to
   std::string options;    ///< the run's whole options database ("-name value ...")
   GlobalId particles = 0, cells = 0;
-  std::vector<std::string> vectors; ///< names of the particle datasets (N x 3)
-  std::vector<double> frame_times;  ///< frames written so far (to continue the series)
+  std::vector<std::string> vectors;       ///< names of the particle datasets (N x 3)
+  std::vector<double> frame_times;        ///< frames written so far (to continue the series)
+  std::vector<double> integrator_scalars; ///< scalar state of the integrator (e.g. BDF order and times)
 };
 
 /// Writes a checkpoint of the named particle vectors (bs 3, PETSc particle layout). Collective.

@@ -266,6 +266,7 @@ def compare_final(a, b):
 
 def checkpoint(mpiexec, mss, workdir, scene):
     """Continuous vs checkpoint-and-restart runs, kill -9 mid-write, SIGTERM, and bad checkpoints."""
+    # (bitwise needs a reproducible linear solver: the default, sequential MUMPS on each rank)
     import signal
     import time
     failures = 0
@@ -275,10 +276,11 @@ def checkpoint(mpiexec, mss, workdir, scene):
         failures += not ok
         print("%-62s %s %s" % (name, "ok" if ok else "FAILED", detail))
 
-    # 1. same rank count: bitwise, for explicit Verlet (damped) and adaptive generalized-alpha
+    # 1. same rank count: bitwise, for explicit Verlet (damped), adaptive generalized-alpha and BDF
     for label, options in (("velocity Verlet", []),
                            ("alpha2, adaptive dt", ["-ts_type", "alpha2", "-ts_adapt_type", "basic", "-ts_dt", "2e-3",
-                                                    "-ts_rtol", "1e-2", "-ts_atol", "1e-4"])):
+                                                    "-ts_rtol", "1e-2", "-ts_atol", "1e-4"]),
+                           ("bdf, adaptive dt and order", ["-ts_type", "bdf", "-ts_bdf_order", "3", "-ts_dt", "2e-3"])):
         tag = label.split()[0].strip(",")
         continuous = os.path.join(workdir, tag + "-continuous")
         run(mpiexec, mss, 2, scene, continuous, options)

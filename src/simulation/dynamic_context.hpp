@@ -7,6 +7,7 @@
 #include <petscts.h>
 
 #include <string>
+#include <vector>
 
 namespace mss {
 
@@ -38,9 +39,10 @@ struct DynamicContext {
   std::string failure;
   // checkpoints
   double next_checkpoint = 0;
-  bool restore_alpha2 = false; ///< restart: hand TSALPHA2 its saved state before the first step
-  bool alpha2_accessible = false;
-  Vec alpha2_state[3] = {nullptr, nullptr, nullptr}; ///< acceleration, previous x, previous v
+  bool restore_state = false;     ///< restart: hand the integrator its saved state before the first step
+  bool state_accessible = false;  ///< the integrator's private state can be read and written
+  std::vector<Vec> state_vectors; ///< particle vectors of the integrator state (alpha2, bdf)
+  std::vector<Vec> history;       ///< BDF: past solutions U = [x; v]
   bool interrupted = false;
 };
 

@@ -6,7 +6,7 @@
 #include "simulation/dynamic_context.hpp"
 
 #include "common/signals.hpp"
-#include "simulation/alpha2_state.hpp"
+#include "simulation/integrator_state.hpp"
 #include "simulation/linear_solver.hpp"
 #include "simulation/stable_time_step.hpp"
 
@@ -168,6 +168,32 @@ PetscErrorCode CurrentState(DynamicContext &c, TS ts) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// Particle vectors for the integrator state, created on first use.
+PetscErrorCode StateVectors(DynamicContext &c, size_t count) {
+  PetscFunctionBeginUser;
+  while (c.state_vectors.size() < count) {
+    Vec v;
+    PetscCall(VecDuplicate(c.velocity, &v));
+    c.state_vectors.push_back(v);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+bool IsBdf(TS ts) {
+  PetscBool is_bdf = PETSC_FALSE;
+  PetscObjectTypeCompare((PetscObject)ts, TSBDF, &is_bdf);
+  return is_bdf;
+}
+
+PetscErrorCode CheckStateAccess(DynamicContext &c, TS ts) {
+  PetscFunctionBeginUser;
+  if (c.formulation == Formulation::second_order_implicit)
+    PetscCall(Alpha2StateAccessible(ts, &c.state_accessible));
+  else if (IsBdf(ts))
+    PetscCall(BdfStateAccessible(ts, &c.state_accessible));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // Writes a checkpoint of the current TS state (positions, velocities and the integrator's own
 // state where it carries one).
 PetscErrorCode WriteDynamicCheckpoint(DynamicContext &c, TS ts, std::string &path) {
@@ -181,36 +207,72 @@ PetscErrorCode WriteDynamicCheckpoint(DynamicContext &c, TS ts, std::string &pat
   PetscCall(CurrentState(c, ts));
   std::vector<std::pair<std::string, Vec>> vectors = {{"position", c.positions}, {"velocity", c.velocity}};
   PetscReal previous_time = time;
+  std::vector<double> scalars;
   if (c.cached_velocity) vectors.push_back({"cached_velocity", c.cached_velocity});
-  if (c.formulation == Formulation::second_order_implicit && c.alpha2_accessible) {
-    for (Vec &v : c.alpha2_state)
-      if (!v) PetscCall(VecDuplicate(c.velocity, &v));
-    PetscCall(GetAlpha2State(ts, c.alpha2_state[0], c.alpha2_state[1], c.alpha2_state[2], &previous_time));
-    vectors.push_back({"acceleration", c.alpha2_state[0]});
-    vectors.push_back({"previous_position", c.alpha2_state[1]});
-    vectors.push_back({"previous_velocity", c.alpha2_state[2]});
+  if (c.state_accessible && c.formulation == Formulation::second_order_implicit) {
+    PetscCall(StateVectors(c, 3));
+    PetscCall(GetAlpha2State(ts, c.state_vectors[0], c.state_vectors[1], c.state_vectors[2], &previous_time));
+    vectors.push_back({"acceleration", c.state_vectors[0]});
+    vectors.push_back({"previous_position", c.state_vectors[1]});
+    vectors.push_back({"previous_velocity", c.state_vectors[2]});
+  } else if (c.state_accessible && IsBdf(ts)) {
+    PetscInt length;
+    PetscCall(GetBdfHistoryLength(ts, &length));
+    Vec solution;
+    PetscCall(TSGetSolution(ts, &solution));
+    while ((PetscInt)c.history.size() < length) {
+      Vec v;
+      PetscCall(VecDuplicate(solution, &v));
+      c.history.push_back(v);
+    }
+    const std::vector<Vec> history(c.history.begin(), c.history.begin() + length);
+    PetscCall(GetBdfState(ts, scalars, history));
+    PetscCall(StateVectors(c, 2 * length));
+    for (PetscInt i = 0; i < length; ++i) {
+      PetscCall(UnpackState(c, history[i], c.state_vectors[2 * i], c.state_vectors[2 * i + 1]));
+      vectors.push_back({"bdf_history_" + std::to_string(i) + "_position", c.state_vectors[2 * i]});
+      vectors.push_back({"bdf_history_" + std::to_string(i) + "_velocity", c.state_vectors[2 * i + 1]});
+    }
   }
-  PetscCall(s.WriteCheckpoint(time, step, dt, previous_time, vectors, path));
+  PetscCall(s.WriteCheckpoint(time, step, dt, previous_time, vectors, scalars, path));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// Before every step: after a restart, hand TSALPHA2 the state it had at the checkpoint.
+// Before every step: after a restart, hand the integrator the state it had at the checkpoint.
 PetscErrorCode PreStep(TS ts) {
   DynamicContext *context_pointer;
   PetscFunctionBeginUser;
   PetscCall(TSGetApplicationContext(ts, &context_pointer));
   DynamicContext &c = *context_pointer;
-  if (!c.restore_alpha2) PetscFunctionReturn(PETSC_SUCCESS);
-  c.restore_alpha2 = false;
-  PetscCall(Alpha2StateAccessible(ts, &c.alpha2_accessible));
+  if (!c.restore_state) PetscFunctionReturn(PETSC_SUCCESS);
+  c.restore_state = false;
+  PetscCall(CheckStateAccess(c, ts));
   const Simulation &s = *c.simulation;
-  if (c.alpha2_accessible)
+  if (!c.state_accessible) {
+    PetscCall(s.Print(
+        "mss: warning: cannot restore the integrator's state in this PETSc: the restart starts it afresh "
+        "(not bitwise identical)\n"));
+  } else if (c.formulation == Formulation::second_order_implicit) {
     PetscCall(SetAlpha2State(ts, s.RestartVector("acceleration"), s.RestartVector("previous_position"),
                              s.RestartVector("previous_velocity"), s.RestartHeader().previous_time));
-  else
-    PetscCall(s.Print(
-        "mss: warning: cannot restore TSALPHA2's state in this PETSc: the restart starts alpha2 afresh "
-        "(not bitwise identical)\n"));
+  } else {
+    const std::vector<double> &scalars = s.RestartHeader().integrator_scalars;
+    const PetscInt length = scalars.size() == 10 ? (PetscInt)scalars[1] : 0;
+    Vec solution;
+    PetscCall(TSGetSolution(ts, &solution));
+    std::vector<Vec> history(length);
+    for (PetscInt i = 0; i < length; ++i) {
+      const std::string name = "bdf_history_" + std::to_string(i);
+      Vec x = s.RestartVector(name + "_position"), v = s.RestartVector(name + "_velocity");
+      PetscCheck(x && v, s.Comm(), PETSC_ERR_USER_INPUT, "the checkpoint lacks the BDF history vector %s",
+                 name.c_str());
+      PetscCall(VecDuplicate(solution, &history[i]));
+      PetscCall(PackState(c, x, v, history[i]));
+    }
+    PetscCall(SetBdfState(ts, scalars, history));
+    for (Vec &v : history)
+      PetscCall(VecDestroy(&v));
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -277,8 +339,7 @@ PetscErrorCode PostStep(TS ts) {
     PetscCall(StopRequested(s.Comm(), &stop));
     const double interval = s.GetScene().checkpoint_interval;
     const bool due = interval > 0 && time >= c.next_checkpoint - 1e-9 * interval;
-    if (c.formulation == Formulation::second_order_implicit && !c.alpha2_accessible)
-      PetscCall(Alpha2StateAccessible(ts, &c.alpha2_accessible));
+    if (!c.state_accessible) PetscCall(CheckStateAccess(c, ts));
     if (stop || due) {
       std::string path;
       PetscCall(WriteDynamicCheckpoint(c, ts, path));
@@ -447,7 +508,9 @@ PetscErrorCode RunDynamic(Simulation &s) {
   if (s.IsRestart()) {
     PetscCall(TSSetTime(ts, start_time));
     PetscCall(TSSetStepNumber(ts, s.RestartHeader().step));
-    c.restore_alpha2 = c.formulation == Formulation::second_order_implicit && s.RestartVector("acceleration");
+    c.restore_state =
+        (c.formulation == Formulation::second_order_implicit && s.RestartVector("acceleration")) ||
+        !s.RestartHeader().integrator_scalars.empty();
   }
   if (scene.checkpoint_interval > 0)
     c.next_checkpoint =
@@ -563,7 +626,9 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(MatDestroy(&c.reference_stiffness));
   PetscCall(MatDestroy(&c.stiffness));
   PetscCall(DestroyFirstOrderImplicit(c));
-  for (Vec &v : c.alpha2_state)
+  for (Vec &v : c.history)
+    PetscCall(VecDestroy(&v));
+  for (Vec &v : c.state_vectors)
     PetscCall(VecDestroy(&v));
   if (c.interrupted) summary.status = "interrupted: " + c.failure;
   PetscFunctionReturn(PETSC_SUCCESS);

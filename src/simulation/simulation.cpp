@@ -195,7 +195,7 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
 
 PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt, double previous_time,
                                            const std::vector<std::pair<std::string, Vec>> &vectors,
-                                           std::string &path) {
+                                           const std::vector<double> &integrator_scalars, std::string &path) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogStagePush(stages_.output));
   CheckpointHeader header;
@@ -203,6 +203,7 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   header.step = step;
   header.dt = dt;
   header.previous_time = previous_time;
+  header.integrator_scalars = integrator_scalars;
   header.integrator = summary_.integrator;
   char *options;
   PetscCall(PetscOptionsGetAll(nullptr, &options));

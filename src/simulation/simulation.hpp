@@ -42,7 +42,8 @@ public:
   }
   /// Writes a checkpoint of the named vectors at (time, step, dt). Collective.
   PetscErrorCode WriteCheckpoint(double time, PetscInt step, double dt, double previous_time,
-                                 const std::vector<std::pair<std::string, Vec>> &vectors, std::string &path);
+                                 const std::vector<std::pair<std::string, Vec>> &vectors,
+                                 const std::vector<double> &integrator_scalars, std::string &path);
 
   /// Builds the lattice, partition, model and boundary conditions; checks the output directory.
   PetscErrorCode Setup(MPI_Comm comm, const Scene &scene);
