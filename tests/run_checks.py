@@ -22,6 +22,7 @@ MPIEXEC is the launcher with its flags as one string, e.g. "mpiexec --oversubscr
 import json
 import os
 import shlex
+import shutil
 import subprocess
 import sys
 
@@ -157,6 +158,18 @@ def bad_input(mpiexec, mss, workdir, scene):
                                           lines[0] if lines else "(no message)", "ok" if ok else "FAILED"))
         if not ok:
             print(result.stderr)
+    # a forced unstable explicit step: the run stops with exit 3 naming step, time and cell, writes its
+    # summary and no non-finite final.h5
+    directory = os.path.join(workdir, "blow-up")
+    result = run(mpiexec, mss, 2, scene, directory, ["-problem", "dynamic", "-ts_dt", "1e-3", "-force_dt", "true",
+                                                    "-ts_max_time", "0.1"], check=False)
+    lines = [line for line in result.stderr.splitlines() if line.strip()]
+    with open(os.path.join(directory, "summary.json")) as f:
+        status = json.load(f)["status"]
+    ok = result.returncode == 3 and len(lines) == 1 and "step" in lines[0] and "cell (" in lines[0] and \
+        status.startswith("blow-up") and not os.path.exists(os.path.join(directory, "final.h5"))
+    failures += not ok
+    print("forced unstable step: exit %d: %s [%s]" % (result.returncode, lines[0] if lines else "", "ok" if ok else "FAILED"))
     # missing scene file
     result = subprocess.run(shlex.split(mpiexec) + ["-n", "1", mss, "run", os.path.join(workdir, "none.yaml")],
                             capture_output=True, text=True, timeout=60)
@@ -350,6 +363,23 @@ def checkpoint(mpiexec, mss, workdir, scene):
            process.returncode == 4 and status.startswith("interrupted") and len(checkpoints_in(stopped)) >= 2,
            "(exit %d, %d checkpoints, %s)" % (process.returncode, len(checkpoints_in(stopped)), status[:60]))
 
+    # SIGUSR1 sent to the launcher (Open MPI's mpirun forwards it to every rank): the same
+    signalled = os.path.join(workdir, "usr1")
+    command = shlex.split(mpiexec) + ["-n", "2", mss, "run", scene, "-output_dir", signalled, "-output_overwrite",
+                                      "true", "-ts_max_time", "50", "-checkpoint_interval", "0.5"]
+    process = subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 120
+    while time.time() < deadline and not (os.path.isdir(signalled) and checkpoints_in(signalled)):
+        time.sleep(0.05)
+    process.send_signal(signal.SIGUSR1)
+    process.communicate(timeout=120)
+    resumed = os.path.join(workdir, "usr1-restart")
+    last = os.path.join(signalled, checkpoints_in(signalled)[-1])
+    result = restart(mpiexec, mss, 2, last, resumed, ["-ts_max_time", "0.9"], check=False)
+    report("SIGUSR1 via mpirun: exit code 4, then the restart completes",
+           process.returncode == 4 and result.returncode == 0, "(exit %d, restart exit %d)"
+           % (process.returncode, result.returncode))
+
     # 5. bad checkpoints are refused with one line, and nothing is overwritten
     good = os.path.join(reference, checkpoints_in(reference)[0])
     with open(good, "rb") as f:
@@ -393,7 +423,8 @@ def checkpoint(mpiexec, mss, workdir, scene):
 def main():
     check, mpiexec, mss, workdir, scene = sys.argv[1:6]
     options = sys.argv[6:]
-    os.makedirs(workdir, exist_ok=True)
+    shutil.rmtree(workdir, ignore_errors=True)  # every check starts from an empty work directory
+    os.makedirs(workdir)
     if check == "rank-independence":
         failures = rank_independence(mpiexec, mss, workdir, scene, options)
     elif check == "damped-settling":

@@ -294,11 +294,17 @@ PetscErrorCode PostStep(TS ts) {
   PetscCall(VecNorm(state, NORM_INFINITY, &norm));
   char message[512] = "";
   if (PetscIsInfOrNanReal(norm)) {
+    // the first non-finite cell (volume statistics treat NaN as the minimum)
+    PetscCall(CurrentState(c, ts));
+    VolumeStatistics volume;
+    PetscCall(s.Model().ComputeVolumeStatistics(c.positions, volume));
+    const auto cell = s.Lattice().GetLattice().CellIndex(std::max<GlobalId>(volume.minimum_cell, 0));
     std::snprintf(
         message, sizeof(message),
-        "blow-up: non-finite positions or velocities at step %d, t = %.6g; reduce ts_dt (stable estimate "
-        "%.4g) or use an implicit ts_type",
-        (int)step, (double)time, s.Summary().stable_dt);
+        "blow-up: non-finite positions or velocities at step %d, t = %.6g, cell (%lld, %lld, %lld); reduce "
+        "ts_dt (stable estimate %.4g) or use an implicit ts_type",
+        (int)step, (double)time, (long long)cell[0], (long long)cell[1], (long long)cell[2],
+        s.Summary().stable_dt);
   } else if (step % c.check_interval == 0) {
     PetscCall(CurrentState(c, ts));
     VolumeStatistics volume;
@@ -326,12 +332,16 @@ PetscErrorCode PostStep(TS ts) {
       const double floor = 1e-9 * scene.material.young_modulus * s.Summary().volume_initial;
       if (!c.has_reference_energy)
         c.reference_energy = total, c.has_reference_energy = true;
-      else if (total > c.reference_energy + 0.5 * std::abs(c.reference_energy) + floor)
+      else if (total > c.reference_energy + 0.5 * std::abs(c.reference_energy) + floor) {
+        const auto cell = s.Lattice().GetLattice().CellIndex(std::max<GlobalId>(volume.minimum_cell, 0));
         std::snprintf(
             message, sizeof(message),
-            "energy growth: total energy %.6g J exceeds %.6g J (end of loading) at step %d, t = %.6g; "
-            "reduce ts_dt (stable estimate %.4g) or use an implicit ts_type",
-            total, c.reference_energy, (int)step, (double)time, s.Summary().stable_dt);
+            "energy growth: total energy %.6g J exceeds %.6g J (end of loading) at step %d, t = %.6g "
+            "(most compressed cell (%lld, %lld, %lld), V/V0 = %.4g); reduce ts_dt (stable estimate %.4g) "
+            "or use an implicit ts_type",
+            total, c.reference_energy, (int)step, (double)time, (long long)cell[0], (long long)cell[1],
+            (long long)cell[2], volume.minimum_ratio, s.Summary().stable_dt);
+      }
     }
   }
   if (!message[0]) {
