@@ -205,7 +205,7 @@ PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::str
   std::uint64_t local_sum = 0;
   for (GlobalId n = 0; n < local; ++n)
     local_sum += Term(0, offset + n, (std::uint64_t)lattice.NaturalIds()[n]);
-  PetscCall(WriteInt64Dataset(file, "particle_id", rows, offset, local, lattice.NaturalIds().data()));
+  PetscCall(WriteInt64Dataset(file, "particle_id", rows, 1, offset, local, lattice.NaturalIds().data()));
   std::string names;
   Vec natural;
   PetscCall(lattice.CreateNaturalVector(&natural));

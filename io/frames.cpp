@@ -80,29 +80,13 @@ PetscErrorCode FrameWriter::Setup(const ForceModel &model, const std::string &di
   PetscCall(
       WriteHdf5Atomically(lattice.Comm(), directory + "/frames/mesh.h5", [&](hid_t file) -> PetscErrorCode {
         PetscFunctionBeginUser;
-        hsize_t dims[2] = {(hsize_t)cells, 8}, start[2] = {(hsize_t)lattice.NaturalCellOffset(), 0},
-                count[2] = {(hsize_t)local_cells, 8};
-        hid_t file_space = H5Screate_simple(2, dims, nullptr),
-              memory_space = H5Screate_simple(2, count, nullptr);
-        hid_t dataset =
-            H5Dcreate2(file, "topology", H5T_NATIVE_INT64, file_space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-        if (local_cells > 0)
-          Hdf5Call(H5Sselect_hyperslab(file_space, H5S_SELECT_SET, start, nullptr, count, nullptr));
-        else
-          H5Sselect_none(file_space), H5Sselect_none(memory_space);
-        hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
-        Hdf5Call(H5Pset_dxpl_mpio(transfer, H5FD_MPIO_COLLECTIVE));
-        Hdf5Call(
-            H5Dwrite(dataset, H5T_NATIVE_INT64, memory_space, file_space, transfer, connectivity.data()));
-        H5Pclose(transfer);
-        H5Dclose(dataset);
-        H5Sclose(memory_space);
-        H5Sclose(file_space);
-        PetscCall(WriteInt64Dataset(file, "cell_id", cells, lattice.NaturalCellOffset(), local_cells,
+        PetscCall(WriteInt64Dataset(file, "topology", cells, 8, lattice.NaturalCellOffset(), local_cells,
+                                    connectivity.data()));
+        PetscCall(WriteInt64Dataset(file, "cell_id", cells, 1, lattice.NaturalCellOffset(), local_cells,
                                     lattice.NaturalCellIds().data()));
         const GlobalId particles = lattice.GlobalParticleCount(),
                        local = (GlobalId)lattice.NaturalIds().size();
-        PetscCall(WriteInt64Dataset(file, "particle_id", particles, lattice.NaturalOffset(), local,
+        PetscCall(WriteInt64Dataset(file, "particle_id", particles, 1, lattice.NaturalOffset(), local,
                                     lattice.NaturalIds().data()));
         const PetscScalar *x;
         PetscCall(VecGetArrayRead(natural_reference_, &x));

@@ -61,9 +61,9 @@ PetscErrorCode WriteDoubleDataset(hid_t location, const char *name, GlobalId row
   return WriteDataset(location, name, H5T_NATIVE_DOUBLE, rows, columns, row_offset, local_rows, values);
 }
 
-PetscErrorCode WriteInt64Dataset(hid_t location, const char *name, GlobalId rows, GlobalId row_offset,
-                                 GlobalId local_rows, const std::int64_t *values) {
-  return WriteDataset(location, name, H5T_NATIVE_INT64, rows, 1, row_offset, local_rows, values);
+PetscErrorCode WriteInt64Dataset(hid_t location, const char *name, GlobalId rows, int columns,
+                                 GlobalId row_offset, GlobalId local_rows, const std::int64_t *values) {
+  return WriteDataset(location, name, H5T_NATIVE_INT64, rows, columns, row_offset, local_rows, values);
 }
 
 static PetscErrorCode WriteScalarAttribute(hid_t location, const char *name, hid_t type, const void *value) {
@@ -96,7 +96,7 @@ PetscErrorCode WriteStateFile(const DistributedLattice &lattice, const std::stri
     std::vector<double> zeros(3 * local, 0.0);
     PetscCall(WriteDoubleDataset(file, "velocity", rows, 3, offset, local, zeros.data()));
   }
-  PetscCall(WriteInt64Dataset(file, "particle_id", rows, offset, local, lattice.NaturalIds().data()));
+  PetscCall(WriteInt64Dataset(file, "particle_id", rows, 1, offset, local, lattice.NaturalIds().data()));
   const long long step_value = step;
   PetscCall(WriteScalarAttribute(file, "time", H5T_NATIVE_DOUBLE, &time));
   PetscCall(WriteScalarAttribute(file, "step", H5T_NATIVE_LLONG, &step_value));

@@ -20,9 +20,9 @@ PetscErrorCode WriteStateFile(const DistributedLattice &lattice, const std::stri
 /// row_offset. Used by the state file and the frames.
 PetscErrorCode WriteDoubleDataset(hid_t location, const char *name, GlobalId rows, int columns,
                                   GlobalId row_offset, GlobalId local_rows, const double *values);
-/// Same for int64 (one column).
-PetscErrorCode WriteInt64Dataset(hid_t location, const char *name, GlobalId rows, GlobalId row_offset,
-                                 GlobalId local_rows, const std::int64_t *values);
+/// Same for int64.
+PetscErrorCode WriteInt64Dataset(hid_t location, const char *name, GlobalId rows, int columns,
+                                 GlobalId row_offset, GlobalId local_rows, const std::int64_t *values);
 /// Opens (creates) a file for collective parallel writing.
 PetscErrorCode CreateParallelFile(MPI_Comm comm, const std::string &path, hid_t *file);
 

@@ -37,6 +37,36 @@ inline void GatherCorners(const PetscScalar *local, const PetscInt *corners, Ele
   for (int a = 0; a < corner_count; ++a)
     element.col(a) = Eigen::Map<const Eigen::Vector3d>(local + 3 * corners[a]);
 }
+// Brings the positions of ghost particles from their owners.
+PetscErrorCode ExchangeGhostPositions(Vec positions) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogEventBegin(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
+  PetscCall(VecGhostUpdateBegin(positions, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGhostUpdateEnd(positions, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(PetscLogEventEnd(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Updates the ghost positions, then calls visit(c, element) with the corner positions of every
+// local cell c.
+template <typename Visitor>
+PetscErrorCode VisitCells(const DistributedLattice &lattice, Vec positions, Visitor &&visit) {
+  Vec position_local;
+  const PetscScalar *x;
+  PetscFunctionBeginUser;
+  PetscCall(ExchangeGhostPositions(positions));
+  PetscCall(VecGhostGetLocalForm(positions, &position_local));
+  PetscCall(VecGetArrayRead(position_local, &x));
+  const PetscInt *corners = lattice.Corners().data();
+  ElementVectors element;
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
+    GatherCorners(x, corners + 8 * c, element);
+    PetscCall(visit(c, element));
+  }
+  PetscCall(VecRestoreArrayRead(position_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 } // namespace
 
 PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Material &material,
@@ -92,21 +122,12 @@ std::vector<std::string> ForceModel::ActiveTerms() const {
   return terms;
 }
 
-PetscErrorCode ForceModel::UpdateGhosts(Vec positions) const {
-  PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
-  PetscCall(VecGhostUpdateBegin(positions, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(VecGhostUpdateEnd(positions, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(PetscLogEventEnd(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
 PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy *energy) const {
   Vec position_local, force_local;
   const PetscScalar *x;
   PetscScalar *f;
   PetscFunctionBeginUser;
-  PetscCall(UpdateGhosts(positions));
+  PetscCall(ExchangeGhostPositions(positions));
   PetscCall(PetscLogEventBegin(GetModelEvents().force, 0, 0, 0, 0));
   PetscCall(VecGhostGetLocalForm(positions, &position_local));
   PetscCall(VecGhostGetLocalForm(forces, &force_local));
@@ -148,23 +169,14 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
 }
 
 PetscErrorCode ForceModel::ComputeEnergy(Vec positions, ModelEnergy &energy) const {
-  Vec position_local;
-  const PetscScalar *x;
   PetscFunctionBeginUser;
-  PetscCall(UpdateGhosts(positions));
-  PetscCall(VecGhostGetLocalForm(positions, &position_local));
-  PetscCall(VecGetArrayRead(position_local, &x));
-  const PetscInt *corners = lattice_->Corners().data();
   double energies[3] = {0, 0, 0};
-  ElementVectors element;
-  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
-    GatherCorners(x, corners + 8 * c, element);
+  PetscCall(VisitCells(*lattice_, positions, [&](PetscInt, const ElementVectors &element) {
     energies[0] += SpringElementEnergy(constants_, element);
     if (constants_.has_volume_correction) energies[1] += VolumeElementEnergy(constants_, element);
     if (has_gravity_) energies[2] -= constants_.corner_mass * scaled_gravity_.dot(element.rowwise().sum());
-  }
-  PetscCall(VecRestoreArrayRead(position_local, &x));
-  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+    return PETSC_SUCCESS;
+  }));
   double total[3];
   PetscCallMPI(MPI_Allreduce(energies, total, 3, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
   energy.spring = total[0], energy.volume = total[1], energy.gravity = total[2];
@@ -214,28 +226,22 @@ PetscErrorCode ForceModel::CreateStiffnessMatrix(Mat *stiffness) const {
 }
 
 PetscErrorCode ForceModel::AssembleStiffness(Vec positions, Mat stiffness) const {
-  Vec position_local;
-  const PetscScalar *x;
   PetscFunctionBeginUser;
-  PetscCall(UpdateGhosts(positions));
   PetscCall(PetscLogEventBegin(GetModelEvents().jacobian, 0, 0, 0, 0));
   PetscCall(MatZeroEntries(stiffness));
-  PetscCall(VecGhostGetLocalForm(positions, &position_local));
-  PetscCall(VecGetArrayRead(position_local, &x));
   const PetscInt *corners = lattice_->Corners().data();
-  ElementVectors element;
   ElementHessian hessian;
-  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
-    GatherCorners(x, corners + 8 * c, element);
-    hessian.setZero();
-    AddSpringElementHessian(constants_, element, hessian);
-    if (constants_.has_volume_correction) AddVolumeElementHessian(constants_, element, hessian);
-    // The element Hessian is symmetric, so its column-major storage is also row-major.
-    PetscCall(MatSetValuesBlockedLocal(stiffness, 8, corners + 8 * c, 8, corners + 8 * c, hessian.data(),
-                                       ADD_VALUES));
-  }
-  PetscCall(VecRestoreArrayRead(position_local, &x));
-  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+  PetscCall(
+      VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) -> PetscErrorCode {
+        PetscFunctionBeginUser;
+        hessian.setZero();
+        AddSpringElementHessian(constants_, element, hessian);
+        if (constants_.has_volume_correction) AddVolumeElementHessian(constants_, element, hessian);
+        // The element Hessian is symmetric, so its column-major storage is also row-major.
+        PetscCall(MatSetValuesBlockedLocal(stiffness, 8, corners + 8 * c, 8, corners + 8 * c, hessian.data(),
+                                           ADD_VALUES));
+        PetscFunctionReturn(PETSC_SUCCESS);
+      }));
   PetscCall(MatAssemblyBegin(stiffness, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(stiffness, MAT_FINAL_ASSEMBLY));
   PetscCall(PetscLogEventEnd(GetModelEvents().jacobian, 0, 0, 0, 0));
@@ -244,19 +250,10 @@ PetscErrorCode ForceModel::AssembleStiffness(Vec positions, Mat stiffness) const
 
 PetscErrorCode ForceModel::ComputeCellFields(Vec positions, std::vector<double> &volume_ratio,
                                              std::vector<double> &spring_strain) const {
-  Vec position_local;
-  const PetscScalar *x;
   PetscFunctionBeginUser;
-  PetscCall(UpdateGhosts(positions));
-  PetscCall(VecGhostGetLocalForm(positions, &position_local));
-  PetscCall(VecGetArrayRead(position_local, &x));
-  const PetscInt *corners = lattice_->Corners().data();
-  const PetscInt cell_count = lattice_->LocalCellCount();
-  volume_ratio.resize(cell_count);
-  spring_strain.resize(cell_count);
-  ElementVectors element;
-  for (PetscInt c = 0; c < cell_count; ++c) {
-    GatherCorners(x, corners + 8 * c, element);
+  volume_ratio.resize(lattice_->LocalCellCount());
+  spring_strain.resize(lattice_->LocalCellCount());
+  PetscCall(VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) {
     volume_ratio[c] = ElementVolume(element) / constants_.rest_volume;
     double strain = 0;
     for (const ElementSpring &spring : element_springs) {
@@ -267,9 +264,8 @@ PetscErrorCode ForceModel::ComputeCellFields(Vec positions, std::vector<double> 
           strain, std::abs((element.col(spring.second) - element.col(spring.first)).norm() / rest - 1.0));
     }
     spring_strain[c] = strain;
-  }
-  PetscCall(VecRestoreArrayRead(position_local, &x));
-  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+    return PETSC_SUCCESS;
+  }));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

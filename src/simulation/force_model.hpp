@@ -76,8 +76,6 @@ public:
                                    std::vector<double> &spring_strain) const;
 
 private:
-  PetscErrorCode UpdateGhosts(Vec positions) const;
-
   const DistributedLattice *lattice_ = nullptr;
   Material material_;
   ElementConstants constants_;
