@@ -13,7 +13,7 @@ option(MSS_TESTS "Build the tests" ON)
 if(MSS_NATIVE)
   add_compile_options(-O3 -march=native)
 endif()
-add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+add_compile_options(-Wall -Wextra -Wno-unused-parameter -fopenmp-simd -fno-math-errno)
 
 find_package(MPI REQUIRED COMPONENTS C CXX)
 find_package(PkgConfig REQUIRED)

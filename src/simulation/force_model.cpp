@@ -1,6 +1,7 @@
 // Cell loops over the distributed lattice calling the element kernels.
 #include "simulation/force_model.hpp"
 
+#include "model/batched_forces.hpp"
 #include "model/element_topology.hpp"
 #include "model/gravity_element.hpp"
 #include "model/spring_element.hpp"
@@ -137,19 +138,9 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
   const PetscInt *corners = lattice_->Corners().data();
   const PetscInt cell_count = lattice_->LocalCellCount();
   double energies[3] = {0, 0, 0};
-  ElementVectors element, element_forces;
-  for (PetscInt c = 0; c < cell_count; ++c) {
-    const PetscInt *cell = corners + 8 * c;
-    GatherCorners(x, cell, element);
-    element_forces.setZero();
-    energies[0] += AddSpringElementForces(constants_, element, element_forces);
-    if (constants_.has_volume_correction)
-      energies[1] += AddVolumeElementForces(constants_, element, element_forces);
-    if (has_gravity_)
-      energies[2] += AddGravityElementForces(constants_, scaled_gravity_, element, element_forces);
-    for (int a = 0; a < corner_count; ++a)
-      Eigen::Map<Eigen::Vector3d>(f + 3 * cell[a]) += element_forces.col(a);
-  }
+  for (PetscInt c = 0; c < cell_count; c += cell_batch)
+    AddBatchForces(constants_, x, corners + 8 * c, (int)std::min<PetscInt>(cell_batch, cell_count - c), f,
+                   energies);
   PetscCall(VecRestoreArray(force_local, &f));
   PetscCall(VecRestoreArrayRead(position_local, &x));
   PetscCall(VecGhostRestoreLocalForm(forces, &force_local));
@@ -160,6 +151,20 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
   PetscCall(VecGhostUpdateBegin(forces, ADD_VALUES, SCATTER_REVERSE));
   PetscCall(VecGhostUpdateEnd(forces, ADD_VALUES, SCATTER_REVERSE));
   PetscCall(PetscLogEventEnd(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
+  if (has_gravity_) { // weight m g of every owned particle; potential energy -m g . x
+    const PetscScalar *mass, *owned_positions;
+    PetscCall(VecGetArrayRead(mass_, &mass));
+    PetscCall(VecGetArrayRead(positions, &owned_positions));
+    PetscCall(VecGetArray(forces, &f));
+    for (PetscInt q = 0; q < 3 * lattice_->OwnedCount(); ++q) {
+      const double weight = mass[q] * scaled_gravity_[q % 3];
+      f[q] += weight;
+      energies[2] -= weight * owned_positions[q];
+    }
+    PetscCall(VecRestoreArray(forces, &f));
+    PetscCall(VecRestoreArrayRead(positions, &owned_positions));
+    PetscCall(VecRestoreArrayRead(mass_, &mass));
+  }
   if (energy) {
     double total[3];
     PetscCallMPI(MPI_Allreduce(energies, total, 3, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
