@@ -290,8 +290,10 @@ PetscErrorCode PostStep(TS ts) {
   PetscCall(TSGetTime(ts, &time));
   PetscCall(TSGetSolution(ts, &state));
   if (!c.failure.empty()) PetscFunctionReturn(PETSC_SUCCESS);
-  PetscReal norm;
-  PetscCall(VecNorm(state, NORM_INFINITY, &norm));
+  // Blow-up checks every check_interval steps (a non-finite state stays non-finite).
+  PetscReal norm = 0;
+  const bool check = step % c.check_interval == 0 || time >= c.final_time;
+  if (check) PetscCall(VecNorm(state, NORM_INFINITY, &norm));
   char message[512] = "";
   if (PetscIsInfOrNanReal(norm)) {
     // the first non-finite cell (volume statistics treat NaN as the minimum)
@@ -305,7 +307,7 @@ PetscErrorCode PostStep(TS ts) {
         "ts_dt (stable estimate %.4g) or use an implicit ts_type",
         (int)step, (double)time, (long long)cell[0], (long long)cell[1], (long long)cell[2],
         s.Summary().stable_dt);
-  } else if (step % c.check_interval == 0) {
+  } else if (check) {
     PetscCall(CurrentState(c, ts));
     VolumeStatistics volume;
     PetscCall(s.Model().ComputeVolumeStatistics(c.positions, volume));

@@ -1,0 +1,43 @@
+#!/usr/bin/env bash
+# Explicit step cost of mss against LAMMPS on the same 64,000-particle cubic lattice, in one
+# invocation: LAMMPS (Debian lammps) runs ../shared/peers/lammps-lattice.in (13 harmonic bonds per
+# atom, velocity Verlet, no volume term); mss runs runs/benchmarks/explicit_step.yaml (springs of
+# the hybrid model plus the volume correction at nu = 0.4999, velocity Verlet through
+# TSBASICSYMPLECTIC, ghost exchange included), built with -O3 -march=native (MSS_NATIVE=ON).
+# Prints ns per particle-step for both and their ratio. One rank each.
+#   bash runs/benchmarks/benchmark_explicit_vs_lammps.sh
+set -euo pipefail
+cd "$(dirname "$0")/../.."
+peer=../shared/peers/lammps-lattice.in
+[ -f "$peer" ] || { echo "benchmark: $peer not found (the shared/ folder beside the checkout)" >&2; exit 2; }
+command -v lmp > /dev/null || { echo "benchmark: LAMMPS (lmp) not found: apt-get install lammps" >&2; exit 2; }
+cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF > /dev/null
+cmake --build build-native -j "$(nproc)" > /dev/null
+directory=$(mktemp -d /tmp/mss-explicit-benchmark.XXXXXX)
+launcher=(mpiexec --quiet -n 1)
+[ "$(id -u)" = 0 ] && launcher+=(--allow-run-as-root)
+
+(cd "$directory" && lmp -in "$OLDPWD/$peer" -var n 40 -log none -screen lammps.txt > /dev/null)
+lammps=$(awk '/^Loop time of/ { printf "%.2f", $4 / $9 / $12 * 1e9 }' "$directory/lammps.txt")
+atoms=$(awk '/^Loop time of/ { print $12 }' "$directory/lammps.txt")
+
+"${launcher[@]}" build-native/mss run runs/benchmarks/explicit_step.yaml -output_dir "$directory/mss" \
+  -log_view > "$directory/mss.txt"
+read -r mss force steps particles <<< "$(/usr/bin/python3 - "$directory" <<'PY'
+import json, re, sys
+d = sys.argv[1]
+summary = json.load(open(d + "/mss/summary.json"))
+log = open(d + "/mss.txt").read()
+def event(name):
+    m = re.search(r"^%s\s+(\d+)\s+\S+\s+(\S+)" % name, log, re.M)
+    return int(m.group(1)), float(m.group(2))
+steps, step_seconds = event("TSStep")
+calls, force_seconds = event("MssForce")
+n = summary["particles"]
+print("%.2f %.2f %d %d" % (step_seconds / steps / n * 1e9, force_seconds / calls / n * 1e9, steps, n))
+PY
+)"
+echo "LAMMPS  : ${lammps} ns per atom-step ($atoms atoms, 13 bonds per atom, no volume term)"
+echo "mss     : ${mss} ns per particle-step ($particles particles, $steps steps; force evaluation alone ${force} ns)"
+/usr/bin/python3 -c "print('ratio   : mss is %.2fx faster than LAMMPS per particle-step' % ($lammps / $mss))"
+rm -rf "$directory"
