@@ -13,8 +13,7 @@ launcher=(mpiexec --quiet --oversubscribe)
 directory=$(mktemp -d /tmp/mss-solver-benchmark.XXXXXX)
 printf "%6s %10s %-28s %8s %8s %8s %10s %s\n" cells particles solver newton linear rejected solve_s status
 for n in $sizes; do
-  for solver in "default" "-ksp_type cg -pc_type gamg -ksp_rtol 1e-10 -ksp_max_it 2000" \
-                "-ksp_type gmres -pc_type gamg -ksp_rtol 1e-10 -ksp_max_it 2000"; do
+  for solver in "default" "-ksp_type cg -pc_type gamg -ksp_rtol 1e-10 -ksp_max_it 2000"; do
     options=()
     [ "$solver" != default ] && read -r -a options <<< "$solver"
     "${launcher[@]}" -n "$ranks" build/mss run runs/compression.yaml -output_dir "$directory/run" -output_overwrite true \
