@@ -186,12 +186,13 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode CheckUnusedOptions(MPI_Comm comm, bool skip_lazy) {
+// The first option in the database that nothing has read, or empty.
+static PetscErrorCode FirstUnusedOption(bool skip_lazy, std::string &unused) {
   PetscInt count;
   char **names, **values;
   PetscFunctionBeginUser;
   PetscCall(PetscOptionsLeftGet(nullptr, &count, &names, &values));
-  std::string unused;
+  unused.clear();
   // PETSc's own run-time options, read outside any SetFromOptions.
   static const char *runtime[] = {"log",
                                   "options_",
@@ -207,7 +208,7 @@ PetscErrorCode CheckUnusedOptions(MPI_Comm comm, bool skip_lazy) {
                                   "memory_view"};
   // Read only when a solver is first set up.
   static const char *lazy[] = {"mg_",      "sub_",   "fieldsplit_", "mat_mumps_",
-                               "pc_gamg_", "pc_mg_", "stiffness_"};
+                               "pc_gamg_", "pc_mg_", "stiffness_",  "redundant_"};
   auto starts_with_any = [](const char *name, const auto &prefixes) {
     for (const char *prefix : prefixes)
       if (std::strncmp(name, prefix, std::strlen(prefix)) == 0) return true;
@@ -217,6 +218,25 @@ PetscErrorCode CheckUnusedOptions(MPI_Comm comm, bool skip_lazy) {
     if (!starts_with_any(names[n], runtime) && !(skip_lazy && starts_with_any(names[n], lazy)))
       unused = names[n];
   PetscCall(PetscOptionsLeftRestore(nullptr, &count, &names, &values));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode WarnUnusedOptions(MPI_Comm comm) {
+  std::string unused;
+  PetscFunctionBeginUser;
+  PetscCall(FirstUnusedOption(false, unused));
+  if (!unused.empty())
+    PetscCall(PetscFPrintf(
+        comm, PETSC_STDERR,
+        "mss: warning: option '%s' was never used: it is misspelt or does not apply to this run\n",
+        unused.c_str()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode CheckUnusedOptions(MPI_Comm comm, bool skip_lazy) {
+  std::string unused;
+  PetscFunctionBeginUser;
+  PetscCall(FirstUnusedOption(skip_lazy, unused));
   PetscCheck(unused.empty(), comm, PETSC_ERR_USER_INPUT,
              "unknown option '%s': it is misspelt or does not apply to this scene (mss run SCENE -help lists "
              "the options)",

@@ -86,4 +86,7 @@ PetscErrorCode InsertSceneFile(MPI_Comm comm, const std::string &file);
 /// sub-solvers) are not checked here when `skip_lazy` is set.
 PetscErrorCode CheckUnusedOptions(MPI_Comm comm, bool skip_lazy);
 
+/// After a run: warns on stderr about an option that nothing read, the lazily read ones included.
+PetscErrorCode WarnUnusedOptions(MPI_Comm comm);
+
 } // namespace mss

@@ -93,6 +93,7 @@ static PetscErrorCode RunSimulation(const char *scene_file, const char *checkpoi
   PetscCall(simulation.Setup(PETSC_COMM_WORLD, scene));
   PetscCall(simulation.Run());
   PetscCall(simulation.Finish());
+  PetscCall(mss::WarnUnusedOptions(PETSC_COMM_WORLD));
   const mss::RunSummary &summary = simulation.Summary();
   PetscCall(simulation.Print("mss: %s: t = %g, %d steps, %.3f s (loop %.3f s), volume %.9g -> %.9g\n",
                              summary.status.c_str(), summary.time, (int)summary.steps, summary.wall_seconds,
