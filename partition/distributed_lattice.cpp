@@ -32,6 +32,9 @@ PetscErrorCode DistributedLattice::Setup(MPI_Comm comm, const Lattice &lattice, 
   PetscCall(VecCreateGhostBlock(comm, 3, 3 * owned_count_, PETSC_DECIDE, GhostCount(), ghost_blocks_.data(),
                                 &particle_template_));
   PetscCall(BuildNaturalOrder());
+  // the templates only served to build the scatters: vectors are created on demand
+  PetscCall(VecDestroy(&particle_template_));
+  PetscCall(VecDestroy(&natural_template_));
 
   GlobalId local[3] = {(GlobalId)cell_ids_.size(), (GlobalId)GhostCount(), (GlobalId)owned_count_},
            maximum[3], sum[3];
@@ -352,14 +355,16 @@ std::vector<PetscInt> DistributedLattice::LocalToGlobalBlocks() const {
 
 PetscErrorCode DistributedLattice::CreateParticleVector(Vec *vector) const {
   PetscFunctionBeginUser;
-  PetscCall(VecDuplicate(particle_template_, vector));
+  PetscCall(VecCreateGhostBlock(comm_, 3, 3 * owned_count_, PETSC_DECIDE, GhostCount(), ghost_blocks_.data(),
+                                vector));
   PetscCall(VecSet(*vector, 0.0));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode DistributedLattice::CreateNaturalVector(Vec *vector) const {
   PetscFunctionBeginUser;
-  PetscCall(VecDuplicate(natural_template_, vector));
+  PetscCall(VecCreateMPI(comm_, 3 * (PetscInt)natural_ids_.size(), PETSC_DETERMINE, vector));
+  PetscCall(VecSetBlockSize(*vector, 3));
   PetscCall(VecSet(*vector, 0.0));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -10,10 +10,9 @@ PetscErrorCode BoundaryConditions::Setup(const DistributedLattice &lattice, cons
   PetscFunctionBeginUser;
   lattice_ = &lattice;
   const auto &cells = lattice.GetLattice().Cells();
+  reference_ = reference;
   const PetscScalar *x0;
   PetscCall(VecGetArrayRead(reference, &x0));
-  reference_.assign(x0, x0 + 3 * lattice.OwnedCount());
-  PetscCall(VecRestoreArrayRead(reference, &x0));
   std::map<PetscInt, Constraint> by_coordinate;
   for (int face = 0; face < face_count; ++face)
     face_particles_[face].clear();
@@ -28,10 +27,11 @@ PetscErrorCode BoundaryConditions::Setup(const DistributedLattice &lattice, cons
       for (int d = 0; d < 3; ++d) {
         if (condition.kind == FaceKind::roller && d != axis) continue;
         const PetscInt local = 3 * p + d;
-        by_coordinate[local] = {local, face, reference_[local], condition.displacement[d], condition.ramp};
+        by_coordinate[local] = {local, face, x0[local], condition.displacement[d], condition.ramp};
       }
     }
   }
+  PetscCall(VecRestoreArrayRead(reference, &x0));
   constraints_.clear();
   rows_.clear();
   for (const auto &entry : by_coordinate) {
@@ -103,22 +103,24 @@ PetscErrorCode BoundaryConditions::CopyConstrained(Vec source, Vec vector) const
 
 PetscErrorCode BoundaryConditions::Measure(Vec positions, Vec forces,
                                            std::array<FaceMeasure, face_count> &faces) const {
-  const PetscScalar *x, *f;
+  const PetscScalar *x, *f, *x0;
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(positions, &x));
   PetscCall(VecGetArrayRead(forces, &f));
+  PetscCall(VecGetArrayRead(reference_, &x0));
   // Per face: displacement sum (3), reaction (3), particle count, constrained count.
   std::vector<double> local(8 * face_count, 0.0), global(8 * face_count);
   for (int face = 0; face < face_count; ++face) {
     for (PetscInt p : face_particles_[face])
       for (int d = 0; d < 3; ++d)
-        local[8 * face + d] += x[3 * p + d] - reference_[3 * p + d];
+        local[8 * face + d] += x[3 * p + d] - x0[3 * p + d];
     local[8 * face + 6] = (double)face_particles_[face].size();
   }
   for (const Constraint &c : constraints_) {
     local[8 * c.face + 3 + c.local % 3] -= f[c.local];
     local[8 * c.face + 7] += 1;
   }
+  PetscCall(VecRestoreArrayRead(reference_, &x0));
   PetscCall(VecRestoreArrayRead(forces, &f));
   PetscCall(VecRestoreArrayRead(positions, &x));
   PetscCallMPI(

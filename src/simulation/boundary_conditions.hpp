@@ -23,7 +23,8 @@ struct FaceMeasure {
 
 class BoundaryConditions {
 public:
-  /// Collects the constrained degrees of freedom of the owned particles. Where two faces
+  /// Collects the constrained degrees of freedom of the owned particles; reference (the rest
+  /// positions) must outlive the conditions. Where two faces
   /// constrain the same coordinate (an edge), the later face in x0, x1, y0, y1, z0, z1 wins.
   PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene, Vec reference);
 
@@ -63,7 +64,7 @@ private:
   std::vector<Constraint> constraints_;
   std::vector<PetscInt> rows_;
   std::array<std::vector<PetscInt>, face_count> face_particles_; ///< owned particle indices per face
-  std::vector<double> reference_;                                ///< owned reference coordinates
+  Vec reference_ = nullptr; ///< reference positions (the model's; it outlives the conditions)
   GlobalId global_count_ = 0;
 };
 

@@ -22,10 +22,10 @@ enum class Formulation {
 struct DynamicContext {
   Simulation *simulation = nullptr;
   Formulation formulation = Formulation::split_explicit;
-  PetscInt coordinates = 0;          ///< 3 x owned particles
-  Vec positions = nullptr;           ///< ghosted work copy of x
-  Vec velocity = nullptr;            ///< work copy of v
-  Vec inverse_mass = nullptr;        ///< 1 / lumped mass per coordinate
+  PetscInt coordinates = 0; ///< 3 x owned particles
+  Vec positions = nullptr;  ///< ghosted work copy of x
+  Vec velocity = nullptr;   ///< work copy of v
+
   Vec cached_velocity = nullptr;     ///< split_explicit with damping: the latest v
   Mat reference_stiffness = nullptr; ///< K0 for Rayleigh stiffness damping (only when b > 0)
   Mat stiffness = nullptr;           ///< implicit: K(x) assembled

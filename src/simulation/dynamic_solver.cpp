@@ -73,7 +73,7 @@ PetscErrorCode Acceleration(DynamicContext &c, double time, Vec velocity, Vec ac
   PetscFunctionBeginUser;
   PetscCall(s.Model().ComputeForces(c.positions, s.Forces(), nullptr));
   PetscCall(AddDampingForces(c, velocity, s.Forces()));
-  PetscCall(VecPointwiseMult(acceleration, c.inverse_mass, s.Forces()));
+  PetscCall(VecPointwiseDivide(acceleration, s.Forces(), s.Model().LumpedMass()));
   PetscCall(s.Conditions().SetConstrained(acceleration, 0.0));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -392,14 +392,6 @@ Formulation FormulationOf(const std::string &type) {
   return Formulation::first_order_implicit;
 }
 
-PetscErrorCode CreateInverseMass(DynamicContext &c) {
-  PetscFunctionBeginUser;
-  PetscCall(VecDuplicate(c.velocity, &c.inverse_mass));
-  PetscCall(VecCopy(c.simulation->Model().LumpedMass(), c.inverse_mass));
-  PetscCall(VecReciprocal(c.inverse_mass));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
 } // namespace
 
 PetscErrorCode RunDynamic(Simulation &s) {
@@ -410,8 +402,6 @@ PetscErrorCode RunDynamic(Simulation &s) {
   c.simulation = &s;
   c.coordinates = 3 * s.Lattice().OwnedCount();
   c.constraint_scale = 4.0 * s.Model().Constants().edge_stiffness;
-  PetscCall(VecDuplicate(s.Positions(), &c.positions));
-  PetscCall(VecDuplicate(s.Positions(), &c.velocity));
   PetscCall(VecDuplicate(s.Positions(), &s.Velocities()));
   const double start_time = s.IsRestart() ? s.RestartHeader().time : 0.0;
   if (s.IsRestart())
@@ -430,6 +420,17 @@ PetscErrorCode RunDynamic(Simulation &s) {
   char type_name[64] = TSBASICSYMPLECTIC;
   PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", type_name, sizeof(type_name), nullptr));
   c.formulation = FormulationOf(type_name);
+  if (c.formulation == Formulation::second_order_implicit) {
+    // TSALPHA2 uses the simulation's vectors as its solution: work on copies
+    PetscCall(VecDuplicate(s.Positions(), &c.positions));
+    PetscCall(VecDuplicate(s.Positions(), &c.velocity));
+  } else {
+    // the state lives in U = [x; v]: the simulation's vectors serve as the work vectors
+    PetscCall(PetscObjectReference((PetscObject)s.Positions()));
+    PetscCall(PetscObjectReference((PetscObject)s.Velocities()));
+    c.positions = s.Positions();
+    c.velocity = s.Velocities();
+  }
   const bool is_explicit =
       c.formulation == Formulation::split_explicit || c.formulation == Formulation::first_order_explicit;
   const double omega = MaximumAngularFrequency(s.Model().Constants());
@@ -455,7 +456,6 @@ PetscErrorCode RunDynamic(Simulation &s) {
   switch (c.formulation) {
   case Formulation::split_explicit:
   case Formulation::first_order_explicit: {
-    PetscCall(CreateInverseMass(c));
     PetscCall(VecCreateMPI(comm, 2 * c.coordinates, PETSC_DETERMINE, &state));
     PetscCall(PackState(c, s.Positions(), s.Velocities(), state));
     if (c.formulation == Formulation::split_explicit) {
@@ -491,7 +491,6 @@ PetscErrorCode RunDynamic(Simulation &s) {
     break;
   }
   case Formulation::first_order_implicit: {
-    PetscCall(CreateInverseMass(c));
     PetscCall(VecCreateMPI(comm, 2 * c.coordinates, PETSC_DETERMINE, &state));
     PetscCall(PackState(c, s.Positions(), s.Velocities(), state));
     PetscCall(SetupFirstOrderImplicit(c, ts, state));
@@ -633,7 +632,7 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(VecDestroy(&residual));
   PetscCall(VecDestroy(&c.positions));
   PetscCall(VecDestroy(&c.velocity));
-  PetscCall(VecDestroy(&c.inverse_mass));
+
   PetscCall(VecDestroy(&c.cached_velocity));
   PetscCall(MatDestroy(&c.reference_stiffness));
   PetscCall(MatDestroy(&c.stiffness));
