@@ -46,6 +46,7 @@ PetscErrorCode FrameWriter::Setup(const ForceModel &model, const std::string &di
   PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
   if (rank == 0) mkdir((directory + "/frames").c_str(), 0755);
   PetscCallMPI(MPI_Barrier(lattice.Comm()));
+  PetscCall(lattice.PrepareCellOutput());
   PetscCall(lattice.CreateNaturalVector(&natural_positions_));
   PetscCall(lattice.CreateNaturalVector(&natural_reference_));
   PetscCall(lattice.ToNatural(model.ReferencePositions(), natural_reference_));

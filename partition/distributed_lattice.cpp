@@ -269,8 +269,14 @@ PetscErrorCode DistributedLattice::BuildNaturalOrder() {
   PetscCall(VecSetBlockSize(natural_template_, 3));
   PetscCall(CreateNaturalScatter(comm_, particle_template_, natural_template_, 3, owned_offset_, destination,
                                  &to_natural_));
-  // cells
-  planes.resize(cell_ids_.size());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DistributedLattice::PrepareCellOutput() const {
+  PetscFunctionBeginUser;
+  if (cell_to_natural_) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<GlobalId> planes(cell_ids_.size());
+  std::vector<PetscInt> destination;
   for (size_t c = 0; c < cell_ids_.size(); ++c)
     planes[c] = lattice_.CellIndex(cell_ids_[c])[2];
   PetscCall(BuildNaturalLayout(comm_, cell_ids_, planes, lattice_.Cells()[2], natural_cell_ids_,

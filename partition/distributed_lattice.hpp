@@ -71,6 +71,8 @@ public:
   /// Global offset (in particles) of this rank's part of the natural vector.
   GlobalId NaturalOffset() const { return natural_offset_; }
 
+  /// Builds the natural cell order (for frames; collective, once). The cell functions below need it.
+  PetscErrorCode PrepareCellOutput() const;
   /// Cell vectors: one value (bs 1) or 8 values (bs 8) per local cell, in local cell order.
   PetscErrorCode CreateCellVector(PetscInt bs, Vec *vector) const;
   /// The same in the natural cell order (by natural cell id, increasing).
@@ -102,9 +104,9 @@ private:
   GlobalId natural_offset_ = 0;
   Vec particle_template_ = nullptr, natural_template_ = nullptr;
   VecScatter to_natural_ = nullptr;
-  std::vector<GlobalId> natural_cell_ids_;
-  GlobalId natural_cell_offset_ = 0;
-  VecScatter cell_to_natural_ = nullptr, cell_block_to_natural_ = nullptr;
+  mutable std::vector<GlobalId> natural_cell_ids_; ///< built by PrepareCellOutput
+  mutable GlobalId natural_cell_offset_ = 0;
+  mutable VecScatter cell_to_natural_ = nullptr, cell_block_to_natural_ = nullptr;
   PartitionQuality quality_;
 };
 
