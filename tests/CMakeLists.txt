@@ -78,6 +78,13 @@ add_test(NAME checkpoint_restart
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} checkpoint "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/checkpoint ${CMAKE_CURRENT_SOURCE_DIR}/scenes/checkpoint_block.yaml)
 set_tests_properties(checkpoint_restart PROPERTIES PROCESSORS 2 TIMEOUT 600)
+find_program(SLURMCTLD slurmctld PATHS /usr/sbin)
+if(SLURMCTLD)
+  add_test(NAME slurm_cluster COMMAND bash ${PROJECT_SOURCE_DIR}/cluster/test_slurm.sh $<TARGET_FILE:mss>)
+  set_tests_properties(slurm_cluster PROPERTIES PROCESSORS 2 TIMEOUT 600 RUN_SERIAL TRUE)
+else()
+  message(WARNING "slurmctld not found (Debian packages slurm-wlm, munge): the Slurm test is left out")
+endif()
 add_test(NAME bad_input
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} bad-input "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/bad-input ${MSS_RUNS}/tension.yaml)
