@@ -43,6 +43,14 @@ public:
   /// SetPositions).
   PetscErrorCode SetConstraintResidual(Vec positions, double time, double load, bool statics, double scale,
                                        Vec residual) const;
+  /// Sets the constrained coordinates of raw owned arrays of positions and velocities to their
+  /// prescribed values at `time` (dynamic): keeps explicit methods exact across ramp kinks.
+  void SetPrescribedState(PetscScalar *positions, PetscScalar *velocity, double time) const {
+    for (const Constraint &c : constraints_) {
+      positions[c.local] = c.reference + RampFactor(c.ramp, time) * c.displacement;
+      velocity[c.local] = RampRate(c.ramp, time) * c.displacement;
+    }
+  }
   /// Sets the constrained coordinates of velocity to the ramp rate times u (dynamic).
   PetscErrorCode SetVelocities(Vec velocity, double time) const;
   /// Sets the constrained coordinates of vector to value.

@@ -290,6 +290,17 @@ PetscErrorCode PostStep(TS ts) {
   PetscCall(TSGetTime(ts, &time));
   PetscCall(TSGetSolution(ts, &state));
   if (!c.failure.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  if ((c.formulation == Formulation::split_explicit || c.formulation == Formulation::first_order_explicit) &&
+      s.Conditions().GlobalConstrainedCount() > 0) {
+    // Explicit methods: the constrained coordinates follow the prescribed motion exactly, also
+    // across the kink at the end of a ramp, which integrating the ramp rate alone misses by O(dt).
+    // (Not for the first-order implicit methods: changing their solution between steps broke
+    // BDF's bitwise restart; their constrained rows integrate the ramp rate, O(dt) at a kink.)
+    PetscScalar *u;
+    PetscCall(VecGetArray(state, &u));
+    s.Conditions().SetPrescribedState(u, u + c.coordinates, time);
+    PetscCall(VecRestoreArray(state, &u));
+  }
   // Blow-up checks every check_interval steps (a non-finite state stays non-finite).
   PetscReal norm = 0;
   const bool check = step % c.check_interval == 0 || time >= c.final_time;
