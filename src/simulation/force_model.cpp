@@ -110,9 +110,6 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
   PetscCall(VecGhostUpdateBegin(mass_, ADD_VALUES, SCATTER_REVERSE));
   PetscCall(VecGhostUpdateEnd(mass_, ADD_VALUES, SCATTER_REVERSE));
 
-  const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
-  PetscCall(ISLocalToGlobalMappingCreate(lattice.Comm(), 3, (PetscInt)blocks.size(), blocks.data(),
-                                         PETSC_COPY_VALUES, &local_to_global_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -196,6 +193,11 @@ PetscErrorCode ForceModel::CreateStiffnessMatrix(Mat *stiffness) const {
   PetscCall(MatSetType(preallocator, MATPREALLOCATOR));
   PetscCall(MatSetSizes(preallocator, local_rows, local_rows, PETSC_DETERMINE, PETSC_DETERMINE));
   PetscCall(MatSetBlockSize(preallocator, 3));
+  if (!local_to_global_) { // only runs that assemble matrices need it
+    const std::vector<PetscInt> blocks = lattice_->LocalToGlobalBlocks();
+    PetscCall(ISLocalToGlobalMappingCreate(lattice_->Comm(), 3, (PetscInt)blocks.size(), blocks.data(),
+                                           PETSC_COPY_VALUES, &local_to_global_));
+  }
   PetscCall(MatSetLocalToGlobalMapping(preallocator, local_to_global_, local_to_global_));
   PetscCall(MatSetUp(preallocator));
   const PetscInt *corners = lattice_->Corners().data();

@@ -82,7 +82,7 @@ private:
   Eigen::Vector3d gravity_ = Eigen::Vector3d::Zero(), scaled_gravity_ = Eigen::Vector3d::Zero();
   bool has_gravity_ = false;
   Vec reference_ = nullptr, mass_ = nullptr;
-  ISLocalToGlobalMapping local_to_global_ = nullptr;
+  mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
 };
 
 /// Log events registered once by RegisterModelEvents.
