@@ -85,6 +85,10 @@ if(SLURMCTLD)
 else()
   message(WARNING "slurmctld not found (Debian packages slurm-wlm, munge): the Slurm test is left out")
 endif()
+add_test(NAME stable_dt_estimate
+         COMMAND ${MSS_PYTHON} ${PROJECT_SOURCE_DIR}/runs/stability_dt_limit.py $<TARGET_FILE:mss> ""
+                 --steps 1000 --iterations 8 --work ${CMAKE_CURRENT_BINARY_DIR}/stable-dt)
+set_tests_properties(stable_dt_estimate PROPERTIES TIMEOUT 900)
 add_test(NAME bad_input
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} bad-input "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/bad-input ${MSS_RUNS}/tension.yaml)
