@@ -12,11 +12,17 @@ if(MSS_USER_ID STREQUAL "0")
 endif()
 set(MSS_MPIEXEC ${MSS_MPIEXEC} PARENT_SCOPE)
 
-# add_mpi_test(NAME program RANKS 1 2 4 ARGS ...)
+# add_mpi_test(NAME program RANKS 1 2 4 [OUTPUT] ARGS ...): the same program at each rank count;
+# OUTPUT gives each run its own -output_dir in the build tree.
 function(add_mpi_test name program)
-  cmake_parse_arguments(TEST "" "" "RANKS;ARGS" ${ARGN})
+  cmake_parse_arguments(TEST "OUTPUT" "" "RANKS;ARGS" ${ARGN})
   foreach(ranks ${TEST_RANKS})
-    add_test(NAME ${name}.np${ranks} COMMAND ${MSS_MPIEXEC} -n ${ranks} $<TARGET_FILE:${program}> ${TEST_ARGS})
+    set(output)
+    if(TEST_OUTPUT)
+      set(output -output_dir ${CMAKE_CURRENT_BINARY_DIR}/${name}-np${ranks})
+    endif()
+    add_test(NAME ${name}.np${ranks}
+             COMMAND ${MSS_MPIEXEC} -n ${ranks} $<TARGET_FILE:${program}> ${TEST_ARGS} ${output})
     set_tests_properties(${name}.np${ranks} PROPERTIES PROCESSORS ${ranks})
   endforeach()
 endfunction()
@@ -28,21 +34,11 @@ add_mpi_test(parallel_forces_sphere parallel_force_test RANKS 1 2 3 4 ARGS -shap
 
 add_executable(homogenization_test homogenization_test.cpp)
 target_link_libraries(homogenization_test PRIVATE mss_core)
-foreach(ranks 1 2 4)
-  add_test(NAME homogenization.np${ranks}
-           COMMAND ${MSS_MPIEXEC} -n ${ranks} $<TARGET_FILE:homogenization_test>
-                   -output_dir ${CMAKE_CURRENT_BINARY_DIR}/homogenization-np${ranks})
-  set_tests_properties(homogenization.np${ranks} PROPERTIES PROCESSORS ${ranks})
-endforeach()
+add_mpi_test(homogenization homogenization_test RANKS 1 2 4 OUTPUT)
 
 add_executable(integrator_test integrator_test.cpp)
 target_link_libraries(integrator_test PRIVATE mss_core)
-foreach(ranks 1 2 4)
-  add_test(NAME integrators.np${ranks}
-           COMMAND ${MSS_MPIEXEC} -n ${ranks} $<TARGET_FILE:integrator_test>
-                   -output_dir ${CMAKE_CURRENT_BINARY_DIR}/integrators-np${ranks})
-  set_tests_properties(integrators.np${ranks} PROPERTIES PROCESSORS ${ranks})
-endforeach()
+add_mpi_test(integrators integrator_test RANKS 1 2 4 OUTPUT)
 
 # Checks that drive the mss program (Debian's python3 with numpy and h5py).
 set(MSS_PYTHON /usr/bin/python3)
