@@ -40,7 +40,7 @@ SlurmdUser=root
 SlurmctldPort=$port
 SlurmdPort=$((port + 1))
 AuthType=auth/munge
-AuthInfo=socket=$work/munge/munge.socket
+AuthInfo=socket=$work/munge/munge.socket,cred_expire=10
 CredType=cred/munge
 StateSaveLocation=$work/state
 SlurmdSpoolDir=$work/spool
@@ -96,15 +96,19 @@ for attempt in $(seq 1 600); do
   sleep 0.1
 done
 scancel --signal=TERM --batch "$job"
+# wait for the requeued job to finish the run (the summary says ok), at most 5 minutes
+run_status() { /usr/bin/python3 -c "import json; print(json.load(open('$work/long/summary.json'))['status'])" 2> /dev/null || true; }
 for attempt in $(seq 1 1200); do
-  state=$(squeue -h -j "$job" -o %t 2> /dev/null || true)
-  [ -n "$state" ] || break
-  # Slurm delays a requeued job's start; the test does not need to wait for that
-  [ "$state" = PD ] && scontrol update JobId="$job" StartTime=now > /dev/null 2>&1 || true
+  [ "$(run_status)" = ok ] && break
+  # (a requeued job starts after the credential lifetime, cred_expire = 10 s in this configuration)
+  sleep 0.25
+done
+for attempt in $(seq 1 120); do # then for the job to leave the queue
+  squeue -h -j "$job" 2> /dev/null | grep -q . || break
   sleep 0.25
 done
 starts=$(grep -c "start" "$work/long/job-history.txt" 2> /dev/null || true)
-status=$(/usr/bin/python3 -c "import json; print(json.load(open('$work/long/summary.json'))['status'])" 2> /dev/null || true)
+status=$(run_status)
 same=$(/usr/bin/python3 - "$work/continuous/final.h5" "$work/long/final.h5" <<'PY' 2> /dev/null || echo no
 import sys, h5py, numpy as np
 a, b = h5py.File(sys.argv[1], "r"), h5py.File(sys.argv[2], "r")
