@@ -115,6 +115,18 @@ bool ReadNumbers(hid_t location, const char *name, hid_t type, void *value, size
   return ok;
 }
 
+// "a,b,c" -> {a, b, c}: the dataset names stored in the "vectors" attribute.
+std::vector<std::string> SplitNames(const std::string &names) {
+  std::vector<std::string> parts;
+  for (size_t start = 0; start < names.size();) {
+    size_t end = names.find(',', start);
+    if (end == std::string::npos) end = names.size();
+    parts.push_back(names.substr(start, end - start));
+    start = end + 1;
+  }
+  return parts;
+}
+
 // A small 1-D double dataset, read on one rank.
 bool ReadSmallDataset(hid_t file, const char *name, std::vector<double> &values) {
   hid_t dataset = H5Dopen2(file, name, H5P_DEFAULT);
@@ -165,13 +177,7 @@ std::string ReadHeaderOnRank0(const std::string &path, CheckpointHeader &h, std:
   h.time = numbers[0], h.dt = numbers[1], h.previous_time = numbers[2];
   h.step = (PetscInt)step;
   h.particles = counts[0], h.cells = counts[1];
-  h.vectors.clear();
-  for (size_t start = 0; start < names.size();) {
-    size_t end = names.find(',', start);
-    if (end == std::string::npos) end = names.size();
-    h.vectors.push_back(names.substr(start, end - start));
-    start = end + 1;
-  }
+  h.vectors = SplitNames(names);
   return "";
 }
 
@@ -310,13 +316,7 @@ PetscErrorCode ReadCheckpointHeader(MPI_Comm comm, const std::string &path, Chec
   for (size_t v = 0; v < header.vectors.size(); ++v)
     names += (v ? "," : "") + header.vectors[v];
   PetscCall(BroadcastString(comm, names));
-  header.vectors.clear();
-  for (size_t start = 0; start < names.size();) {
-    size_t end = names.find(',', start);
-    if (end == std::string::npos) end = names.size();
-    header.vectors.push_back(names.substr(start, end - start));
-    start = end + 1;
-  }
+  header.vectors = SplitNames(names);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

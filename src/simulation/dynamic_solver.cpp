@@ -238,12 +238,16 @@ PetscErrorCode WriteDynamicCheckpoint(DynamicContext &c, TS ts, std::string &pat
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+DynamicContext &ContextOf(TS ts) {
+  void *context = nullptr;
+  TSGetApplicationContext(ts, &context);
+  return *(DynamicContext *)context;
+}
+
 // Before every step: after a restart, hand the integrator the state it had at the checkpoint.
 PetscErrorCode PreStep(TS ts) {
-  DynamicContext *context_pointer;
   PetscFunctionBeginUser;
-  PetscCall(TSGetApplicationContext(ts, &context_pointer));
-  DynamicContext &c = *context_pointer;
+  DynamicContext &c = ContextOf(ts);
   if (!c.restore_state) PetscFunctionReturn(PETSC_SUCCESS);
   c.restore_state = false;
   PetscCall(CheckStateAccess(c, ts));
@@ -278,10 +282,8 @@ PetscErrorCode PreStep(TS ts) {
 
 // After every step: blow-up and inverted-cell checks (a failure stops TSSolve), and progress.
 PetscErrorCode PostStep(TS ts) {
-  DynamicContext *context_pointer;
   PetscFunctionBeginUser;
-  PetscCall(TSGetApplicationContext(ts, &context_pointer));
-  DynamicContext &c = *context_pointer;
+  DynamicContext &c = ContextOf(ts);
   Simulation &s = *c.simulation;
   PetscInt step;
   PetscReal time;
