@@ -85,6 +85,16 @@ add_test(NAME stable_dt_estimate
          COMMAND ${MSS_PYTHON} ${PROJECT_SOURCE_DIR}/runs/stability_dt_limit.py $<TARGET_FILE:mss> ""
                  --steps 1000 --iterations 8 --work ${CMAKE_CURRENT_BINARY_DIR}/stable-dt)
 set_tests_properties(stable_dt_estimate PROPERTIES TIMEOUT 900)
+# Reduced validation set against stored CalculiX results (tolerances in validation_check.py).
+foreach(ranks 1 2 4)
+  add_test(NAME validation.compression.np${ranks}
+           COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation_check.py $<TARGET_FILE:mss>
+                   "${MSS_MPIEXEC_STRING}" ${ranks} compression)
+  add_test(NAME validation.beam.np${ranks}
+           COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/validation_check.py $<TARGET_FILE:mss>
+                   "${MSS_MPIEXEC_STRING}" ${ranks} beam)
+  set_tests_properties(validation.compression.np${ranks} validation.beam.np${ranks} PROPERTIES PROCESSORS 2)
+endforeach()
 add_test(NAME bad_input
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} bad-input "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/bad-input ${MSS_RUNS}/tension.yaml)
