@@ -71,5 +71,20 @@ TEST(Material, CorrectionVanishesAtQuarterAndWhenSwitchedOff) {
   EXPECT_FALSE(ComputeElementConstants(material, 1).has_volume_correction);
 }
 
+TEST(Material, WithoutFaceDiagonalsIsTheLimitOfLargeA) {
+  Material material;
+  material.poisson_ratio = 0.45;
+  material.face_diagonals = false;
+  const ElementConstants limit = ComputeElementConstants(material, 0.01);
+  EXPECT_EQ(limit.face_stiffness, 0.0);
+  EXPECT_DOUBLE_EQ(limit.edge_stiffness * 4.0, 8.0 / 3.0 * limit.inner_stiffness);
+  material.face_diagonals = true;
+  material.stiffness_ratio = 1e9;
+  const ElementConstants large = ComputeElementConstants(material, 0.01);
+  EXPECT_NEAR(large.inner_stiffness, limit.inner_stiffness, 1e-8 * limit.inner_stiffness);
+  EXPECT_NEAR(large.edge_stiffness, limit.edge_stiffness, 1e-8 * limit.edge_stiffness);
+  EXPECT_DOUBLE_EQ(large.volume_modulus, limit.volume_modulus);
+}
+
 } // namespace
 } // namespace mss

@@ -49,9 +49,9 @@ ElementConstants ComputeElementConstants(const Material &material, double spacin
   ElementConstants constants;
   const double l = spacing;
   const double a = material.stiffness_ratio;
-  const double face = SpringModulus(material) * l / (10.0 / 3.0 * a + 2.5);
-  const double inner = a * face;
-  const double edge = (8.0 / 3.0 * a + 1.0) * face;
+  const double face = material.face_diagonals ? SpringModulus(material) * l / (10.0 / 3.0 * a + 2.5) : 0.0;
+  const double inner = material.face_diagonals ? a * face : 0.3 * SpringModulus(material) * l;
+  const double edge = material.face_diagonals ? (8.0 / 3.0 * a + 1.0) * face : 8.0 / 3.0 * inner;
   constants.spacing = l;
   constants.edge_stiffness = edge / 4.0;
   constants.face_stiffness = face / 2.0;

@@ -21,6 +21,7 @@ struct Material {
   double stiffness_ratio = 1.0; ///< A = kc/kf, > 0
   Calibration calibration = Calibration::consistent;
   bool volume_correction = true; ///< false: the classical mass-spring system (springs only)
+  bool face_diagonals = true;    ///< false: edges and inner diagonals only (the paper's classical lattice)
 };
 
 /// Constants that one element needs, for a lattice spacing l.
@@ -52,7 +53,10 @@ double SpringModulus(const Material &material);
 /// kappa = E (4 nu - 1) / (2 (1 + nu) (1 - 2 nu)).
 double VolumeModulus(const Material &material);
 
-/// Derives the element constants; the material must be valid and spacing > 0.
+/// Derives the element constants; the material must be valid and spacing > 0. Without face
+/// diagonals the springs are the limit A -> infinity of MODEL.md's formulas: kf = 0,
+/// kc = 3 Es l / 10, ke = 8 kc / 3 (still isotropic with lambda = mu = 2 Es / 5 for small strain,
+/// but each cell keeps non-affine soft modes: the wrinkle instability of the paper's Fig. 2).
 ElementConstants ComputeElementConstants(const Material &material, double spacing);
 
 /// Lame moduli of the target isotropic material.

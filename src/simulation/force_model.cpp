@@ -115,6 +115,7 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
 
 std::vector<std::string> ForceModel::ActiveTerms() const {
   std::vector<std::string> terms = {"springs"};
+  if (constants_.face_stiffness == 0.0) terms.back() = "springs_without_face_diagonals";
   if (HasVolumeCorrection()) terms.push_back("volume_correction");
   if (has_gravity_) terms.push_back("gravity");
   return terms;
