@@ -125,7 +125,7 @@ PetscErrorCode SecondOrderResidual(TS, PetscReal time, Vec positions, Vec veloci
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode SecondOrderJacobian(TS, PetscReal, Vec positions, Vec, Vec, PetscReal shift_velocity,
+PetscErrorCode SecondOrderJacobian(TS ts, PetscReal, Vec positions, Vec, Vec, PetscReal shift_velocity,
                                    PetscReal shift_acceleration, Mat jacobian, Mat preconditioner,
                                    void *context) {
   DynamicContext &c = *(DynamicContext *)context;
@@ -143,9 +143,26 @@ PetscErrorCode SecondOrderJacobian(TS, PetscReal, Vec positions, Vec, Vec, Petsc
   PetscCall(VecScale(diagonal, shift_acceleration + shift_velocity * scene.damping_mass));
   PetscCall(MatDiagonalSet(preconditioner, diagonal, ADD_VALUES));
   PetscCall(VecDestroy(&diagonal));
+  // The exact Jacobian of the constrained rows scale (x - x_prescribed(t)) keeps the free rows'
+  // coupling K_fc: with a moving plate the predictor leaves x_c behind x_prescribed, and dropping
+  // K_fc (zeroing the columns too) makes the Newton direction miss the free DOFs' response to the
+  // plate's move, which stalls the line search at nu -> 1/2. Only a symmetric Krylov method (CG,
+  // MINRES) needs the columns zeroed.
   const std::vector<PetscInt> &rows = s.Conditions().ConstrainedRows();
-  PetscCall(MatZeroRowsColumns(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale,
-                               nullptr, nullptr));
+  SNES snes;
+  KSP ksp;
+  PetscBool symmetric_krylov;
+  PetscCall(TSGetSNES(ts, &snes));
+  PetscCall(SNESGetKSP(snes, &ksp));
+  PetscCall(PetscObjectTypeCompareAny((PetscObject)ksp, &symmetric_krylov, KSPCG, KSPMINRES, ""));
+  if (symmetric_krylov)
+    PetscCall(MatZeroRowsColumns(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale,
+                                 nullptr, nullptr));
+  else {
+    PetscCall(MatSetOption(preconditioner, MAT_KEEP_NONZERO_PATTERN, PETSC_TRUE));
+    PetscCall(MatZeroRows(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale, nullptr,
+                          nullptr));
+  }
   if (jacobian != preconditioner) {
     PetscCall(MatAssemblyBegin(jacobian, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(jacobian, MAT_FINAL_ASSEMBLY));
