@@ -97,9 +97,10 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                              nullptr, volume_correction, &volume_correction, nullptr));
   material.volume_correction = volume_correction;
   PetscBool face_diagonals = material.face_diagonals ? PETSC_TRUE : PETSC_FALSE;
-  PetscCall(PetscOptionsBool("-material_face_diagonals",
-                             "face-diagonal springs (false: edges and inner diagonals only, the paper's classical lattice)",
-                             nullptr, face_diagonals, &face_diagonals, nullptr));
+  PetscCall(PetscOptionsBool(
+      "-material_face_diagonals",
+      "face-diagonal springs (false: edges and inner diagonals only, the paper's classical lattice)", nullptr,
+      face_diagonals, &face_diagonals, nullptr));
   material.face_diagonals = face_diagonals;
   const std::string material_error = ValidateMaterial(material);
   PetscCheck(material_error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", material_error.c_str());
