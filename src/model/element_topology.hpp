@@ -67,4 +67,33 @@ constexpr double CornerSide(int corner, int axis) {
   return CornerOffset(corner, axis) ? 1.0 : -1.0;
 }
 
+/// Whether cell offset `direction` (-1 or +1 along each axis, 0 for none) shares spring s: every
+/// axis on which both corners of s lie on the same side is an axis along which the neighbour on
+/// that side also contains s. Returns the neighbour's offset along `axis` (0 when the spring spans
+/// the axis, else -1 or +1).
+constexpr int SharingDirection(const ElementSpring &spring, int axis) {
+  const int first = CornerOffset(spring.first, axis), second = CornerOffset(spring.second, axis);
+  return first != second ? 0 : (first ? 1 : -1);
+}
+
+/// Whether an interior cell (all 26 neighbours exist) owns spring s, i.e. is the lowest-id cell
+/// among those sharing it: true when every sharing neighbour lies on the high side (+1).
+constexpr bool OwnedByInteriorCell(const ElementSpring &spring) {
+  for (int axis = 0; axis < 3; ++axis)
+    if (SharingDirection(spring, axis) < 0) return false;
+  return true;
+}
+
+/// Springs owned by an interior cell: 3 edges, 6 face diagonals, 4 inner diagonals. Together they
+/// cover every spring of the bulk lattice exactly once (13 per particle).
+constexpr int interior_spring_count = 13;
+constexpr std::array<int, interior_spring_count> InteriorSprings() {
+  std::array<int, interior_spring_count> springs{};
+  int count = 0;
+  for (int s = 0; s < element_spring_count; ++s)
+    if (OwnedByInteriorCell(element_springs[s])) springs[count++] = s;
+  return springs;
+}
+constexpr std::array<int, interior_spring_count> interior_springs = InteriorSprings();
+
 } // namespace mss

@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <type_traits>
 
 namespace mss {
 
@@ -109,8 +110,46 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
   PetscCall(VecGhostRestoreLocalForm(mass_, &local));
   PetscCall(VecGhostUpdateBegin(mass_, ADD_VALUES, SCATTER_REVERSE));
   PetscCall(VecGhostUpdateEnd(mass_, ADD_VALUES, SCATTER_REVERSE));
-
+  ClassifyCells();
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void ForceModel::ClassifyCells() {
+  const mss::Lattice &grid = lattice_->GetLattice();
+  const auto &ids = lattice_->CellIds();
+  interior_cells_.clear();
+  boundary_cells_.clear();
+  boundary_multiplicity_.clear();
+  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
+    const auto index = grid.CellIndex(ids[c]);
+    bool interior = true;
+    for (int dk = -1; dk <= 1 && interior; ++dk)
+      for (int dj = -1; dj <= 1 && interior; ++dj)
+        for (int di = -1; di <= 1 && interior; ++di)
+          interior = grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk);
+    if (interior) {
+      interior_cells_.push_back(c);
+      continue;
+    }
+    boundary_cells_.push_back(c);
+    for (const ElementSpring &spring : element_springs) {
+      // The cells sharing the spring: offsets 0 or SharingDirection along each axis.
+      const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1),
+                                SharingDirection(spring, 2)};
+      int existing = 0;
+      bool owner = true;
+      for (int ok = 0; ok <= (direction[2] != 0); ++ok)
+        for (int oj = 0; oj <= (direction[1] != 0); ++oj)
+          for (int oi = 0; oi <= (direction[0] != 0); ++oi) {
+            const GlobalId i = index[0] + oi * direction[0], j = index[1] + oj * direction[1],
+                           k = index[2] + ok * direction[2];
+            if (!grid.CellExists(i, j, k)) continue;
+            ++existing;
+            if (grid.CellId(i, j, k) < ids[c]) owner = false;
+          }
+      boundary_multiplicity_.push_back(owner ? (unsigned char)existing : 0);
+    }
+  }
 }
 
 std::vector<std::string> ForceModel::ActiveTerms() const {
@@ -136,9 +175,24 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
   const PetscInt *corners = lattice_->Corners().data();
   const PetscInt cell_count = lattice_->LocalCellCount();
   double energies[3] = {0, 0, 0};
-  for (PetscInt c = 0; c < cell_count; c += cell_batch)
-    AddBatchForces(constants_, x, corners + 8 * c, (int)std::min<PetscInt>(cell_batch, cell_count - c), f,
-                   energies);
+  const auto batches = [&](auto with_energy) {
+    constexpr bool energy_wanted = decltype(with_energy)::value;
+    const PetscInt interior_count = (PetscInt)interior_cells_.size();
+    for (PetscInt c = 0; c < interior_count; c += cell_batch)
+      AddBatchForces<CellClass::interior, energy_wanted>(
+          constants_, x, corners, interior_cells_.data() + c,
+          (int)std::min<PetscInt>(cell_batch, interior_count - c), nullptr, f, energies);
+    const PetscInt boundary_count = (PetscInt)boundary_cells_.size();
+    for (PetscInt c = 0; c < boundary_count; c += cell_batch)
+      AddBatchForces<CellClass::boundary, energy_wanted>(
+          constants_, x, corners, boundary_cells_.data() + c,
+          (int)std::min<PetscInt>(cell_batch, boundary_count - c),
+          boundary_multiplicity_.data() + element_spring_count * c, f, energies);
+  };
+  if (energy)
+    batches(std::true_type{});
+  else
+    batches(std::false_type{});
   PetscCall(VecRestoreArray(force_local, &f));
   PetscCall(VecRestoreArrayRead(position_local, &x));
   PetscCall(VecGhostRestoreLocalForm(forces, &force_local));

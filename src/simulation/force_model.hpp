@@ -76,12 +76,19 @@ public:
                                    std::vector<double> &spring_strain) const;
 
 private:
+  /// Fills interior_cells_, boundary_cells_ and boundary_multiplicity_.
+  void ClassifyCells();
+
   const DistributedLattice *lattice_ = nullptr;
   Material material_;
   ElementConstants constants_;
   Eigen::Vector3d gravity_ = Eigen::Vector3d::Zero(), scaled_gravity_ = Eigen::Vector3d::Zero();
   bool has_gravity_ = false;
   Vec reference_ = nullptr, mass_ = nullptr;
+  // Spring ownership for the explicit hot loop (batched_forces.hpp): local cells with all 26
+  // neighbours, the others, and for each of those the multiplicity of its 28 springs.
+  std::vector<PetscInt> interior_cells_, boundary_cells_;
+  std::vector<unsigned char> boundary_multiplicity_;
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
 };
 
