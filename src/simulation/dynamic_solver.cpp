@@ -110,13 +110,18 @@ PetscErrorCode MomentumRate(TS, PetscReal time, Vec positions, Vec rate, void *c
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// Generalized-alpha residual M a + C v - F(x); constrained rows: scale (x - x_prescribed(t)).
+// Generalized-alpha residual M a + C v - F(x); constrained rows: scale (x - x_prescribed(t)). The
+// forces are evaluated with the constrained positions at their prescribed values, so the free
+// rows do not depend on the constrained unknowns: the Jacobian with those rows and columns
+// zeroed is then exact (and symmetric, as CG needs), also while a plate moves and the Newton
+// iterate still lags behind it.
 PetscErrorCode SecondOrderResidual(TS, PetscReal time, Vec positions, Vec velocity, Vec acceleration,
                                    Vec residual, void *context) {
   DynamicContext &c = *(DynamicContext *)context;
   Simulation &s = *c.simulation;
   PetscFunctionBeginUser;
   PetscCall(VecCopy(positions, c.positions));
+  PetscCall(s.Conditions().SetPositions(c.positions, time, 0.0, false));
   PetscCall(s.Model().ComputeForces(c.positions, s.Forces(), nullptr));
   PetscCall(AddDampingForces(c, velocity, s.Forces()));
   PetscCall(VecPointwiseMult(residual, s.Model().LumpedMass(), acceleration));
@@ -125,7 +130,7 @@ PetscErrorCode SecondOrderResidual(TS, PetscReal time, Vec positions, Vec veloci
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode SecondOrderJacobian(TS ts, PetscReal, Vec positions, Vec, Vec, PetscReal shift_velocity,
+PetscErrorCode SecondOrderJacobian(TS, PetscReal time, Vec positions, Vec, Vec, PetscReal shift_velocity,
                                    PetscReal shift_acceleration, Mat jacobian, Mat preconditioner,
                                    void *context) {
   DynamicContext &c = *(DynamicContext *)context;
@@ -133,6 +138,7 @@ PetscErrorCode SecondOrderJacobian(TS ts, PetscReal, Vec positions, Vec, Vec, Pe
   const Scene &scene = s.GetScene();
   PetscFunctionBeginUser;
   PetscCall(VecCopy(positions, c.positions));
+  PetscCall(s.Conditions().SetPositions(c.positions, time, 0.0, false));
   PetscCall(s.Model().AssembleStiffness(c.positions, preconditioner));
   if (c.reference_stiffness)
     PetscCall(MatAXPY(preconditioner, shift_velocity * scene.damping_stiffness, c.reference_stiffness,
@@ -143,26 +149,9 @@ PetscErrorCode SecondOrderJacobian(TS ts, PetscReal, Vec positions, Vec, Vec, Pe
   PetscCall(VecScale(diagonal, shift_acceleration + shift_velocity * scene.damping_mass));
   PetscCall(MatDiagonalSet(preconditioner, diagonal, ADD_VALUES));
   PetscCall(VecDestroy(&diagonal));
-  // The exact Jacobian of the constrained rows scale (x - x_prescribed(t)) keeps the free rows'
-  // coupling K_fc: with a moving plate the predictor leaves x_c behind x_prescribed, and dropping
-  // K_fc (zeroing the columns too) makes the Newton direction miss the free DOFs' response to the
-  // plate's move, which stalls the line search at nu -> 1/2. Only a symmetric Krylov method (CG,
-  // MINRES) needs the columns zeroed.
   const std::vector<PetscInt> &rows = s.Conditions().ConstrainedRows();
-  SNES snes;
-  KSP ksp;
-  PetscBool symmetric_krylov;
-  PetscCall(TSGetSNES(ts, &snes));
-  PetscCall(SNESGetKSP(snes, &ksp));
-  PetscCall(PetscObjectTypeCompareAny((PetscObject)ksp, &symmetric_krylov, KSPCG, KSPMINRES, ""));
-  if (symmetric_krylov)
-    PetscCall(MatZeroRowsColumns(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale,
-                                 nullptr, nullptr));
-  else {
-    PetscCall(MatSetOption(preconditioner, MAT_KEEP_NONZERO_PATTERN, PETSC_TRUE));
-    PetscCall(MatZeroRows(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale, nullptr,
-                          nullptr));
-  }
+  PetscCall(MatZeroRowsColumns(preconditioner, (PetscInt)rows.size(), rows.data(), c.constraint_scale,
+                               nullptr, nullptr));
   if (jacobian != preconditioner) {
     PetscCall(MatAssemblyBegin(jacobian, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(jacobian, MAT_FINAL_ASSEMBLY));
