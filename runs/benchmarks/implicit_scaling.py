@@ -2,9 +2,9 @@
 """Implicit step cost as the lattice grows and nu goes to 0.4999.
 
 One generalized-alpha step (dt = 0.01 s) of a 1 m cube (n^3 cells, E = 20 kPa, rho = 1000) whose
-bonded top plate is being pressed down (1 % over 0.1 s), for n in --sizes and nu in --nu. For the
-default linear solver (MUMPS LU up to 200,000 particles, CG + GAMG with the rigid-body near-null
-space beyond) and for CG + GAMG forced at every size. Prints, from -log_view and summary.json:
+bonded top plate is being pressed down (1 % over 0.1 s), for n in --sizes and nu in --nu, with the
+default linear solver (MUMPS LU up to 20,000 particles, CG + GAMG with the rigid-body near-null
+space beyond) and with CG + GAMG forced at every size. Prints, from -log_view and summary.json:
 Jacobian assemblies and seconds per assembly, Newton iterations, linear iterations per Newton
 iteration, and seconds per time step.
 
@@ -62,7 +62,7 @@ def main():
                 linear = summary["solver"]["linear_iterations"]
                 print("| %d | %d | %s | %s | %d | %.3f | %d | %.1f | %.2f | %s |" % (
                     n ** 3, summary["particles"], nu, name if name != "default" else "default (%s)" % (
-                        "MUMPS LU" if summary["particles"] <= 200000 else "CG + GAMG"), assemblies,
+                        "MUMPS LU" if linear == newton else "CG + GAMG"), assemblies,
                     assembly_seconds / max(assemblies, 1), newton, linear / max(newton, 1),
                     step_seconds / max(steps, 1), summary["status"][:40]), flush=True)
 

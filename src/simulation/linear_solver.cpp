@@ -3,13 +3,13 @@
 
 namespace mss {
 
-PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles) {
+PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles, GlobalId limit) {
   PC pc;
   PetscMPIInt size;
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)ksp), &size));
   PetscCall(KSPGetPC(ksp, &pc));
-  if (particles <= direct_solver_particle_limit) {
+  if (particles <= limit) {
     PetscCall(KSPSetType(ksp, KSPPREONLY));
     if (size == 1) {
       PetscCall(PCSetType(pc, PCLU));

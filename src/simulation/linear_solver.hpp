@@ -9,14 +9,20 @@
 
 namespace mss {
 
-/// Largest lattice (particles) solved directly by default.
+/// Largest lattice (particles) solved directly by default: static solves, where the stiffness
+/// alone is inverted and GAMG needs hundreds of iterations at nu -> 1/2, and implicit dynamics,
+/// where the mass term helps GAMG (measured by runs/benchmarks/implicit_scaling.py: at 4,913
+/// particles CG + GAMG took 0.75-3.4 s per generalized-alpha step against 3.5-7.1 s for MUMPS, at
+/// 35,937 particles 10-19 s against 156-164 s, nu = 0.3 .. 0.49).
 constexpr GlobalId direct_solver_particle_limit = 200000;
+constexpr GlobalId direct_solver_particle_limit_dynamic = 20000;
 
-/// Up to direct_solver_particle_limit particles: LU with MUMPS, on one rank directly and on
-/// several ranks redundantly (PCREDUNDANT: each rank factors the whole matrix with sequential
-/// MUMPS), because MUMPS's parallel factorization is not bitwise reproducible from run to run
-/// and exact restarts need reproducible solves. Larger: CG with smoothed-aggregation AMG (GAMG)
-/// using the rigid-body near-null space of the matrix.
-PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles);
+/// Up to `limit` particles: LU with MUMPS, on one rank directly and on several ranks redundantly
+/// (PCREDUNDANT: each rank factors the whole matrix with sequential MUMPS), because MUMPS's
+/// parallel factorization is not bitwise reproducible from run to run and exact restarts need
+/// reproducible solves. Larger: CG with smoothed-aggregation AMG (GAMG) using the rigid-body
+/// near-null space of the matrix.
+PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles,
+                                      GlobalId limit = direct_solver_particle_limit);
 
 } // namespace mss
