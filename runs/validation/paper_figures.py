@@ -18,6 +18,7 @@ Writes <out>/paper_figures.csv, compression.png and beam.png, and prints a Markd
 """
 import argparse
 import csv
+import json
 import os
 import subprocess
 import sys
@@ -43,7 +44,6 @@ def run(mss, scene, directory, options):
     command = [mss, "run", os.path.join(RUNS, scene), "-output_dir", directory, "-output_overwrite", "true",
                "-progress_interval", "0"] + options
     result = subprocess.run(command, capture_output=True, text=True)
-    import json
     with open(os.path.join(directory, "summary.json")) as f:
         summary = json.load(f)
     with h5py.File(os.path.join(directory, "final.h5"), "r") as f:
