@@ -21,18 +21,19 @@ import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
 
-BLOCK = ["-lattice_cells", "4,4,4", "-lattice_spacing", "0.01", "-material_density", "1000",
-         "-progress_interval", "0", "-output_overwrite", "true"]
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "validation"))
+
+import cases  # noqa: E402
+
+BLOCK = ["-lattice_cells", "4,4,4", "-lattice_spacing", "0.01", "-material_density", "1000"]
 FIELDS = ["family", "case", "integrator", "dt_factor", "status", "exit_code", "energy_drift", "minimum_volume_ratio",
           "steps", "rejected_steps", "message"]
 
 
 def run(mss, directory, options):
-    command = [mss, "run"] + BLOCK + options + ["-output_dir", directory]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    result, _ = cases.launch(mss, BLOCK + options, directory, timeout=600)
     summary = {}
     path = os.path.join(directory, "summary.json")
     if os.path.exists(path):
@@ -70,11 +71,11 @@ def main():
     directory = os.path.join(arguments.out, "run")
     rows = []
 
-    def record(family, case, integrator, options, dt_factor="", free=False):
+    def record(family, case, integrator, options, dt_factor="", initial_energy=None):
         code, summary, message = run(arguments.mss, directory, INTEGRATORS[integrator] + options)
         drift = ""
-        if free and summary.get("status") == "ok":
-            drift = abs(energy(summary) - free) / free
+        if initial_energy and summary.get("status") == "ok":
+            drift = abs(energy(summary) - initial_energy) / initial_energy
         rows.append(dict(family=family, case=case, integrator=integrator, dt_factor=dt_factor,
                          status=summary.get("status", "no summary"), exit_code=code, energy_drift=drift,
                          minimum_volume_ratio=summary.get("minimum_volume_ratio", ""),
@@ -103,16 +104,16 @@ def main():
         options, probe, limit = free_vibration(20e3, nu)
         e0 = energy(probe)
         record("nu", "free vibration nu=%g" % nu, "default", options + ["-ts_max_time", repr(400 * limit)],
-               free=e0)
+               initial_energy=e0)
         record("nu", "free vibration nu=%g" % nu, "alpha2", options + ["-ts_max_time", repr(400 * limit), "-ts_dt",
-                                                                       repr(10 * limit)], free=e0)
+                                                                       repr(10 * limit)], initial_energy=e0)
 
     for E in (1e3, 1e4, 1e5, 1e6, 1e7):
         options, probe, limit = free_vibration(E, 0.45)
         e0 = energy(probe)
         for integrator, dt in (("default", []), ("alpha2", ["-ts_dt", repr(10 * limit)])):
             record("E", "free vibration E=%g" % E, integrator, options + ["-ts_max_time", repr(400 * limit)] + dt,
-                   free=e0)
+                   initial_energy=e0)
 
     for strain in (0.1, 0.2, 0.3, 0.4, 0.5):
         for label, material in (("hybrid nu=0.3", ["-material_nu", "0.3"]),
@@ -131,7 +132,7 @@ def main():
                 extra = ["-ts_dt", repr(dt), "-ts_max_time", repr(max(400 * limit, 20 * dt))]
                 if integrator == "verlet" and factor > 0.5:
                     extra += ["-force_dt", "true"]
-                record("dt", "free vibration nu=%g" % nu, integrator, options + extra, dt_factor=factor, free=e0)
+                record("dt", "free vibration nu=%g" % nu, integrator, options + extra, dt_factor=factor, initial_energy=e0)
 
     for nu in (0.45, 0.4999):
         for speed in (1.0, 10.0, 100.0):
@@ -150,7 +151,8 @@ def main():
     print("| family | case | integrator | dt / limit | status (exit) | energy change | min V/V0 | steps | rejected |")
     print("|---|---|---|---|---|---|---|---|---|")
     for r in rows:
-        status = r["status"] if r["exit_code"] == 0 else "%s (%d): %s" % (r["status"], r["exit_code"], r["message"])
+        status = r["status"] if r["exit_code"] == 0 else "exit %d: %s" % (
+            r["exit_code"], r["message"].split(" (summary in ")[0].replace("run failed: ", ""))
         print("| %s | %s | %s | %s | %s | %s | %s | %s | %s |" % (
             r["family"], r["case"], r["integrator"], r["dt_factor"] or "-", status.replace("|", "/"),
             "%.1e" % r["energy_drift"] if r["energy_drift"] != "" else "-",

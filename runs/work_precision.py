@@ -24,10 +24,7 @@ import csv
 import json
 import math
 import os
-import shlex
-import subprocess
 import sys
-import time
 
 import h5py
 import numpy as np
@@ -43,11 +40,8 @@ FIELDS = ["study", "scene", "method", "solver", "resolution", "ranks", "paramete
 
 
 def run_mss(mss, options, directory, ranks):
-    command = (shlex.split(MPIEXEC) + ["-n", str(ranks)] if ranks > 1 else []) + [mss, "run"] + options + [
-        "-output_dir", directory, "-output_overwrite", "true", "-progress_interval", "0"]
-    start = time.perf_counter()
-    result = subprocess.run(command, capture_output=True, text=True)
-    wall = time.perf_counter() - start
+    """summary.json, final positions in natural order (None when the run failed), wall time."""
+    result, wall = cases.launch(mss, options, directory, ranks, MPIEXEC if ranks > 1 else "")
     with open(os.path.join(directory, "summary.json")) as f:
         summary = json.load(f)
     position = None

@@ -163,11 +163,8 @@ def read_dat(path, nodes):
                       r")\s*\n", text)
     displacement = None
     reactions = {}
-    time_final = None
-    for i in range(1, len(blocks) - 3 + 1, 4):
+    for i in range(1, len(blocks), 4):  # split gives text, then (kind, set, time, body) per block
         kind, node_set, t, body = blocks[i], blocks[i + 1], float(blocks[i + 2]), blocks[i + 3]
-        if time_final is None or t >= time_final:
-            time_final = t
         if kind == "displacements":
             values = np.array([list(map(float, line.split())) for line in body.strip().splitlines()
                                if len(line.split()) == 4])

@@ -106,16 +106,22 @@ class MssResult:
         self.wall_seconds = wall_seconds
 
 
+def launch(mss, options, directory, ranks=1, mpiexec="", timeout=None):
+    """Runs `mss run OPTIONS` into directory (replacing earlier results there), on `ranks` ranks
+    through mpiexec when given. Returns the completed process and its wall time (s)."""
+    launcher = shlex.split(mpiexec) + ["-n", str(ranks)] if mpiexec else []
+    command = launcher + [mss, "run"] + list(options) + ["-output_dir", directory, "-output_overwrite", "true",
+                                                         "-progress_interval", "0"]
+    start = time.perf_counter()
+    result = subprocess.run(command, capture_output=True, text=True, timeout=timeout)
+    return result, time.perf_counter() - start
+
+
 def run_mss(mss, case, resolution, directory, model="hybrid", extra=(), ranks=1, mpiexec=""):
     """Runs mss on the case; returns an MssResult, or raises with mss's own message."""
-    launcher = shlex.split(mpiexec) + ["-n", str(ranks)] if mpiexec else []
-    command = launcher + [mss, "run"] + mss_options(case, resolution, model) + list(extra) + [
-        "-output_dir", directory, "-output_overwrite", "true", "-progress_interval", "0"]
-    start = time.perf_counter()
-    result = subprocess.run(command, capture_output=True, text=True)
-    wall = time.perf_counter() - start
+    result, wall = launch(mss, mss_options(case, resolution, model) + list(extra), directory, ranks, mpiexec)
     if result.returncode != 0:
-        raise RuntimeError("mss failed (%s): %s" % (" ".join(command), result.stderr.strip()[-400:]))
+        raise RuntimeError("mss failed (%s): %s" % (" ".join(result.args), result.stderr.strip()[-400:]))
     return MssResult(directory, case, resolution, wall)
 
 

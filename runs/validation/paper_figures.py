@@ -20,7 +20,6 @@ import argparse
 import csv
 import json
 import os
-import subprocess
 import sys
 
 import h5py
@@ -29,6 +28,10 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+import cases  # noqa: E402
 
 RUNS = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
 
@@ -41,9 +44,7 @@ MODELS = [
 
 
 def run(mss, scene, directory, options):
-    command = [mss, "run", os.path.join(RUNS, scene), "-output_dir", directory, "-output_overwrite", "true",
-               "-progress_interval", "0"] + options
-    result = subprocess.run(command, capture_output=True, text=True)
+    result, _ = cases.launch(mss, [os.path.join(RUNS, scene)] + options, directory)
     with open(os.path.join(directory, "summary.json")) as f:
         summary = json.load(f)
     with h5py.File(os.path.join(directory, "final.h5"), "r") as f:
