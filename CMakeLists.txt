@@ -54,6 +54,9 @@ target_link_libraries(mss_core PUBLIC MPI::MPI_CXX PkgConfig::PETSC PkgConfig::H
 
 add_executable(mss src/main.cpp)
 target_link_libraries(mss PRIVATE mss_core)
+# Force-evaluation micro-benchmark (runs/benchmarks/force_kernel.cpp); prints, asserts nothing.
+add_executable(mss-force-benchmark runs/benchmarks/force_kernel.cpp)
+target_link_libraries(mss-force-benchmark PRIVATE mss_core)
 
 if(MSS_TESTS)
   enable_testing()

@@ -265,6 +265,17 @@ PetscErrorCode DistributedLattice::BuildNaturalOrder() {
   std::vector<PetscInt> destination;
   PetscCall(BuildNaturalLayout(comm_, owned, planes, lattice_.Cells()[2] + 1, natural_ids_, natural_offset_,
                                destination));
+  // Without repartitioning the natural order is the local one (one rank, or ranks owning
+  // consecutive ranges of particle ids): then no scatter and no copy of the ids are kept.
+  PetscBool identity = (PetscBool)(natural_ids_.size() == (size_t)owned_count_);
+  for (PetscInt p = 0; identity && p < owned_count_; ++p)
+    identity = (PetscBool)(destination[p] == natural_offset_ + p);
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &identity, 1, MPIU_BOOL, MPI_LAND, comm_));
+  natural_is_local_ = identity;
+  if (natural_is_local_) {
+    std::vector<GlobalId>().swap(natural_ids_);
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   PetscCall(VecCreateMPI(comm_, 3 * (PetscInt)natural_ids_.size(), PETSC_DETERMINE, &natural_template_));
   PetscCall(VecSetBlockSize(natural_template_, 3));
   PetscCall(CreateNaturalScatter(comm_, particle_template_, natural_template_, 3, owned_offset_, destination,
@@ -330,7 +341,7 @@ PetscErrorCode DistributedLattice::NaturalParticleIndices(std::vector<GlobalId> 
   PetscCall(CreateParticleVector(&particles));
   PetscScalar *values;
   PetscCall(VecGetArray(natural, &values));
-  for (size_t n = 0; n < natural_ids_.size(); ++n)
+  for (size_t n = 0; n < NaturalIds().size(); ++n)
     for (int d = 0; d < 3; ++d)
       values[3 * n + d] = (PetscScalar)(natural_offset_ + (GlobalId)n);
   PetscCall(VecRestoreArray(natural, &values));
@@ -369,7 +380,7 @@ PetscErrorCode DistributedLattice::CreateParticleVector(Vec *vector) const {
 
 PetscErrorCode DistributedLattice::CreateNaturalVector(Vec *vector) const {
   PetscFunctionBeginUser;
-  PetscCall(VecCreateMPI(comm_, 3 * (PetscInt)natural_ids_.size(), PETSC_DETERMINE, vector));
+  PetscCall(VecCreateMPI(comm_, 3 * (PetscInt)NaturalIds().size(), PETSC_DETERMINE, vector));
   PetscCall(VecSetBlockSize(*vector, 3));
   PetscCall(VecSet(*vector, 0.0));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -377,6 +388,10 @@ PetscErrorCode DistributedLattice::CreateNaturalVector(Vec *vector) const {
 
 PetscErrorCode DistributedLattice::ToNatural(Vec particle_vector, Vec natural_vector) const {
   PetscFunctionBeginUser;
+  if (natural_is_local_) {
+    PetscCall(VecCopy(particle_vector, natural_vector));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   PetscCall(VecScatterBegin(to_natural_, particle_vector, natural_vector, INSERT_VALUES, SCATTER_FORWARD));
   PetscCall(VecScatterEnd(to_natural_, particle_vector, natural_vector, INSERT_VALUES, SCATTER_FORWARD));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -384,6 +399,10 @@ PetscErrorCode DistributedLattice::ToNatural(Vec particle_vector, Vec natural_ve
 
 PetscErrorCode DistributedLattice::FromNatural(Vec natural_vector, Vec particle_vector) const {
   PetscFunctionBeginUser;
+  if (natural_is_local_) {
+    PetscCall(VecCopy(natural_vector, particle_vector));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   PetscCall(VecScatterBegin(to_natural_, natural_vector, particle_vector, INSERT_VALUES, SCATTER_REVERSE));
   PetscCall(VecScatterEnd(to_natural_, natural_vector, particle_vector, INSERT_VALUES, SCATTER_REVERSE));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -66,8 +66,20 @@ public:
   PetscErrorCode ToNatural(Vec particle_vector, Vec natural_vector) const;
   /// Copies a natural-order vector back into a particle vector (owned values only).
   PetscErrorCode FromNatural(Vec natural_vector, Vec particle_vector) const;
-  /// Natural particle ids of this rank's part of the natural vector (increasing).
-  const std::vector<GlobalId> &NaturalIds() const { return natural_ids_; }
+  /// Natural particle ids of this rank's part of the natural vector (increasing). When the local
+  /// order already is the natural one on every rank (always at one rank), these are the owned
+  /// particle ids, no copy is kept and ToNatural is a plain copy.
+  struct IdRange {
+    const GlobalId *begin_;
+    size_t size_;
+    size_t size() const { return size_; }
+    const GlobalId *data() const { return begin_; }
+    GlobalId operator[](size_t n) const { return begin_[n]; }
+  };
+  IdRange NaturalIds() const {
+    return natural_is_local_ ? IdRange{particle_ids_.data(), (size_t)owned_count_}
+                             : IdRange{natural_ids_.data(), natural_ids_.size()};
+  }
   /// Global offset (in particles) of this rank's part of the natural vector.
   GlobalId NaturalOffset() const { return natural_offset_; }
 
@@ -104,6 +116,7 @@ private:
   GlobalId natural_offset_ = 0;
   Vec particle_template_ = nullptr, natural_template_ = nullptr;
   VecScatter to_natural_ = nullptr;
+  bool natural_is_local_ = false; ///< every rank's owned particles are its natural chunk, in order
   mutable std::vector<GlobalId> natural_cell_ids_; ///< built by PrepareCellOutput
   mutable GlobalId natural_cell_offset_ = 0;
   mutable VecScatter cell_to_natural_ = nullptr, cell_block_to_natural_ = nullptr;

@@ -9,6 +9,7 @@
 #include "common/petsc_compat.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 
 using namespace mss;
@@ -67,6 +68,14 @@ static PetscErrorCode RunTest(int &failures) {
   ForceModel model;
   const Eigen::Vector3d gravity(0.3, -1.0, -9.81);
   PetscCall(model.Setup(distributed, material, gravity));
+  // The contiguous row layout of the force kernel must be exercised where asked (-row_batches).
+  PetscBool require_rows = PETSC_FALSE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-row_batches", &require_rows, nullptr));
+  const std::array<size_t, 2> local_rows = model.RowBatchCounts();
+  unsigned long rows[2] = {local_rows[0], local_rows[1]};
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, rows, 2, MPI_UNSIGNED_LONG, MPI_SUM, PETSC_COMM_WORLD));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "row batches: %lu interior, %lu boundary\n", rows[0], rows[1]));
+  const int missing_rows = require_rows && (rows[0] == 0 || rows[1] == 0);
   Vec positions, forces, direction, product, natural_forces, natural_product, natural_positions,
       natural_direction;
   PetscCall(distributed.CreateParticleVector(&positions));
@@ -177,6 +186,10 @@ static PetscErrorCode RunTest(int &failures) {
     PetscCall(PetscPrintf(PETSC_COMM_SELF, "%s\n", failures ? "FAILED" : "PASSED"));
   }
   PetscCallMPI(MPI_Bcast(&failures, 1, MPI_INT, 0, PETSC_COMM_WORLD));
+  if (missing_rows) {
+    ++failures;
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "FAIL: -row_batches given but a row batch kind is missing\n"));
+  }
   for (int v = 0; v < 4; ++v) {
     PetscCall(VecDestroy(naturals[v]));
     PetscCall(VecDestroy(&gathered[v]));

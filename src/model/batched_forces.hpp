@@ -9,6 +9,9 @@
 
 #include <array>
 #include <cmath>
+#if defined(__AVX512F__)
+#include <immintrin.h>
+#endif
 
 namespace mss {
 
@@ -24,6 +27,34 @@ constexpr int cell_batch = 8;
 /// per cell) without changing the sum (spring_element.hpp stays the per-cell reference).
 enum class CellClass { interior, boundary };
 
+/// Where the corners of a batch lie. gathered: cell c of the batch is local cell cells[c], its
+/// corners anywhere. contiguous: the batch is cells[0] .. cells[0] + 7, 8 neighbours in a
+/// row along i whose corner a is local particle corners[8 cells[0] + a] + c for cell c (runs of
+/// owned particles in lattice order): corners 2r and 2r + 1 then form a row of 9 consecutive
+/// particles, loaded and stored with vector instructions instead of 24 scalar moves per cell.
+enum class BatchLayout { gathered, contiguous };
+
+/// inverse[c] = 1 / sqrt(squared[c]) for the cell_batch lanes. With AVX-512: the 14-bit estimate
+/// (vrsqrt14pd) refined by two Newton steps r <- r (3/2 - s r^2 / 2), relative error below about
+/// 1e-15, all on the multiply-add units; the square root and the division it replaces were the
+/// slowest instructions of the spring loop (AMD Zen 4 runs them at a fraction of the FMA rate).
+/// Elsewhere: the library square root and a division.
+inline void InverseSquareRoots(const double *squared, double *inverse) {
+#if defined(__AVX512F__)
+  static_assert(cell_batch == 8, "one AVX-512 register per batch");
+  const __m512d s = _mm512_load_pd(squared), half = _mm512_set1_pd(0.5), three_halves = _mm512_set1_pd(1.5);
+  const __m512d half_s = _mm512_mul_pd(half, s);
+  __m512d r = _mm512_maskz_rsqrt14_pd(0xFF, s); // (the unmasked form warns under GCC 12)
+  for (int step = 0; step < 2; ++step)
+    r = _mm512_mul_pd(r, _mm512_fnmadd_pd(half_s, _mm512_mul_pd(r, r), three_halves));
+  _mm512_store_pd(inverse, r);
+#else
+#pragma omp simd
+  for (int c = 0; c < cell_batch; ++c)
+    inverse[c] = 1.0 / std::sqrt(squared[c]);
+#endif
+}
+
 /// Stiffness share of one cell for each spring kind (ke/4, kf/2, kc), indexed by SpringKind.
 inline std::array<double, 3> SpringShares(const ElementConstants &constants) {
   return {constants.edge_stiffness, constants.face_stiffness, constants.inner_stiffness};
@@ -36,19 +67,34 @@ inline std::array<double, 3> RestLengths(const ElementConstants &constants) {
 /// spring and volume energies to energies[0] and energies[1]. Cell c of the batch is local cell
 /// cells[c], with corner a at local particle corners[8 cells[c] + a]; positions and forces hold 3
 /// values per local particle. Boundary batches read multiplicity[element_spring_count c + s].
-template <CellClass cell_class, bool with_energy, typename Index>
+template <CellClass cell_class, bool with_energy, typename Index, BatchLayout layout = BatchLayout::gathered>
 inline void AddBatchForces(const ElementConstants &constants, const double *positions, const Index *corners,
                            const Index *cells, int count, const unsigned char *multiplicity, double *forces,
                            double energies[2]) {
   constexpr int B = cell_batch;
   alignas(64) double x[3][corner_count][B], f[3][corner_count][B];
-  for (int c = 0; c < B; ++c) {
-    const Index cell = cells[c < count ? c : 0]; // pad with copies of the first cell, results dropped
-    for (int a = 0; a < corner_count; ++a) {
-      const double *p = positions + 3 * corners[8 * cell + a];
-      x[0][a][c] = p[0], x[1][a][c] = p[1], x[2][a][c] = p[2];
+  if constexpr (layout == BatchLayout::contiguous) {
+    // Corners 2r and 2r + 1 (low and high i) of the row batch are the B + 1 consecutive
+    // particles starting at the low corner of the first cell: one load of each such row.
+    for (int r = 0; r < corner_count / 2; ++r) {
+      const double *p = positions + 3 * corners[8 * cells[0] + 2 * r];
+      alignas(64) double row[3][B + 1];
+#pragma omp simd
+      for (int n = 0; n <= B; ++n)
+        row[0][n] = p[3 * n], row[1][n] = p[3 * n + 1], row[2][n] = p[3 * n + 2];
+      for (int d = 0; d < 3; ++d)
+#pragma omp simd
+        for (int c = 0; c < B; ++c)
+          x[d][2 * r][c] = row[d][c], x[d][2 * r + 1][c] = row[d][c + 1];
     }
-  }
+  } else
+    for (int c = 0; c < B; ++c) {
+      const Index cell = cells[c < count ? c : 0]; // pad with copies of the first cell, results dropped
+      for (int a = 0; a < corner_count; ++a) {
+        const double *p = positions + 3 * corners[8 * cell + a];
+        x[0][a][c] = p[0], x[1][a][c] = p[1], x[2][a][c] = p[2];
+      }
+    }
   for (int d = 0; d < 3; ++d)
     for (int a = 0; a < corner_count; ++a)
       for (int c = 0; c < B; ++c)
@@ -58,13 +104,21 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
   auto add_spring = [&](const ElementSpring &spring, const double *stiffness) {
     const double rest = rests[(int)spring.kind];
     const int i = spring.first, j = spring.second;
+    alignas(64) double squared[B], inverse[B];
 #pragma omp simd
     for (int c = 0; c < B; ++c) {
       const double dx = x[0][j][c] - x[0][i][c], dy = x[1][j][c] - x[1][i][c], dz = x[2][j][c] - x[2][i][c];
-      const double length = std::sqrt(dx * dx + dy * dy + dz * dz);
-      const double stretch = length - rest;
-      if constexpr (with_energy) spring_energy[c] += 0.5 * stiffness[c] * stretch * stretch;
-      const double scale = stiffness[c] * stretch / length;
+      squared[c] = dx * dx + dy * dy + dz * dz;
+    }
+    InverseSquareRoots(squared, inverse);
+#pragma omp simd
+    for (int c = 0; c < B; ++c) {
+      const double dx = x[0][j][c] - x[0][i][c], dy = x[1][j][c] - x[1][i][c], dz = x[2][j][c] - x[2][i][c];
+      if constexpr (with_energy) {
+        const double stretch = squared[c] * inverse[c] - rest;
+        spring_energy[c] += 0.5 * stiffness[c] * stretch * stretch;
+      }
+      const double scale = stiffness[c] * (1.0 - rest * inverse[c]); // k (L - L0) / L
       f[0][i][c] += scale * dx, f[1][i][c] += scale * dy, f[2][i][c] += scale * dz;
       f[0][j][c] -= scale * dx, f[1][j][c] -= scale * dy, f[2][j][c] -= scale * dz;
     }
@@ -117,11 +171,32 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
               scale * (CornerSide(a, 0) * yz[d] + CornerSide(a, 1) * zx[d] + CornerSide(a, 2) * xy[d]);
     }
   }
-  for (int c = 0; c < count; ++c) {
-    if constexpr (with_energy) {
+  if constexpr (with_energy)
+    for (int c = 0; c < count; ++c) {
       energies[0] += spring_energy[c];
       energies[1] += volume_energy[c];
     }
+  if constexpr (layout == BatchLayout::contiguous) {
+    // Sum the low and high corners of each row first, then one read-modify-write per particle:
+    // storing corner 2r and then loading the overlapping corner 2r + 1, shifted by one particle,
+    // would stall on store-to-load forwarding.
+    for (int r = 0; r < corner_count / 2; ++r) {
+      alignas(64) double row[3][B + 1];
+      for (int d = 0; d < 3; ++d) {
+        row[d][0] = f[d][2 * r][0];
+#pragma omp simd
+        for (int c = 1; c < B; ++c)
+          row[d][c] = f[d][2 * r][c] + f[d][2 * r + 1][c - 1];
+        row[d][B] = f[d][2 * r + 1][B - 1];
+      }
+      double *target = forces + 3 * corners[8 * cells[0] + 2 * r];
+#pragma omp simd
+      for (int n = 0; n <= B; ++n)
+        target[3 * n] += row[0][n], target[3 * n + 1] += row[1][n], target[3 * n + 2] += row[2][n];
+    }
+    return;
+  }
+  for (int c = 0; c < count; ++c) {
     for (int a = 0; a < corner_count; ++a) {
       double *target = forces + 3 * corners[8 * cells[c] + a];
       target[0] += f[0][a][c], target[1] += f[1][a][c], target[2] += f[2][a][c];

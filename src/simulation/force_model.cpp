@@ -8,7 +8,10 @@
 #include "model/volume_element.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
+#include <numeric>
 #include <type_traits>
 
 namespace mss {
@@ -117,22 +120,26 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
 void ForceModel::ClassifyCells() {
   const mss::Lattice &grid = lattice_->GetLattice();
   const auto &ids = lattice_->CellIds();
-  interior_cells_.clear();
-  boundary_cells_.clear();
-  boundary_multiplicity_.clear();
+  const PetscInt *corners = lattice_->Corners().data();
+  std::vector<PetscInt> interior, boundary;
+  std::vector<std::array<unsigned char, element_spring_count>> multiplicity; // per boundary cell
+  std::vector<std::uint32_t> pattern; // per boundary cell: bit s set when it owns spring s
   for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
     const auto index = grid.CellIndex(ids[c]);
-    bool interior = true;
-    for (int dk = -1; dk <= 1 && interior; ++dk)
-      for (int dj = -1; dj <= 1 && interior; ++dj)
-        for (int di = -1; di <= 1 && interior; ++di)
-          interior = grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk);
-    if (interior) {
-      interior_cells_.push_back(c);
+    bool is_interior = true;
+    for (int dk = -1; dk <= 1 && is_interior; ++dk)
+      for (int dj = -1; dj <= 1 && is_interior; ++dj)
+        for (int di = -1; di <= 1 && is_interior; ++di)
+          is_interior = grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk);
+    if (is_interior) {
+      interior.push_back(c);
       continue;
     }
-    boundary_cells_.push_back(c);
-    for (const ElementSpring &spring : element_springs) {
+    boundary.push_back(c);
+    std::array<unsigned char, element_spring_count> counts{};
+    std::uint32_t owned = 0;
+    for (int s = 0; s < element_spring_count; ++s) {
+      const ElementSpring &spring = element_springs[s];
       // The cells sharing the spring: offsets 0 or SharingDirection along each axis.
       const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1),
                                 SharingDirection(spring, 2)};
@@ -147,9 +154,54 @@ void ForceModel::ClassifyCells() {
             ++existing;
             if (grid.CellId(i, j, k) < ids[c]) owner = false;
           }
-      boundary_multiplicity_.push_back(owner ? (unsigned char)existing : 0);
+      counts[s] = owner ? (unsigned char)existing : 0;
+      if (counts[s]) owned |= 1u << s;
     }
+    multiplicity.push_back(counts);
+    pattern.push_back(owned);
   }
+  // Boundary cells sorted by the springs they own (stably: lattice order within a pattern), so
+  // that the cells of a batch evaluate the same springs and rows along a face stay together.
+  std::vector<size_t> order(boundary.size());
+  std::iota(order.begin(), order.end(), 0);
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return pattern[a] < pattern[b]; });
+
+  // Whether local cells first .. first + 7 are neighbours along i (corner 0 of each is corner 1
+  // of the one before) whose corners are consecutive particles.
+  auto contiguous_row = [&](PetscInt first) {
+    for (PetscInt c = 1; c < cell_batch; ++c) {
+      if (corners[8 * (first + c)] != corners[8 * (first + c - 1) + 1]) return false;
+      for (int a = 0; a < corner_count; ++a)
+        if (corners[8 * (first + c) + a] != corners[8 * first + a] + c) return false;
+    }
+    return true;
+  };
+  // Splits a list of cells into row batches (8 consecutive entries with consecutive ids, one
+  // pattern, contiguous corners) and the rest, in order.
+  auto split = [&](const std::vector<PetscInt> &cells, const std::vector<std::uint32_t> &patterns,
+                   CellBatches &batches, const std::vector<size_t> &source) {
+    batches = CellBatches{};
+    for (size_t n = 0; n < cells.size();) {
+      const PetscInt first = cells[n];
+      bool row = n + cell_batch <= cells.size() && cells[n + cell_batch - 1] == first + cell_batch - 1 &&
+                 contiguous_row(first);
+      for (size_t m = 1; row && !patterns.empty() && m < (size_t)cell_batch; ++m)
+        row = patterns[n + m] == patterns[n];
+      const size_t taken = row ? cell_batch : 1;
+      (row ? batches.rows : batches.cells).push_back(first);
+      for (size_t m = n; m < n + taken && !source.empty(); ++m) {
+        auto &target = row ? batches.row_multiplicity : batches.multiplicity;
+        target.insert(target.end(), multiplicity[source[m]].begin(), multiplicity[source[m]].end());
+      }
+      n += taken;
+    }
+  };
+  split(interior, {}, interior_, {});
+  std::vector<PetscInt> sorted(boundary.size());
+  std::vector<std::uint32_t> sorted_pattern(boundary.size());
+  for (size_t n = 0; n < order.size(); ++n)
+    sorted[n] = boundary[order[n]], sorted_pattern[n] = pattern[order[n]];
+  split(sorted, sorted_pattern, boundary_, order);
 }
 
 std::vector<std::string> ForceModel::ActiveTerms() const {
@@ -176,18 +228,25 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
   const PetscInt cell_count = lattice_->LocalCellCount();
   double energies[3] = {0, 0, 0};
   const auto batches = [&](auto with_energy) {
-    constexpr bool energy_wanted = decltype(with_energy)::value;
-    const PetscInt interior_count = (PetscInt)interior_cells_.size();
-    for (PetscInt c = 0; c < interior_count; c += cell_batch)
-      AddBatchForces<CellClass::interior, energy_wanted>(
-          constants_, x, corners, interior_cells_.data() + c,
-          (int)std::min<PetscInt>(cell_batch, interior_count - c), nullptr, f, energies);
-    const PetscInt boundary_count = (PetscInt)boundary_cells_.size();
-    for (PetscInt c = 0; c < boundary_count; c += cell_batch)
-      AddBatchForces<CellClass::boundary, energy_wanted>(
-          constants_, x, corners, boundary_cells_.data() + c,
-          (int)std::min<PetscInt>(cell_batch, boundary_count - c),
-          boundary_multiplicity_.data() + element_spring_count * c, f, energies);
+    constexpr bool E = decltype(with_energy)::value;
+    constexpr CellClass interior = CellClass::interior, boundary = CellClass::boundary;
+    constexpr BatchLayout row = BatchLayout::contiguous;
+    for (const PetscInt first : interior_.rows)
+      AddBatchForces<interior, E, PetscInt, row>(constants_, x, corners, &first, cell_batch, nullptr, f,
+                                                 energies);
+    for (size_t r = 0; r < boundary_.rows.size(); ++r)
+      AddBatchForces<boundary, E, PetscInt, row>(
+          constants_, x, corners, &boundary_.rows[r], cell_batch,
+          boundary_.row_multiplicity.data() + element_spring_count * cell_batch * r, f, energies);
+    const size_t interior_count = interior_.cells.size(), boundary_count = boundary_.cells.size();
+    for (size_t c = 0; c < interior_count; c += cell_batch)
+      AddBatchForces<interior, E>(constants_, x, corners, interior_.cells.data() + c,
+                                  (int)std::min<size_t>(cell_batch, interior_count - c), nullptr, f,
+                                  energies);
+    for (size_t c = 0; c < boundary_count; c += cell_batch)
+      AddBatchForces<boundary, E>(constants_, x, corners, boundary_.cells.data() + c,
+                                  (int)std::min<size_t>(cell_batch, boundary_count - c),
+                                  boundary_.multiplicity.data() + element_spring_count * c, f, energies);
   };
   if (energy)
     batches(std::true_type{});

@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 #include <petscmat.h>
 
+#include <array>
 #include <string>
 #include <vector>
 
@@ -62,6 +63,8 @@ public:
   /// forces = internal + gravity forces at positions (both ghosted particle vectors). When
   /// energy is not null it receives the energies (one reduction).
   PetscErrorCode ComputeForces(Vec positions, Vec forces, ModelEnergy *energy) const;
+  /// Number of contiguous row batches (interior, boundary) of this rank's hot loop.
+  std::array<size_t, 2> RowBatchCounts() const { return {interior_.rows.size(), boundary_.rows.size()}; }
   /// Energies only.
   PetscErrorCode ComputeEnergy(Vec positions, ModelEnergy &energy) const;
   /// A new stiffness matrix, preallocated for the lattice, bs = 3, with the rigid-body near-null
@@ -76,7 +79,7 @@ public:
                                    std::vector<double> &spring_strain) const;
 
 private:
-  /// Fills interior_cells_, boundary_cells_ and boundary_multiplicity_.
+  /// Fills interior_ and boundary_.
   void ClassifyCells();
 
   const DistributedLattice *lattice_ = nullptr;
@@ -86,9 +89,14 @@ private:
   bool has_gravity_ = false;
   Vec reference_ = nullptr, mass_ = nullptr;
   // Spring ownership for the explicit hot loop (batched_forces.hpp): local cells with all 26
-  // neighbours, the others, and for each of those the multiplicity of its 28 springs.
-  std::vector<PetscInt> interior_cells_, boundary_cells_;
-  std::vector<unsigned char> boundary_multiplicity_;
+  // neighbours (interior_) and the others (boundary_, with the multiplicity of their 28 springs).
+  struct CellBatches {
+    std::vector<PetscInt> rows;                  ///< first cell of each contiguous row of 8 cells
+    std::vector<PetscInt> cells;                 ///< the other cells, batched by 8 in this order
+    std::vector<unsigned char> row_multiplicity; ///< boundary: 28 per cell of rows (8 per row)
+    std::vector<unsigned char> multiplicity;     ///< boundary: 28 per entry of cells
+  };
+  CellBatches interior_, boundary_;
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
 };
 

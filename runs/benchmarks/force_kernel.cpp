@@ -1,0 +1,63 @@
+// Force-evaluation micro-benchmark: ForceModel::ComputeForces (springs and volume correction,
+// ghost exchange included) on an n^3-cell box, repeated; prints the fastest, median and slowest
+// of the repetitions in ns per particle. The fastest repetition is the figure to compare across
+// builds on a shared machine (other tenants only ever slow a repetition down).
+//   build-native/mss-force-benchmark -cells 39 -repetitions 200 [-nu 0.4999]
+#include "simulation/force_model.hpp"
+
+#include <algorithm>
+#include <vector>
+
+using namespace mss;
+
+static PetscErrorCode Run() {
+  PetscInt cells = 39, repetitions = 200;
+  PetscReal nu = 0.4999;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-cells", &cells, nullptr));
+  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-repetitions", &repetitions, nullptr));
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-nu", &nu, nullptr));
+  PetscCheck(cells >= 1 && repetitions >= 1, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+             "-cells and -repetitions must be at least 1");
+  const Lattice lattice = Lattice::Shape(LatticeShape::box, {cells, cells, cells}, 0.001);
+  DistributedLattice distributed;
+  PetscCall(distributed.Setup(PETSC_COMM_WORLD, lattice, 100000));
+  Material material;
+  material.poisson_ratio = nu;
+  ForceModel model;
+  PetscCall(model.Setup(distributed, material, Eigen::Vector3d::Zero()));
+  Vec positions, forces;
+  PetscCall(distributed.CreateParticleVector(&positions));
+  PetscCall(distributed.CreateParticleVector(&forces));
+  PetscCall(VecCopy(model.ReferencePositions(), positions));
+  PetscCall(VecScale(positions, 1.001)); // a stretched state: every spring and volume term acts
+  std::vector<double> seconds(repetitions);
+  for (PetscInt r = 0; r < repetitions; ++r) {
+    PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
+    const double start = MPI_Wtime();
+    PetscCall(model.ComputeForces(positions, forces, nullptr));
+    double elapsed = MPI_Wtime() - start;
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &elapsed, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD));
+    seconds[r] = elapsed;
+  }
+  std::sort(seconds.begin(), seconds.end());
+  const double particles = (double)distributed.GlobalParticleCount();
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                        "force evaluation, %" PetscInt_FMT "^3 cells, %.0f particles, %d rank(s), nu = %g: "
+                        "fastest %.2f, median %.2f, slowest %.2f ns per particle (x ranks: %.2f)\n",
+                        cells, particles, (int)size, (double)nu, seconds.front() / particles * 1e9,
+                        seconds[repetitions / 2] / particles * 1e9, seconds.back() / particles * 1e9,
+                        seconds.front() / particles * 1e9 * size));
+  PetscCall(VecDestroy(&positions));
+  PetscCall(VecDestroy(&forces));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+int main(int argc, char **argv) {
+  PetscCall(PetscInitialize(&argc, &argv, nullptr, "force-evaluation benchmark"));
+  PetscCall(Run());
+  PetscCall(PetscFinalize());
+  return 0;
+}
