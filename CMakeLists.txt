@@ -57,6 +57,9 @@ target_link_libraries(mss PRIVATE mss_core)
 # Force-evaluation micro-benchmark (runs/benchmarks/force_kernel.cpp); prints, asserts nothing.
 add_executable(mss-force-benchmark runs/benchmarks/force_kernel.cpp)
 target_link_libraries(mss-force-benchmark PRIVATE mss_core)
+# Linear solvers at nu -> 1/2: why the iterations grow (runs/benchmarks/pressure_schur_study.cpp).
+add_executable(mss-pressure-schur-study runs/benchmarks/pressure_schur_study.cpp)
+target_link_libraries(mss-pressure-schur-study PRIVATE mss_core)
 
 if(MSS_TESTS)
   enable_testing()

@@ -1,0 +1,255 @@
+// Why the linear iterations at nu = 0.4999 grow with the lattice, measured: the volume term of
+// the hybrid model is one constraint per cell on the 8 corner particles, the structure of the
+// Q1-P0 mixed element (per-cell pressure, trilinear displacement). Its Jacobian is
+//   J = A + k B^T B,  A = spring Hessian + shift M,  B = dV_c / dx (one row per cell),
+// exactly (printed). J u = r is equivalent to the saddle-point system [A B^T; B -I/k] [u; p] =
+// [r; 0]; a block (Schur-complement) preconditioner for it is pressure-robust only when the
+// Schur complement S = I/k + B A^-1 B^T is spectrally equivalent to a diagonal (pressure mass)
+// matrix, which needs a uniform inf-sup constant; Q1-P0's decays like h. This program solves
+// one generalized-alpha-like system (shift = 4 / dt^2, dt = 0.01 s, bonded plates at z = 0 and
+// z = n) on an n^3 box with
+//   1. CG + GAMG on J (what mss uses),
+//   2. GMRES + the block preconditioner y = A^-1 r, p = S_p^-1 B y, z = A^-1 (r - B^T p) with
+//      S_p = (1/k + V0/mu) I, A^-1 one GAMG V-cycle (-inner_pc_type lu for exact solves),
+// and prints the iterations to a relative residual of 1e-8. Asserts nothing.
+//   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-inner_pc_type lu]
+#include "model/volume_element.hpp"
+#include "simulation/force_model.hpp"
+
+#include <petscksp.h>
+
+#include <vector>
+
+using namespace mss;
+
+namespace {
+
+struct BlockPreconditioner {
+  Mat volume_gradient = nullptr; ///< B
+  Vec schur_inverse = nullptr;   ///< S_p^-1 (diagonal)
+  KSP inner = nullptr;           ///< applies A^-1
+  Vec first = nullptr, corrected = nullptr, pressure = nullptr;
+};
+
+PetscErrorCode ApplyBlockPreconditioner(PC pc, Vec residual, Vec result) {
+  BlockPreconditioner *block;
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &block));
+  PetscCall(KSPSolve(block->inner, residual, block->first));
+  PetscCall(MatMult(block->volume_gradient, block->first, block->pressure));
+  PetscCall(VecPointwiseMult(block->pressure, block->pressure, block->schur_inverse));
+  PetscCall(MatMultTranspose(block->volume_gradient, block->pressure, block->corrected));
+  PetscCall(VecAYPX(block->corrected, -1.0, residual));
+  PetscCall(KSPSolve(block->inner, block->corrected, result));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// B: one row per local cell, dV_c/dx at the reference positions; constrained columns left out.
+PetscErrorCode AssembleVolumeGradient(const DistributedLattice &lattice, Vec reference,
+                                      const std::vector<char> &constrained, Mat *gradient) {
+  const PetscInt cells = lattice.LocalCellCount();
+  PetscInt offset = 0;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Exscan(&cells, &offset, 1, MPIU_INT, MPI_SUM, lattice.Comm()));
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
+  if (rank == 0) offset = 0;
+  PetscCall(MatCreateAIJ(lattice.Comm(), cells, 3 * lattice.OwnedCount(), PETSC_DETERMINE, PETSC_DETERMINE,
+                         24, nullptr, 24, nullptr, gradient));
+  const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
+  Vec local;
+  const PetscScalar *x;
+  PetscCall(VecGhostGetLocalForm(reference, &local));
+  PetscCall(VecGetArrayRead(local, &x));
+  const std::vector<PetscInt> &corners = lattice.Corners();
+  for (PetscInt c = 0; c < cells; ++c) {
+    ElementVectors element;
+    for (int a = 0; a < corner_count; ++a)
+      for (int d = 0; d < 3; ++d)
+        element(d, a) = x[3 * corners[8 * c + a] + d];
+    const ElementVectors g = ElementVolumeGradient(AveragedEdgeVectors(element));
+    const PetscInt row = offset + c;
+    for (int a = 0; a < corner_count; ++a) {
+      const PetscInt p = corners[8 * c + a];
+      if (constrained[p]) continue;
+      for (int d = 0; d < 3; ++d) {
+        const PetscInt column = 3 * blocks[p] + d;
+        const PetscScalar value = g(d, a);
+        PetscCall(MatSetValues(*gradient, 1, &row, 1, &column, &value, ADD_VALUES));
+      }
+    }
+  }
+  PetscCall(VecRestoreArrayRead(local, &x));
+  PetscCall(VecGhostRestoreLocalForm(reference, &local));
+  PetscCall(MatAssemblyBegin(*gradient, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(*gradient, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// stiffness of model at its reference positions + shift M, constrained rows and columns
+// replaced by scale on the diagonal.
+PetscErrorCode AssembleOperator(const ForceModel &model, double shift, const std::vector<PetscInt> &rows,
+                                double scale, Mat *matrix) {
+  Vec diagonal;
+  PetscFunctionBeginUser;
+  PetscCall(model.CreateStiffnessMatrix(matrix));
+  PetscCall(model.AssembleStiffness(model.ReferencePositions(), *matrix));
+  PetscCall(VecDuplicate(model.LumpedMass(), &diagonal));
+  PetscCall(VecCopy(model.LumpedMass(), diagonal));
+  PetscCall(VecScale(diagonal, shift));
+  PetscCall(MatDiagonalSet(*matrix, diagonal, ADD_VALUES));
+  PetscCall(VecDestroy(&diagonal));
+  PetscCall(MatZeroRowsColumns(*matrix, (PetscInt)rows.size(), rows.data(), scale, nullptr, nullptr));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Report(KSP ksp, const char *name, double seconds) {
+  PetscInt iterations;
+  KSPConvergedReason reason;
+  PetscFunctionBeginUser;
+  PetscCall(KSPGetIterationNumber(ksp, &iterations));
+  PetscCall(KSPGetConvergedReason(ksp, &reason));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "  %-44s %5d iterations (%s), %.2f s\n", name, (int)iterations,
+                        KSPConvergedReasons[reason], seconds));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Run() {
+  PetscInt n = 8;
+  PetscReal nu = 0.4999;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-n", &n, nullptr));
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-nu", &nu, nullptr));
+  PetscCheck(n >= 2, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-n must be at least 2");
+  PetscCheck(nu > 0 && nu < 0.5, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-nu must lie in ]0, 0.5[");
+  const Lattice lattice = Lattice::Shape(LatticeShape::box, {n, n, n}, 1.0 / n);
+  DistributedLattice distributed;
+  PetscCall(distributed.Setup(PETSC_COMM_WORLD, lattice, 100000));
+  Material material, springs_only;
+  material.poisson_ratio = nu;
+  springs_only = material;
+  springs_only.volume_correction = false;
+  ForceModel full, springs;
+  PetscCall(full.Setup(distributed, material, Eigen::Vector3d::Zero()));
+  PetscCall(springs.Setup(distributed, springs_only, Eigen::Vector3d::Zero()));
+  const double k = full.Constants().volume_energy_scale, shift = 4.0 / (0.01 * 0.01);
+
+  std::vector<PetscInt> rows;
+  std::vector<char> constrained(distributed.LocalCount(), 0);
+  const std::vector<PetscInt> blocks = distributed.LocalToGlobalBlocks();
+  for (PetscInt p = 0; p < distributed.LocalCount(); ++p) {
+    const auto index = lattice.ParticleIndex(distributed.ParticleIds()[p]);
+    if (index[2] != 0 && index[2] != n) continue;
+    constrained[p] = 1;
+    if (p < distributed.OwnedCount())
+      for (int d = 0; d < 3; ++d)
+        rows.push_back(3 * blocks[p] + d);
+  }
+  const double scale = shift * full.Constants().corner_mass * 8;
+  Mat jacobian, springs_matrix, gradient;
+  PetscCall(AssembleOperator(full, shift, rows, scale, &jacobian));
+  PetscCall(AssembleOperator(springs, shift, rows, scale, &springs_matrix));
+  PetscCall(AssembleVolumeGradient(distributed, full.ReferencePositions(), constrained, &gradient));
+
+  Vec right, solution, check, split, cell_values;
+  PetscCall(MatCreateVecs(jacobian, &solution, &right));
+  PetscCall(VecDuplicate(right, &check));
+  PetscCall(VecDuplicate(right, &split));
+  PetscCall(MatCreateVecs(gradient, nullptr, &cell_values));
+  PetscRandom random;
+  PetscCall(PetscRandomCreate(PETSC_COMM_WORLD, &random));
+  PetscCall(PetscRandomSetSeed(random, 7));
+  PetscCall(PetscRandomSeed(random));
+  // J = A + k B^T B, checked on a random vector
+  PetscCall(VecSetRandom(right, random));
+  PetscCall(MatMult(jacobian, right, check));
+  PetscCall(MatMult(springs_matrix, right, split));
+  PetscCall(MatMult(gradient, right, cell_values));
+  PetscCall(VecScale(cell_values, k));
+  PetscCall(MatMultTransposeAdd(gradient, cell_values, split, split));
+  PetscCall(VecAXPY(split, -1.0, check));
+  PetscReal difference, size;
+  PetscCall(VecNorm(split, NORM_2, &difference));
+  PetscCall(VecNorm(check, NORM_2, &size));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                        "n = %d (%lld particles), nu = %g: |J - (A + k B^T B)| / |J| = %.1e\n", (int)n,
+                        (long long)distributed.GlobalParticleCount(), (double)nu, difference / size));
+
+  PetscCall(VecSetRandom(right, random));
+  for (const PetscInt row : rows)
+    PetscCall(VecSetValue(right, row, 0.0, INSERT_VALUES));
+  PetscCall(VecAssemblyBegin(right));
+  PetscCall(VecAssemblyEnd(right));
+
+  KSP plain;
+  PC pc;
+  PetscCall(KSPCreate(PETSC_COMM_WORLD, &plain));
+  PetscCall(KSPSetOperators(plain, jacobian, jacobian));
+  PetscCall(KSPSetType(plain, KSPCG));
+  PetscCall(KSPGetPC(plain, &pc));
+  PetscCall(PCSetType(pc, PCGAMG));
+  PetscCall(KSPSetTolerances(plain, 1e-8, 1e-50, 1e10, 5000));
+  PetscCall(KSPSetOptionsPrefix(plain, "plain_"));
+  PetscCall(KSPSetFromOptions(plain));
+  double start = MPI_Wtime();
+  PetscCall(KSPSolve(plain, right, solution));
+  PetscCall(Report(plain, "CG + GAMG on J", MPI_Wtime() - start));
+
+  BlockPreconditioner block;
+  block.volume_gradient = gradient;
+  PetscCall(KSPCreate(PETSC_COMM_WORLD, &block.inner));
+  PetscCall(KSPSetOperators(block.inner, springs_matrix, springs_matrix));
+  PetscCall(KSPSetType(block.inner, KSPPREONLY));
+  PetscCall(KSPGetPC(block.inner, &pc));
+  PetscCall(PCSetType(pc, PCGAMG));
+  PetscCall(KSPSetOptionsPrefix(block.inner, "inner_"));
+  PetscCall(KSPSetFromOptions(block.inner));
+  PetscCall(KSPSetUp(block.inner));
+  PetscCall(VecDuplicate(right, &block.first));
+  PetscCall(VecDuplicate(right, &block.corrected));
+  PetscCall(VecDuplicate(cell_values, &block.pressure));
+  PetscCall(VecDuplicate(cell_values, &block.schur_inverse));
+  PetscCall(VecSet(block.schur_inverse, 1.0 / (1.0 / k + full.Constants().rest_volume / LameMu(material))));
+  KSP outer;
+  PetscCall(KSPCreate(PETSC_COMM_WORLD, &outer));
+  PetscCall(KSPSetOperators(outer, jacobian, jacobian));
+  PetscCall(KSPSetType(outer, KSPGMRES));
+  PetscCall(KSPGMRESSetRestart(outer, 300));
+  PetscCall(KSPGetPC(outer, &pc));
+  PetscCall(PCSetType(pc, PCSHELL));
+  PetscCall(PCShellSetContext(pc, &block));
+  PetscCall(PCShellSetApply(pc, ApplyBlockPreconditioner));
+  PetscCall(KSPSetTolerances(outer, 1e-8, 1e-50, 1e10, 5000));
+  PetscCall(KSPSetOptionsPrefix(outer, "outer_"));
+  PetscCall(KSPSetFromOptions(outer));
+  PC inner_pc;
+  PetscCall(KSPGetPC(block.inner, &inner_pc));
+  PCType inner_type;
+  PetscCall(PCGetType(inner_pc, &inner_type));
+  char name[96];
+  PetscCall(PetscSNPrintf(name, sizeof(name), "GMRES + block (A^-1: %s, S_p: pressure mass)", inner_type));
+  start = MPI_Wtime();
+  PetscCall(KSPSolve(outer, right, solution));
+  PetscCall(Report(outer, name, MPI_Wtime() - start));
+
+  PetscCall(KSPDestroy(&outer));
+  PetscCall(KSPDestroy(&block.inner));
+  PetscCall(KSPDestroy(&plain));
+  for (Vec *v : {&block.first, &block.corrected, &block.pressure, &block.schur_inverse, &right, &solution,
+                 &check, &split, &cell_values})
+    PetscCall(VecDestroy(v));
+  PetscCall(PetscRandomDestroy(&random));
+  PetscCall(MatDestroy(&gradient));
+  PetscCall(MatDestroy(&springs_matrix));
+  PetscCall(MatDestroy(&jacobian));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  PetscCall(PetscInitialize(&argc, &argv, nullptr, "pressure Schur-complement study"));
+  PetscCall(Run());
+  PetscCall(PetscFinalize());
+  return 0;
+}
