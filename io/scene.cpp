@@ -155,6 +155,13 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
              (int)scene.load_steps);
   PetscCall(PetscOptionsInt("-load_retries", "static: halvings of a failed load increment", nullptr,
                             scene.load_retries, &scene.load_retries, nullptr));
+  const char *jacobians[] = {"auto", "exact", "positive", "JacobianKind", "", nullptr};
+  PetscEnum jacobian = (PetscEnum)scene.jacobian;
+  PetscCall(PetscOptionsEnum("-jacobian",
+                             "implicit Newton matrix: exact Hessian, its positive semidefinite part, or auto "
+                             "(exact with LU, positive otherwise)",
+                             nullptr, jacobians, jacobian, &jacobian, nullptr));
+  scene.jacobian = (JacobianKind)jacobian;
   PetscCall(PetscOptionsBool("-force_dt", "explicit: run even when dt exceeds the stable estimate", nullptr,
                              scene.force_dt, &scene.force_dt, nullptr));
   PetscCall(PetscOptionsInt("-partition_max_blocks", "largest graph handed to METIS (blocks of cells)",
@@ -212,9 +219,18 @@ static PetscErrorCode FirstUnusedOption(bool skip_lazy, std::string &unused) {
                                   "check_pointer_intensity",
                                   "fp_trap",
                                   "memory_view"};
-  // Read only when a solver is first set up.
-  static const char *lazy[] = {"mg_",      "sub_",   "fieldsplit_", "mat_mumps_",
-                               "pc_gamg_", "pc_mg_", "stiffness_",  "redundant_"};
+  // Read only when a solver is first set up, or when it solves (the *_converged_reason viewers).
+  static const char *lazy[] = {"mg_",
+                               "sub_",
+                               "fieldsplit_",
+                               "mat_mumps_",
+                               "pc_gamg_",
+                               "pc_mg_",
+                               "stiffness_",
+                               "redundant_",
+                               "ksp_converged_reason",
+                               "snes_converged_reason",
+                               "ts_adapt_monitor"};
   auto starts_with_any = [](const char *name, const auto &prefixes) {
     for (const char *prefix : prefixes)
       if (std::strncmp(name, prefix, std::strlen(prefix)) == 0) return true;

@@ -38,6 +38,9 @@ struct FaceCondition {
 };
 
 enum class ProblemKind { dynamic, statics };
+/// Newton matrix of the implicit solvers: the exact Hessian, its positive semidefinite part, or
+/// auto (exact with a direct factorization, positive semidefinite with iterative solvers).
+enum class JacobianKind { automatic, exact, positive };
 
 struct Scene {
   std::string file; ///< the scene file, or empty
@@ -59,6 +62,7 @@ struct Scene {
   PetscInt load_steps = 1;          ///< static: number of load increments
   PetscInt load_retries = 6;        ///< static: halvings of a load increment that does not converge
   PetscBool force_dt = PETSC_FALSE; ///< explicit: accept a dt above the estimated stable limit
+  JacobianKind jacobian = JacobianKind::automatic;
   PetscInt partition_max_blocks = 100000;
   // output
   std::string output_dir = "output";

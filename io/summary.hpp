@@ -25,6 +25,7 @@ struct RunSummary {
   std::string status = "ok"; ///< "ok" or the reason the run stopped
   std::string problem;
   std::string integrator; ///< TS type (dynamic) or SNES/KSP/PC (static)
+  std::string jacobian;   ///< Newton matrix of implicit solves: "exact" or "positive", empty when explicit
   double time = 0;
   PetscInt steps = 0;
   double dt = 0;

@@ -56,6 +56,14 @@ add_test(NAME rank_independence.alpha2
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/rank-alpha2 ${MSS_RUNS}/beam.yaml -problem dynamic -ts_type alpha2
                  -ts_dt 0.005 -ts_max_time 0.05 -damping_mass 10)
+add_test(NAME newton_matrix.static
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} newton-matrix "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/newton-static ${MSS_RUNS}/compression.yaml)
+add_test(NAME newton_matrix.alpha2
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} newton-matrix "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/newton-alpha2 ${MSS_RUNS}/compression.yaml -problem dynamic
+                 -lattice_cells 8,8,8 -lattice_spacing 0.625 -ts_type alpha2 -ts_dt 0.01 -ts_max_time 0.05
+                 -bc_z1_ramp 0.05)
 add_test(NAME damped_beam_settles
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} damped-settling "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/settling ${MSS_RUNS}/beam.yaml)

@@ -5,6 +5,7 @@
 #include "model/spring_element.hpp"
 #include "model/volume_element.hpp"
 
+#include <Eigen/Eigenvalues>
 #include <gtest/gtest.h>
 
 #include <random>
@@ -119,6 +120,36 @@ INSTANTIATE_TEST_SUITE_P(PoissonRatios, KernelDerivatives,
                                            KernelCase{0.4999, Calibration::consistent, 1.0},
                                            KernelCase{0.4999, Calibration::paper, 0.01},
                                            KernelCase{0.3, Calibration::paper, 1.0}));
+
+// The positive semidefinite Newton matrix (-jacobian positive): on compressed elements the exact
+// Hessian of springs plus volume term is indefinite at nu = 0.4999, the positive part is not; at
+// rest both agree.
+TEST(HessianKernel, PositivePartIsSemidefiniteAndExactAtRest) {
+  Material material;
+  material.poisson_ratio = 0.4999;
+  const double spacing = 0.01;
+  const ElementConstants constants = ComputeElementConstants(material, spacing);
+  auto hessian = [&](const ElementVectors &positions, bool positive) {
+    ElementHessian result = ElementHessian::Zero();
+    AddSpringElementHessian(constants, positions, result, positive);
+    AddVolumeElementHessian(constants, positions, result, positive);
+    return result;
+  };
+  auto smallest_eigenvalue = [](const ElementHessian &matrix) {
+    return Eigen::SelfAdjointEigenSolver<ElementHessian>(matrix).eigenvalues().minCoeff();
+  };
+  const ElementVectors rest = RestElement(spacing);
+  const double scale = hessian(rest, false).cwiseAbs().maxCoeff();
+  EXPECT_LT((hessian(rest, true) - hessian(rest, false)).cwiseAbs().maxCoeff(), 1e-14 * scale);
+  int indefinite = 0;
+  for (unsigned seed = 1; seed <= 10; ++seed) {
+    const ElementVectors compressed = 0.95 * DeformedElement(spacing, 0.1, seed);
+    const ElementHessian exact = hessian(compressed, false), positive = hessian(compressed, true);
+    indefinite += smallest_eigenvalue(exact) < -1e-8 * scale;
+    EXPECT_GT(smallest_eigenvalue(positive), -1e-10 * scale) << "seed " << seed;
+  }
+  EXPECT_GT(indefinite, 0) << "the compressed cases should include an indefinite exact Hessian";
+}
 
 TEST(VolumeKernel, AffineDeformationGivesDeterminant) {
   const double spacing = 0.01;

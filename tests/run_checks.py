@@ -16,6 +16,10 @@
       frames.xdmf opens in ParaView (pvpython) and matches the run's own records.
   run_checks.py bad-input MPIEXEC MSS WORKDIR SCENE
       bad input exits non-zero with one clear line on stderr and leaves earlier output untouched.
+  run_checks.py newton-matrix MPIEXEC MSS WORKDIR SCENE [options...]
+      the implicit solve with MUMPS (exact Hessian, chosen by -jacobian auto) and with CG + GAMG
+      (positive semidefinite part, chosen by auto) reach the same state within 1e-7 relative, and
+      -jacobian exact / positive are honoured.
 
 MPIEXEC is the launcher with its flags as one string, e.g. "mpiexec --oversubscribe".
 """
@@ -420,6 +424,43 @@ def checkpoint(mpiexec, mss, workdir, scene):
     return failures
 
 
+def newton_matrix(mpiexec, mss, workdir, scene, options):
+    """Exact Newton matrix with a direct solver, positive semidefinite part with CG + GAMG."""
+    failures = 0
+    iterative = ["-ksp_type", "cg", "-pc_type", "gamg", "-ksp_rtol", "1e-10", "-ksp_max_it", "5000"]
+    runs = {"direct": ([], "exact"), "iterative": (iterative, "positive"),
+            "direct_positive": (["-jacobian", "positive"], "positive")}
+    finals = {}
+    for name, (extra, expected) in runs.items():
+        directory = os.path.join(workdir, name)
+        run(mpiexec, mss, 1, scene, directory, list(options) + extra)
+        with open(os.path.join(directory, "summary.json")) as f:
+            summary = json.load(f)
+        if summary.get("jacobian") != expected or summary["status"] != "ok":
+            print("FAIL %s: jacobian %s (expected %s), status %s" % (name, summary.get("jacobian"), expected,
+                                                                  summary["status"]))
+            failures += 1
+        finals[name] = read_final(directory)[1], summary["steps"], summary.get("time")
+        print("%s: jacobian %s, %d steps (%d rejected), %d Newton and %d linear iterations" % (
+            name, summary.get("jacobian"), summary["steps"], summary["solver"]["rejected_steps"],
+            summary["solver"]["nonlinear_iterations"], summary["solver"]["linear_iterations"]))
+    reference, steps, time = finals["direct"]
+    size = np.abs(reference).max()
+    for name in ("iterative", "direct_positive"):
+        positions, other_steps, other_time = finals[name]
+        if other_time != time:
+            print("FAIL %s ended at t = %s, direct at t = %s" % (name, other_time, time))
+            failures += 1
+        if other_steps != steps:  # a rejected step was retried shorter: another time discretization
+            print("%s took %d steps against %d: positions not compared" % (name, other_steps, steps))
+            continue
+        difference = np.abs(positions - reference).max() / size
+        print("%s against direct: relative difference of the final positions %.2e" % (name, difference))
+        if not difference < 1e-7:
+            failures += 1
+    return failures
+
+
 def main():
     check, mpiexec, mss, workdir, scene = sys.argv[1:6]
     options = sys.argv[6:]
@@ -437,6 +478,8 @@ def main():
         failures = mask(mpiexec, mss, workdir, scene)
     elif check == "bad-input":
         failures = bad_input(mpiexec, mss, workdir, scene)
+    elif check == "newton-matrix":
+        failures = newton_matrix(mpiexec, mss, workdir, scene, options)
     else:
         sys.exit("unknown check " + check)
     print("PASSED" if failures == 0 else "FAILED")

@@ -148,14 +148,19 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
   if (constants.has_volume_correction) {
 #pragma omp simd
     for (int c = 0; c < B; ++c) {
-      double e[3][3]; // averaged edge vectors: e[axis][component]
-      for (int axis = 0; axis < 3; ++axis)
-        for (int d = 0; d < 3; ++d) {
-          double sum = 0;
-          for (int a = 0; a < corner_count; ++a)
-            sum += CornerSide(a, axis) * x[d][a][c];
-          e[axis][d] = 0.25 * sum;
-        }
+      // Averaged edge vectors e[axis][component] by a butterfly over the corners (a = i + 2 j + 4 k):
+      // sums and differences along i, then along j and k.
+      double e[3][3];
+      for (int d = 0; d < 3; ++d) {
+        double v[corner_count];
+        for (int a = 0; a < corner_count; ++a)
+          v[a] = x[d][a][c];
+        const double p0 = v[1] + v[0], p1 = v[3] + v[2], p2 = v[5] + v[4], p3 = v[7] + v[6];
+        const double m0 = v[1] - v[0], m1 = v[3] - v[2], m2 = v[5] - v[4], m3 = v[7] - v[6];
+        e[0][d] = 0.25 * ((m0 + m1) + (m2 + m3));
+        e[1][d] = 0.25 * ((p1 - p0) + (p3 - p2));
+        e[2][d] = 0.25 * ((p2 + p3) - (p0 + p1));
+      }
       const double yz[3] = {e[1][1] * e[2][2] - e[1][2] * e[2][1], e[1][2] * e[2][0] - e[1][0] * e[2][2],
                             e[1][0] * e[2][1] - e[1][1] * e[2][0]};
       const double zx[3] = {e[2][1] * e[0][2] - e[2][2] * e[0][1], e[2][2] * e[0][0] - e[2][0] * e[0][2],
@@ -165,10 +170,15 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
       const double change = e[0][0] * yz[0] + e[0][1] * yz[1] + e[0][2] * yz[2] - constants.rest_volume;
       if constexpr (with_energy) volume_energy[c] = 0.5 * constants.volume_energy_scale * change * change;
       const double scale = -0.25 * constants.volume_energy_scale * change;
-      for (int a = 0; a < corner_count; ++a)
-        for (int d = 0; d < 3; ++d)
-          f[d][a][c] +=
-              scale * (CornerSide(a, 0) * yz[d] + CornerSide(a, 1) * zx[d] + CornerSide(a, 2) * xy[d]);
+      // Force on corner a: scale (s_i yz + s_j zx + s_k xy) with the corner's sides s = +-1, by the
+      // same butterfly backwards.
+      for (int d = 0; d < 3; ++d) {
+        const double u = scale * yz[d], v = scale * zx[d], w = scale * xy[d];
+        const double plus = u + v, minus = u - v; // s_i = s_j, s_i = -s_j
+        const double ppp = plus + w, ppm = plus - w, pmp = minus + w, pmm = minus - w;
+        f[d][7][c] += ppp, f[d][3][c] += ppm, f[d][5][c] += pmp, f[d][1][c] += pmm; // s_i = +1
+        f[d][0][c] -= ppp, f[d][4][c] -= ppm, f[d][2][c] -= pmp, f[d][6][c] -= pmm; // s_i = -1
+      }
     }
   }
   if constexpr (with_energy)

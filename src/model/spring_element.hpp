@@ -6,6 +6,7 @@
 #include "model/element_types.hpp"
 #include "model/material.hpp"
 
+#include <algorithm>
 #include <cmath>
 
 namespace mss {
@@ -57,9 +58,11 @@ inline double AddSpringElementForces(const ElementConstants &constants, const El
   return energy;
 }
 
-/// Adds the exact spring Hessian k (n n^T + (1 - L0/L)(I - n n^T)) of every spring to hessian.
+/// Adds the spring Hessian k (n n^T + (1 - L0/L)(I - n n^T)) of every spring to hessian: exact, or
+/// with positive_semidefinite the transverse factor clamped at max(0, 1 - L0/L), so that a
+/// compressed spring adds no negative curvature (a positive semidefinite Newton matrix).
 inline void AddSpringElementHessian(const ElementConstants &constants, const ElementVectors &positions,
-                                    ElementHessian &hessian) {
+                                    ElementHessian &hessian, bool positive_semidefinite = false) {
   for (const ElementSpring &spring : element_springs) {
     double stiffness, rest_length;
     detail::SpringParameters(constants, spring.kind, stiffness, rest_length);
@@ -67,8 +70,9 @@ inline void AddSpringElementHessian(const ElementConstants &constants, const Ele
     const double length = delta.norm();
     const Eigen::Vector3d direction = delta / length;
     const Eigen::Matrix3d axial = direction * direction.transpose();
-    const Eigen::Matrix3d block =
-        stiffness * (axial + (1.0 - rest_length / length) * (Eigen::Matrix3d::Identity() - axial));
+    const double transverse =
+        positive_semidefinite ? std::max(0.0, 1.0 - rest_length / length) : 1.0 - rest_length / length;
+    const Eigen::Matrix3d block = stiffness * (axial + transverse * (Eigen::Matrix3d::Identity() - axial));
     const int a = 3 * spring.first, b = 3 * spring.second;
     hessian.block<3, 3>(a, a) += block;
     hessian.block<3, 3>(b, b) += block;

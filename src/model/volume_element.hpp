@@ -55,13 +55,19 @@ inline double AddVolumeElementForces(const ElementConstants &constants, const El
   return 0.5 * constants.volume_energy_scale * change * change;
 }
 
-/// Adds the exact Hessian scale (gV gV^T + (V - V0) d2V) to hessian.
+/// Adds the Hessian scale (gV gV^T + (V - V0) d2V) to hessian: exact, or with
+/// positive_semidefinite its Gauss-Newton part scale gV gV^T alone (d2V is indefinite, so any
+/// volume change would make the exact term indefinite).
 inline void AddVolumeElementHessian(const ElementConstants &constants, const ElementVectors &positions,
-                                    ElementHessian &hessian) {
+                                    ElementHessian &hessian, bool positive_semidefinite = false) {
   const Eigen::Matrix3d edges = AveragedEdgeVectors(positions);
   const double change = edges.col(0).dot(edges.col(1).cross(edges.col(2))) - constants.rest_volume;
   const ElementVectors gradient = ElementVolumeGradient(edges);
   const Eigen::Map<const Eigen::Matrix<double, 24, 1>> g(gradient.data());
+  if (positive_semidefinite) {
+    hessian.noalias() += constants.volume_energy_scale * (g * g.transpose());
+    return;
+  }
   // Second derivatives of the triple product with respect to the edge vectors: for axes p != q,
   // d2V/(d e_p d e_q) = -[e_r]_x * sign, with (p, q, r) a permutation of (0, 1, 2).
   auto skew = [](const Eigen::Vector3d &v) {

@@ -36,6 +36,8 @@ struct DynamicContext {
   bool has_reference_energy = false;
   double loading_end = 0; ///< time when the last displacement ramp ends
   PetscInt check_interval = 20;
+  PetscInt step_cap = 0;   ///< fixed steps: the step count that ends the run at ts_max_time (0: none set)
+  PetscInt step_limit = 0; ///< the user's ts_max_steps
   std::string failure;
   // checkpoints
   double next_checkpoint = 0;
@@ -55,5 +57,7 @@ PetscErrorCode AddDampingForces(const DynamicContext &context, Vec velocity, Vec
 /// implicit formulation on ts.
 PetscErrorCode SetupFirstOrderImplicit(DynamicContext &context, TS ts, Vec state);
 PetscErrorCode DestroyFirstOrderImplicit(DynamicContext &context);
+/// The linear solver of the stiffness system inside the first-order implicit methods' Schur step.
+PetscErrorCode FirstOrderImplicitLinearSolver(const DynamicContext &context, KSP *ksp);
 
 } // namespace mss

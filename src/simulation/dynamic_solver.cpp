@@ -10,6 +10,7 @@
 #include "simulation/linear_solver.hpp"
 #include "simulation/stable_time_step.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 
@@ -551,6 +552,20 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(TSSetPreStep(ts, PreStep));
   PetscCall(TSSetFromOptions(ts));
   PetscCall(CheckUnusedOptions(comm, true));
+  if (c.formulation == Formulation::second_order_implicit ||
+      c.formulation == Formulation::first_order_implicit) {
+    KSP ksp = nullptr;
+    if (c.formulation == Formulation::second_order_implicit) {
+      SNES snes;
+      PetscCall(TSGetSNES(ts, &snes));
+      PetscCall(SNESGetKSP(snes, &ksp));
+    } else
+      PetscCall(FirstOrderImplicitLinearSolver(c, &ksp));
+    bool positive;
+    PetscCall(UsePositiveHessian(scene.jacobian, ksp, &positive));
+    s.Model().SetPositiveSemidefiniteHessian(positive);
+    s.MutableSummary().jacobian = positive ? "positive" : "exact";
+  }
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(TSGetMaxTime(ts, &max_time));
   c.final_time = max_time;
@@ -583,7 +598,11 @@ PetscErrorCode RunDynamic(Simulation &s) {
       PetscCall(TSSetTimeStep(ts, dt));
       PetscInt max_steps;
       PetscCall(TSGetMaxSteps(ts, &max_steps));
-      if (steps < max_steps) PetscCall(TSSetMaxSteps(ts, (PetscInt)steps));
+      if (steps < max_steps) {
+        PetscCall(TSSetMaxSteps(ts, (PetscInt)steps));
+        c.step_cap = (PetscInt)steps;
+        c.step_limit = max_steps;
+      }
     }
   }
   summary.dt = dt;
@@ -613,13 +632,24 @@ PetscErrorCode RunDynamic(Simulation &s) {
     if (face.kind != FaceKind::free) c.loading_end = std::max(c.loading_end, face.ramp);
   c.start_wall = MPI_Wtime();
   c.next_progress = c.start_wall + scene.progress_interval;
-  if (state)
-    PetscCall(TSSolve(ts, state));
-  else
-    PetscCall(TSSolve(ts, nullptr));
-
   TSConvergedReason reason;
-  PetscCall(TSGetConvergedReason(ts, &reason));
+  for (;;) {
+    PetscCall(TSSolve(ts, state));
+    PetscCall(TSGetConvergedReason(ts, &reason));
+    // The step count that ends a fixed-step run at ts_max_time is a cap of ours, not the user's:
+    // after a rejected step (the step was shortened) keep going until ts_max_time.
+    PetscReal reached, step_size;
+    PetscInt step_number;
+    PetscCall(TSGetTime(ts, &reached));
+    PetscCall(TSGetTimeStep(ts, &step_size));
+    PetscCall(TSGetStepNumber(ts, &step_number));
+    if (reason != TS_CONVERGED_ITS || c.step_cap == 0 || !c.failure.empty() || c.interrupted ||
+        reached >= max_time - 1e-9 * step_size || step_size <= 0 || step_number >= c.step_limit)
+      break;
+    c.step_cap = std::min<PetscInt>(
+        c.step_limit, step_number + (PetscInt)std::ceil((max_time - reached) / step_size * (1 - 1e-12)));
+    PetscCall(TSSetMaxSteps(ts, c.step_cap));
+  }
   PetscInt steps, rejected, nonlinear, linear;
   PetscReal time;
   PetscCall(TSGetStepNumber(ts, &steps));

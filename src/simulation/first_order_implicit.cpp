@@ -212,6 +212,14 @@ PetscErrorCode SetupFirstOrderImplicit(DynamicContext &c, TS ts, Vec state) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode FirstOrderImplicitLinearSolver(const DynamicContext &c, KSP *ksp) {
+  PetscFunctionBeginUser;
+  PetscCheck(implicit_operator.context == &c, PETSC_COMM_SELF, PETSC_ERR_ORDER,
+             "the first-order implicit operator is not set up");
+  *ksp = implicit_operator.inner;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode DestroyFirstOrderImplicit(DynamicContext &c) {
   ImplicitOperator &op = implicit_operator;
   PetscFunctionBeginUser;

@@ -356,8 +356,9 @@ PetscErrorCode ForceModel::AssembleStiffness(Vec positions, Mat stiffness) const
       VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) -> PetscErrorCode {
         PetscFunctionBeginUser;
         hessian.setZero();
-        AddSpringElementHessian(constants_, element, hessian);
-        if (constants_.has_volume_correction) AddVolumeElementHessian(constants_, element, hessian);
+        AddSpringElementHessian(constants_, element, hessian, positive_semidefinite_);
+        if (constants_.has_volume_correction)
+          AddVolumeElementHessian(constants_, element, hessian, positive_semidefinite_);
         // The element Hessian is symmetric, so its column-major storage is also row-major.
         PetscCall(MatSetValuesBlockedLocal(stiffness, 8, corners + 8 * c, 8, corners + 8 * c, hessian.data(),
                                            ADD_VALUES));

@@ -70,8 +70,15 @@ public:
   /// A new stiffness matrix, preallocated for the lattice, bs = 3, with the rigid-body near-null
   /// space attached. Caller destroys.
   PetscErrorCode CreateStiffnessMatrix(Mat *stiffness) const;
-  /// stiffness = Hessian of the potential energy at positions (assembled, all entries).
+  /// stiffness = Hessian of the potential energy at positions (assembled, all entries): exact, or
+  /// its positive semidefinite part (compressed springs without negative transverse stiffness,
+  /// volume term without d2V), as chosen by SetPositiveSemidefiniteHessian.
   PetscErrorCode AssembleStiffness(Vec positions, Mat stiffness) const;
+  /// Whether AssembleStiffness drops the indefinite parts of the Hessian (for CG and AMG, which
+  /// need a positive definite matrix; Newton then converges linearly near the solution instead of
+  /// quadratically, to the same equilibrium since the forces are unchanged).
+  void SetPositiveSemidefiniteHessian(bool positive) { positive_semidefinite_ = positive; }
+  bool PositiveSemidefiniteHessian() const { return positive_semidefinite_; }
   /// Volume ratio and spring strain statistics at positions.
   PetscErrorCode ComputeVolumeStatistics(Vec positions, VolumeStatistics &statistics) const;
   /// Per local cell: V/V0 and the largest spring strain |L - L0|/L0 (for output).
@@ -87,6 +94,7 @@ private:
   ElementConstants constants_;
   Eigen::Vector3d gravity_ = Eigen::Vector3d::Zero(), scaled_gravity_ = Eigen::Vector3d::Zero();
   bool has_gravity_ = false;
+  bool positive_semidefinite_ = false; ///< see SetPositiveSemidefiniteHessian
   Vec reference_ = nullptr, mass_ = nullptr;
   // Spring ownership for the explicit hot loop (batched_forces.hpp): local cells with all 26
   // neighbours (interior_) and the others (boundary_, with the multiplicity of their 28 springs).

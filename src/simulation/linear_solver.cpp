@@ -33,4 +33,31 @@ PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles, GlobalId limi
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode IsDirectSolver(KSP ksp, bool *direct) {
+  PC pc;
+  PetscBool redundant, factor;
+  PetscFunctionBeginUser;
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCREDUNDANT, &redundant));
+  if (redundant) {
+    KSP inner;
+    PetscCall(PCRedundantGetKSP(pc, &inner));
+    PetscCall(KSPGetPC(inner, &pc));
+  }
+  PetscCall(PetscObjectTypeCompareAny((PetscObject)pc, &factor, PCLU, PCCHOLESKY, ""));
+  *direct = factor;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode UsePositiveHessian(JacobianKind kind, KSP ksp, bool *positive) {
+  PetscFunctionBeginUser;
+  if (kind == JacobianKind::automatic) {
+    bool direct;
+    PetscCall(IsDirectSolver(ksp, &direct));
+    *positive = !direct;
+  } else
+    *positive = kind == JacobianKind::positive;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace mss

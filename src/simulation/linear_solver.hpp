@@ -3,6 +3,7 @@
 #pragma once
 
 #include "common/petsc_compat.hpp"
+#include "io/scene.hpp"
 #include "lattice/lattice.hpp"
 
 #include <petscksp.h>
@@ -24,5 +25,16 @@ constexpr GlobalId direct_solver_particle_limit_dynamic = 20000;
 /// near-null space of the matrix.
 PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles,
                                       GlobalId limit = direct_solver_particle_limit);
+
+/// Whether ksp solves by a direct factorization (LU or Cholesky, also inside PCREDUNDANT), after
+/// its options are set.
+PetscErrorCode IsDirectSolver(KSP ksp, bool *direct);
+
+/// Whether the Newton matrix should be the positive semidefinite part of the Hessian: always for
+/// -jacobian positive, never for exact, and for auto when ksp is iterative. At nu -> 1/2 the exact
+/// Hessian of a compressed state is indefinite (the volume term's d2V and compressed springs),
+/// which breaks CG and AMG (measured: 32^3 cells at nu = 0.4999, one generalized-alpha step, CG +
+/// GAMG diverged at every Newton attempt); a direct solver keeps Newton's quadratic convergence.
+PetscErrorCode UsePositiveHessian(JacobianKind kind, KSP ksp, bool *positive);
 
 } // namespace mss
