@@ -5,7 +5,7 @@
 # the hybrid model plus the volume correction at nu = 0.4999, velocity Verlet through
 # TSBASICSYMPLECTIC, ghost exchange included), built with -O3 -march=native (MSS_NATIVE=ON).
 # Prints ns per particle-step for both and their ratio. One rank each.
-#   bash runs/benchmarks/benchmark_explicit_vs_lammps.sh
+#   bash runs/benchmarks/benchmark_explicit_vs_lammps.sh [REPEATS]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 peer=../shared/peers/lammps-lattice.in
@@ -17,13 +17,18 @@ directory=$(mktemp -d /tmp/mss-explicit-benchmark.XXXXXX)
 launcher=(mpiexec --quiet -n 1)
 [ "$(id -u)" = 0 ] && launcher+=(--allow-run-as-root)
 
-(cd "$directory" && lmp -in "$OLDPWD/$peer" -var n 40 -log none -screen lammps.txt > /dev/null)
-lammps=$(awk '/^Loop time of/ { printf "%.2f", $4 / $9 / $12 * 1e9 }' "$directory/lammps.txt")
-atoms=$(awk '/^Loop time of/ { print $12 }' "$directory/lammps.txt")
-
-"${launcher[@]}" build-native/mss run runs/benchmarks/explicit_step.yaml -output_dir "$directory/mss" \
-  -log_view > "$directory/mss.txt"
-read -r mss force steps particles <<< "$(/usr/bin/python3 - "$directory" <<'PY'
+# Alternating runs, REPEATS of each (default 3); the fastest run of each program is the figure
+# (on a shared machine other tenants only ever slow a run down), every run is printed.
+repeats=${1:-3}
+best_lammps="" best_mss="" best_force=""
+for run in $(seq "$repeats"); do
+  (cd "$directory" && lmp -in "$OLDPWD/$peer" -var n 40 -log none -screen lammps.txt > /dev/null)
+  lammps=$(awk '/^Loop time of/ { printf "%.2f", $4 / $9 / $12 * 1e9 }' "$directory/lammps.txt")
+  atoms=$(awk '/^Loop time of/ { print $12 }' "$directory/lammps.txt")
+  rm -rf "$directory/mss"
+  "${launcher[@]}" build-native/mss run runs/benchmarks/explicit_step.yaml -output_dir "$directory/mss" \
+    -log_view > "$directory/mss.txt"
+  read -r mss force steps particles <<< "$(/usr/bin/python3 - "$directory" <<'PY'
 import json, re, sys
 d = sys.argv[1]
 summary = json.load(open(d + "/mss/summary.json"))
@@ -37,7 +42,11 @@ n = summary["particles"]
 print("%.2f %.2f %d %d" % (step_seconds / steps / n * 1e9, force_seconds / calls / n * 1e9, steps, n))
 PY
 )"
-echo "LAMMPS  : ${lammps} ns per atom-step ($atoms atoms, 13 bonds per atom, no volume term)"
-echo "mss     : ${mss} ns per particle-step ($particles particles, $steps steps; force evaluation alone ${force} ns)"
-/usr/bin/python3 -c "print('ratio   : mss is %.2fx faster than LAMMPS per particle-step' % ($lammps / $mss))"
+  echo "run $run: LAMMPS ${lammps} ns per atom-step, mss ${mss} ns per particle-step (force ${force} ns)"
+  if [ -z "$best_lammps" ] || awk "BEGIN { exit !($lammps < $best_lammps) }"; then best_lammps=$lammps; fi
+  if [ -z "$best_mss" ] || awk "BEGIN { exit !($mss < $best_mss) }"; then best_mss=$mss best_force=$force; fi
+done
+echo "LAMMPS  : ${best_lammps} ns per atom-step, fastest of $repeats ($atoms atoms, 13 bonds per atom, no volume term)"
+echo "mss     : ${best_mss} ns per particle-step, fastest of $repeats ($particles particles, $steps steps; force evaluation alone ${best_force} ns)"
+/usr/bin/python3 -c "print('ratio   : mss is %.2fx faster than LAMMPS per particle-step' % ($best_lammps / $best_mss))"
 rm -rf "$directory"
