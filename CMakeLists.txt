@@ -36,6 +36,7 @@ add_library(mss_core
   src/simulation/simulation.cpp
   src/simulation/static_solver.cpp
   src/simulation/dynamic_solver.cpp
+  src/simulation/verlet_ts.cpp
   src/simulation/first_order_implicit.cpp
   src/simulation/integrator_state.cpp
   src/simulation/linear_solver.cpp

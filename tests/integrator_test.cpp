@@ -88,6 +88,7 @@ static PetscErrorCode RunTest(int &failures) {
                         reference.energy));
 
   const std::vector<Method> methods = {
+      {"verlet (default)", {{"-ts_type", "verlet"}}, 2, 2e-4, true},
       {"velocity Verlet", {{"-ts_type", "basicsymplectic"}}, 2, 2e-4, true},
       {"rk4", {{"-ts_type", "rk"}, {"-ts_rk_type", "4"}, {"-ts_adapt_type", "none"}}, 4, 4e-4, false},
       {"rk3bs", {{"-ts_type", "rk"}, {"-ts_rk_type", "3bs"}, {"-ts_adapt_type", "none"}}, 3, 4e-4, false},

@@ -13,6 +13,7 @@ namespace mss {
 
 /// How the equations M a = F(x, v, t) are handed to PETSc TS.
 enum class Formulation {
+  fused_verlet,          ///< verlet (verlet_ts.hpp): U = [x; v], one fused step function
   split_explicit,        ///< basicsymplectic: U = [x; v] with "position" and "momentum" splits
   first_order_explicit,  ///< rk, euler, ssp: U = [x; v], U' = [v; M^-1 (F - C v)]
   second_order_implicit, ///< alpha2: U = x, V = v, residual M a + C v - F

@@ -9,6 +9,7 @@
 #include "simulation/integrator_state.hpp"
 #include "simulation/linear_solver.hpp"
 #include "simulation/stable_time_step.hpp"
+#include "simulation/verlet_ts.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -108,6 +109,49 @@ PetscErrorCode MomentumRate(TS, PetscReal time, Vec positions, Vec rate, void *c
   PetscFunctionBeginUser;
   PetscCall(VecCopy(positions, c.positions));
   PetscCall(Acceleration(c, time, c.cached_velocity ? c.cached_velocity : c.velocity, rate));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// One step of the verlet TS type, drift-kick-drift in two passes over the particles:
+//   x_h = x + dt/2 v (constrained coordinates: prescribed at t + dt/2),
+//   v  += dt M^-1 (F(x_h) - C v),   x = x_h + dt/2 v.
+// Damping uses the velocity at the start of the step (as the basicsymplectic split does); the
+// constrained coordinates of x and v are set to the prescribed motion by PostStep.
+PetscErrorCode VerletStep(TS, PetscReal time, PetscReal step, Vec state, void *context) {
+  DynamicContext &c = *(DynamicContext *)context;
+  Simulation &s = *c.simulation;
+  const PetscReal half = 0.5 * step;
+  const PetscInt n = c.coordinates;
+  const bool damped = s.GetScene().HasDamping();
+  PetscScalar *u, *midpoint, *start_velocity = nullptr;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArray(state, &u));
+  PetscCall(VecGetArray(c.positions, &midpoint));
+  if (damped) PetscCall(VecGetArray(c.velocity, &start_velocity));
+  for (PetscInt q = 0; q < n; ++q) {
+    midpoint[q] = u[q] + half * u[n + q];
+    if (damped) start_velocity[q] = u[n + q];
+  }
+  if (damped) PetscCall(VecRestoreArray(c.velocity, &start_velocity));
+  PetscCall(VecRestoreArray(c.positions, &midpoint));
+  PetscCall(VecRestoreArray(state, &u));
+  PetscCall(s.Conditions().SetPositions(c.positions, time + half, 0.0, false));
+  PetscCall(s.Model().ComputeForces(c.positions, s.Forces(), nullptr));
+  if (damped) PetscCall(AddDampingForces(c, c.velocity, s.Forces()));
+  const PetscScalar *force, *mass, *middle;
+  PetscCall(VecGetArray(state, &u));
+  PetscCall(VecGetArrayRead(s.Forces(), &force));
+  PetscCall(VecGetArrayRead(s.Model().LumpedMass(), &mass));
+  PetscCall(VecGetArrayRead(c.positions, &middle));
+  PetscScalar *position = u, *velocity = u + n;
+  for (PetscInt q = 0; q < n; ++q) {
+    velocity[q] += step * force[q] / mass[q];
+    position[q] = middle[q] + half * velocity[q];
+  }
+  PetscCall(VecRestoreArrayRead(c.positions, &middle));
+  PetscCall(VecRestoreArrayRead(s.Model().LumpedMass(), &mass));
+  PetscCall(VecRestoreArrayRead(s.Forces(), &force));
+  PetscCall(VecRestoreArray(state, &u));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -299,7 +343,8 @@ PetscErrorCode PostStep(TS ts) {
   PetscCall(TSGetTime(ts, &time));
   PetscCall(TSGetSolution(ts, &state));
   if (!c.failure.empty()) PetscFunctionReturn(PETSC_SUCCESS);
-  if ((c.formulation == Formulation::split_explicit || c.formulation == Formulation::first_order_explicit) &&
+  if ((c.formulation == Formulation::fused_verlet || c.formulation == Formulation::split_explicit ||
+       c.formulation == Formulation::first_order_explicit) &&
       s.Conditions().GlobalConstrainedCount() > 0) {
     // Explicit methods: the constrained coordinates follow the prescribed motion exactly, also
     // across the kink at the end of a ramp, which integrating the ramp rate alone misses by O(dt).
@@ -406,6 +451,7 @@ PetscErrorCode PostStep(TS ts) {
 }
 
 Formulation FormulationOf(const std::string &type) {
+  if (type == ts_type_verlet) return Formulation::fused_verlet;
   if (type == TSBASICSYMPLECTIC) return Formulation::split_explicit;
   if (type == TSRK || type == TSEULER || type == TSSSP) return Formulation::first_order_explicit;
   if (type == TSALPHA2) return Formulation::second_order_implicit;
@@ -437,7 +483,8 @@ PetscErrorCode RunDynamic(Simulation &s) {
   }
 
   // Integrator and step chosen before TSSetFromOptions so that the defaults fit the formulation.
-  char type_name[64] = TSBASICSYMPLECTIC;
+  PetscCall(RegisterVerletTS());
+  char type_name[64] = "verlet";
   PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", type_name, sizeof(type_name), nullptr));
   c.formulation = FormulationOf(type_name);
   if (c.formulation == Formulation::second_order_implicit) {
@@ -451,8 +498,9 @@ PetscErrorCode RunDynamic(Simulation &s) {
     c.positions = s.Positions();
     c.velocity = s.Velocities();
   }
-  const bool is_explicit =
-      c.formulation == Formulation::split_explicit || c.formulation == Formulation::first_order_explicit;
+  const bool is_explicit = c.formulation == Formulation::fused_verlet ||
+                           c.formulation == Formulation::split_explicit ||
+                           c.formulation == Formulation::first_order_explicit;
   const double omega = MaximumAngularFrequency(s.Model().Constants());
   const double verlet_limit = 2.0 / omega;
   RunSummary &summary = s.MutableSummary();
@@ -474,6 +522,12 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(TSSetMaxSNESFailures(ts, 10));
   Vec state = nullptr, residual = nullptr;
   switch (c.formulation) {
+  case Formulation::fused_verlet:
+    PetscCall(VecCreateMPI(comm, 2 * c.coordinates, PETSC_DETERMINE, &state));
+    PetscCall(PackState(c, s.Positions(), s.Velocities(), state));
+    PetscCall(VerletSetStepFunction(ts, VerletStep, &c));
+    PetscCall(TSSetSolution(ts, state));
+    break;
   case Formulation::split_explicit:
   case Formulation::first_order_explicit: {
     PetscCall(VecCreateMPI(comm, 2 * c.coordinates, PETSC_DETERMINE, &state));
