@@ -103,6 +103,20 @@ PetscErrorCode AssembleOperator(const ForceModel &model, double shift, const std
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// A KSP on matrix of the given type and PC type, options prefix prefix, rtol 1e-8 (except preonly).
+PetscErrorCode CreateSolver(Mat matrix, KSPType type, PCType pc_type, const char *prefix, KSP *ksp) {
+  PC pc;
+  PetscFunctionBeginUser;
+  PetscCall(KSPCreate(PETSC_COMM_WORLD, ksp));
+  PetscCall(KSPSetOperators(*ksp, matrix, matrix));
+  PetscCall(KSPSetType(*ksp, type));
+  PetscCall(KSPGetPC(*ksp, &pc));
+  PetscCall(PCSetType(pc, pc_type));
+  PetscCall(KSPSetTolerances(*ksp, 1e-8, 1e-50, 1e10, 5000));
+  PetscCall(KSPSetOptionsPrefix(*ksp, prefix));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Report(KSP ksp, const char *name, double seconds) {
   PetscInt iterations;
   KSPConvergedReason reason;
@@ -183,13 +197,7 @@ PetscErrorCode Run() {
 
   KSP plain;
   PC pc;
-  PetscCall(KSPCreate(PETSC_COMM_WORLD, &plain));
-  PetscCall(KSPSetOperators(plain, jacobian, jacobian));
-  PetscCall(KSPSetType(plain, KSPCG));
-  PetscCall(KSPGetPC(plain, &pc));
-  PetscCall(PCSetType(pc, PCGAMG));
-  PetscCall(KSPSetTolerances(plain, 1e-8, 1e-50, 1e10, 5000));
-  PetscCall(KSPSetOptionsPrefix(plain, "plain_"));
+  PetscCall(CreateSolver(jacobian, KSPCG, PCGAMG, "plain_", &plain));
   PetscCall(KSPSetFromOptions(plain));
   double start = MPI_Wtime();
   PetscCall(KSPSolve(plain, right, solution));
@@ -197,12 +205,7 @@ PetscErrorCode Run() {
 
   BlockPreconditioner block;
   block.volume_gradient = gradient;
-  PetscCall(KSPCreate(PETSC_COMM_WORLD, &block.inner));
-  PetscCall(KSPSetOperators(block.inner, springs_matrix, springs_matrix));
-  PetscCall(KSPSetType(block.inner, KSPPREONLY));
-  PetscCall(KSPGetPC(block.inner, &pc));
-  PetscCall(PCSetType(pc, PCGAMG));
-  PetscCall(KSPSetOptionsPrefix(block.inner, "inner_"));
+  PetscCall(CreateSolver(springs_matrix, KSPPREONLY, PCGAMG, "inner_", &block.inner));
   PetscCall(KSPSetFromOptions(block.inner));
   PetscCall(KSPSetUp(block.inner));
   PetscCall(VecDuplicate(right, &block.first));
@@ -211,16 +214,11 @@ PetscErrorCode Run() {
   PetscCall(VecDuplicate(cell_values, &block.schur_inverse));
   PetscCall(VecSet(block.schur_inverse, 1.0 / (1.0 / k + full.Constants().rest_volume / LameMu(material))));
   KSP outer;
-  PetscCall(KSPCreate(PETSC_COMM_WORLD, &outer));
-  PetscCall(KSPSetOperators(outer, jacobian, jacobian));
-  PetscCall(KSPSetType(outer, KSPGMRES));
+  PetscCall(CreateSolver(jacobian, KSPGMRES, PCSHELL, "outer_", &outer));
   PetscCall(KSPGMRESSetRestart(outer, 300));
   PetscCall(KSPGetPC(outer, &pc));
-  PetscCall(PCSetType(pc, PCSHELL));
   PetscCall(PCShellSetContext(pc, &block));
   PetscCall(PCShellSetApply(pc, ApplyBlockPreconditioner));
-  PetscCall(KSPSetTolerances(outer, 1e-8, 1e-50, 1e10, 5000));
-  PetscCall(KSPSetOptionsPrefix(outer, "outer_"));
   PetscCall(KSPSetFromOptions(outer));
   PC inner_pc;
   PetscCall(KSPGetPC(block.inner, &inner_pc));
