@@ -6,6 +6,7 @@
 #include "simulation/force_model.hpp"
 
 #include <algorithm>
+#include <array>
 #include <vector>
 
 using namespace mss;
@@ -41,6 +42,12 @@ static PetscErrorCode Run() {
     seconds[r] = elapsed;
   }
   std::sort(seconds.begin(), seconds.end());
+  const std::array<size_t, 2> rows = model.RowBatchCounts();
+  unsigned long counts[3] = {rows[0], rows[1], (unsigned long)distributed.LocalCellCount()};
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, counts, 3, MPI_UNSIGNED_LONG, MPI_SUM, PETSC_COMM_WORLD));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
+                        "cells in contiguous row batches: %.1f %% (interior %lu, boundary %lu rows)\n",
+                        100.0 * 8 * (counts[0] + counts[1]) / counts[2], counts[0], counts[1]));
   const double particles = (double)distributed.GlobalParticleCount();
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));

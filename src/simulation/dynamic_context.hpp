@@ -37,6 +37,9 @@ struct DynamicContext {
   bool has_reference_energy = false;
   double loading_end = 0; ///< time when the last displacement ramp ends
   PetscInt check_interval = 20;
+  // verlet: positions holds the midpoint x + dt/2 v of the step starting at midpoint_time
+  bool midpoint_valid = false;
+  double midpoint_time = 0, midpoint_step = 0;
   PetscInt step_cap = 0;   ///< fixed steps: the step count that ends the run at ts_max_time (0: none set)
   PetscInt step_limit = 0; ///< the user's ts_max_steps
   std::string failure;

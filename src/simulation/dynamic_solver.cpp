@@ -112,11 +112,16 @@ PetscErrorCode MomentumRate(TS, PetscReal time, Vec positions, Vec rate, void *c
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// One step of the verlet TS type, drift-kick-drift in two passes over the particles:
+// One step of the verlet TS type, drift-kick-drift:
 //   x_h = x + dt/2 v (constrained coordinates: prescribed at t + dt/2),
-//   v  += dt M^-1 (F(x_h) - C v),   x = x_h + dt/2 v.
-// Damping uses the velocity at the start of the step (as the basicsymplectic split does); the
-// constrained coordinates of x and v are set to the prescribed motion by PostStep.
+//   v  += dt M^-1 (F(x_h) - C v),   x = x_h + dt/2 v,
+// in one pass over the particles after the force evaluation, which also writes the next step's
+// midpoint x + dt/2 v into the ghosted position vector (the same arithmetic as computing it at
+// the start of the next step, so results do not depend on whether it was kept). CurrentState
+// overwrites that vector, which makes the next step compute the midpoint afresh. Damping uses the
+// velocity at the start of the step (as the basicsymplectic split does); the constrained
+// coordinates of x and v are set to the prescribed motion by PostStep (the midpoint of constrained
+// coordinates is the prescribed position, set afresh every step).
 PetscErrorCode VerletStep(TS, PetscReal time, PetscReal step, Vec state, void *context) {
   DynamicContext &c = *(DynamicContext *)context;
   Simulation &s = *c.simulation;
@@ -125,33 +130,42 @@ PetscErrorCode VerletStep(TS, PetscReal time, PetscReal step, Vec state, void *c
   const bool damped = s.GetScene().HasDamping();
   PetscScalar *u, *midpoint, *start_velocity = nullptr;
   PetscFunctionBeginUser;
-  PetscCall(VecGetArray(state, &u));
-  PetscCall(VecGetArray(c.positions, &midpoint));
-  if (damped) PetscCall(VecGetArray(c.velocity, &start_velocity));
-  for (PetscInt q = 0; q < n; ++q) {
-    midpoint[q] = u[q] + half * u[n + q];
-    if (damped) start_velocity[q] = u[n + q];
+  // With damping the start velocity is read afresh (PostStep changes the constrained velocities,
+  // which stiffness damping couples to the free ones).
+  if (damped || !(c.midpoint_valid && c.midpoint_time == time && c.midpoint_step == step)) {
+    PetscCall(VecGetArray(state, &u));
+    PetscCall(VecGetArray(c.positions, &midpoint));
+    if (damped) PetscCall(VecGetArray(c.velocity, &start_velocity));
+    for (PetscInt q = 0; q < n; ++q) {
+      midpoint[q] = u[q] + half * u[n + q];
+      if (damped) start_velocity[q] = u[n + q];
+    }
+    if (damped) PetscCall(VecRestoreArray(c.velocity, &start_velocity));
+    PetscCall(VecRestoreArray(c.positions, &midpoint));
+    PetscCall(VecRestoreArray(state, &u));
   }
-  if (damped) PetscCall(VecRestoreArray(c.velocity, &start_velocity));
-  PetscCall(VecRestoreArray(c.positions, &midpoint));
-  PetscCall(VecRestoreArray(state, &u));
+  c.midpoint_valid = false;
   PetscCall(s.Conditions().SetPositions(c.positions, time + half, 0.0, false));
   PetscCall(s.Model().ComputeForces(c.positions, s.Forces(), nullptr));
   if (damped) PetscCall(AddDampingForces(c, c.velocity, s.Forces()));
-  const PetscScalar *force, *mass, *middle;
+  const PetscScalar *force, *mass;
   PetscCall(VecGetArray(state, &u));
   PetscCall(VecGetArrayRead(s.Forces(), &force));
   PetscCall(VecGetArrayRead(s.Model().LumpedMass(), &mass));
-  PetscCall(VecGetArrayRead(c.positions, &middle));
+  PetscCall(VecGetArray(c.positions, &midpoint));
   PetscScalar *position = u, *velocity = u + n;
   for (PetscInt q = 0; q < n; ++q) {
     velocity[q] += step * force[q] / mass[q];
-    position[q] = middle[q] + half * velocity[q];
+    position[q] = midpoint[q] + half * velocity[q];
+    midpoint[q] = position[q] + half * velocity[q]; // the next step's midpoint
   }
-  PetscCall(VecRestoreArrayRead(c.positions, &middle));
+  PetscCall(VecRestoreArray(c.positions, &midpoint));
   PetscCall(VecRestoreArrayRead(s.Model().LumpedMass(), &mass));
   PetscCall(VecRestoreArrayRead(s.Forces(), &force));
   PetscCall(VecRestoreArray(state, &u));
+  c.midpoint_valid = true;
+  c.midpoint_time = time + step; // the next step starts where TSStep_Verlet puts ts->ptime
+  c.midpoint_step = step;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -208,6 +222,7 @@ PetscErrorCode SecondOrderJacobian(TS, PetscReal time, Vec positions, Vec, Vec, 
 PetscErrorCode CurrentState(DynamicContext &c, TS ts) {
   Vec solution;
   PetscFunctionBeginUser;
+  c.midpoint_valid = false; // c.positions held the verlet midpoint
   PetscCall(TSGetSolution(ts, &solution));
   if (c.formulation == Formulation::second_order_implicit) {
     Vec positions, velocity;
