@@ -56,6 +56,13 @@ add_test(NAME rank_independence.alpha2
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/rank-alpha2 ${MSS_RUNS}/beam.yaml -problem dynamic -ts_type alpha2
                  -ts_dt 0.005 -ts_max_time 0.05 -damping_mass 10)
+add_test(NAME verlet_agreement.damped_gravity
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} verlet-agreement "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/verlet-damped ${PROJECT_SOURCE_DIR}/tests/scenes/checkpoint_block.yaml
+                 -checkpoint_interval 0)
+add_test(NAME verlet_agreement.plate
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} verlet-agreement "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/verlet-plate ${MSS_RUNS}/tension.yaml -problem dynamic -ts_max_time 0.01)
 add_test(NAME newton_matrix.static
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} newton-matrix "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/newton-static ${MSS_RUNS}/compression.yaml)

@@ -16,6 +16,9 @@
       frames.xdmf opens in ParaView (pvpython) and matches the run's own records.
   run_checks.py bad-input MPIEXEC MSS WORKDIR SCENE
       bad input exits non-zero with one clear line on stderr and leaves earlier output untouched.
+  run_checks.py verlet-agreement MPIEXEC MSS WORKDIR SCENE [options...]
+      the default verlet TS type and PETSc's basicsymplectic (velverlet) reach the same final state
+      within 1e-12 relative (positions) and 1e-10 (velocities) at 2 ranks.
   run_checks.py newton-matrix MPIEXEC MSS WORKDIR SCENE [options...]
       the implicit solve with MUMPS (exact Hessian, chosen by -jacobian auto) and with CG + GAMG
       (positive semidefinite part, chosen by auto) reach the same state within 1e-7 relative, and
@@ -424,6 +427,23 @@ def checkpoint(mpiexec, mss, workdir, scene):
     return failures
 
 
+def verlet_agreement(mpiexec, mss, workdir, scene, options):
+    """mss's fused verlet type against PETSc's basicsymplectic: the same scheme, so round-off apart."""
+    finals = {}
+    for integrator in ("verlet", "basicsymplectic"):
+        directory = os.path.join(workdir, integrator)
+        run(mpiexec, mss, 2, scene, directory, list(options) + ["-ts_type", integrator])
+        finals[integrator] = read_final(directory)
+    (_, x, v, time, step), (_, y, w, other_time, other_step) = finals["verlet"], finals["basicsymplectic"]
+    position = np.abs(x - y).max() / np.abs(x).max()
+    velocity = np.abs(v - w).max() / max(np.abs(v).max(), 1e-300)
+    print("verlet against basicsymplectic after %d steps (t = %.17g and %.17g): positions %.1e, velocities "
+          "%.1e relative" % (step, time, other_time, position, velocity))
+    # basicsymplectic advances its time in two half steps: the end times agree to round-off only
+    same_end = step == other_step and abs(time - other_time) <= 1e-12 * abs(time)
+    return int(not (position < 1e-12 and velocity < 1e-10 and same_end))
+
+
 def newton_matrix(mpiexec, mss, workdir, scene, options):
     """Exact Newton matrix with a direct solver, positive semidefinite part with CG + GAMG."""
     failures = 0
@@ -478,6 +498,8 @@ def main():
         failures = mask(mpiexec, mss, workdir, scene)
     elif check == "bad-input":
         failures = bad_input(mpiexec, mss, workdir, scene)
+    elif check == "verlet-agreement":
+        failures = verlet_agreement(mpiexec, mss, workdir, scene, options)
     elif check == "newton-matrix":
         failures = newton_matrix(mpiexec, mss, workdir, scene, options)
     else:

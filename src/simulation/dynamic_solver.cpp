@@ -630,10 +630,7 @@ PetscErrorCode RunDynamic(Simulation &s) {
       PetscCall(SNESGetKSP(snes, &ksp));
     } else
       PetscCall(FirstOrderImplicitLinearSolver(c, &ksp));
-    bool positive;
-    PetscCall(UsePositiveHessian(scene.jacobian, ksp, &positive));
-    s.Model().SetPositiveSemidefiniteHessian(positive);
-    s.MutableSummary().jacobian = positive ? "positive" : "exact";
+    PetscCall(ChooseNewtonMatrix(s, ksp));
   }
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(TSGetMaxTime(ts, &max_time));

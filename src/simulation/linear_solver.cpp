@@ -49,14 +49,17 @@ PetscErrorCode IsDirectSolver(KSP ksp, bool *direct) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode UsePositiveHessian(JacobianKind kind, KSP ksp, bool *positive) {
+PetscErrorCode ChooseNewtonMatrix(Simulation &simulation, KSP ksp) {
+  const JacobianKind kind = simulation.GetScene().jacobian;
+  bool positive = kind == JacobianKind::positive;
   PetscFunctionBeginUser;
   if (kind == JacobianKind::automatic) {
     bool direct;
     PetscCall(IsDirectSolver(ksp, &direct));
-    *positive = !direct;
-  } else
-    *positive = kind == JacobianKind::positive;
+    positive = !direct;
+  }
+  simulation.Model().SetPositiveSemidefiniteHessian(positive);
+  simulation.MutableSummary().jacobian = positive ? "positive" : "exact";
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

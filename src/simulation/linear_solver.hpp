@@ -3,8 +3,8 @@
 #pragma once
 
 #include "common/petsc_compat.hpp"
-#include "io/scene.hpp"
 #include "lattice/lattice.hpp"
+#include "simulation/simulation.hpp"
 
 #include <petscksp.h>
 
@@ -30,11 +30,13 @@ PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles,
 /// its options are set.
 PetscErrorCode IsDirectSolver(KSP ksp, bool *direct);
 
-/// Whether the Newton matrix should be the positive semidefinite part of the Hessian: always for
-/// -jacobian positive, never for exact, and for auto when ksp is iterative. At nu -> 1/2 the exact
-/// Hessian of a compressed state is indefinite (the volume term's d2V and compressed springs),
-/// which breaks CG and AMG (measured: 32^3 cells at nu = 0.4999, one generalized-alpha step, CG +
-/// GAMG diverged at every Newton attempt); a direct solver keeps Newton's quadratic convergence.
-PetscErrorCode UsePositiveHessian(JacobianKind kind, KSP ksp, bool *positive);
+/// Chooses the Newton matrix of an implicit solve whose linear solver is ksp (options set): the
+/// positive semidefinite part of the Hessian always for -jacobian positive, never for exact, and
+/// for auto when ksp is iterative. At nu -> 1/2 the exact Hessian of a compressed state is
+/// indefinite (the volume term's d2V and compressed springs), which breaks CG and AMG (measured:
+/// 32^3 cells at nu = 0.4999, one generalized-alpha step, CG + GAMG diverged at every Newton
+/// attempt); a direct solver keeps Newton's quadratic convergence. Sets it on the simulation's
+/// model and records it in the summary.
+PetscErrorCode ChooseNewtonMatrix(Simulation &simulation, KSP ksp);
 
 } // namespace mss

@@ -116,10 +116,7 @@ PetscErrorCode RunStatic(Simulation &s) {
   PetscCall(SetDefaultLinearSolver(ksp, s.Lattice().GlobalParticleCount()));
   PetscCall(SNESSetFromOptions(snes));
   PetscCall(CheckUnusedOptions(s.Comm(), true));
-  bool positive;
-  PetscCall(UsePositiveHessian(scene.jacobian, ksp, &positive));
-  s.Model().SetPositiveSemidefiniteHessian(positive);
-  s.MutableSummary().jacobian = positive ? "positive" : "exact";
+  PetscCall(ChooseNewtonMatrix(s, ksp));
   {
     KSPType ksp_type;
     PCType pc_type;

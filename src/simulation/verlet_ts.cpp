@@ -34,11 +34,6 @@ PetscErrorCode TSSetUp_Verlet(TS ts) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode TSReset_Verlet(TS) {
-  PetscFunctionBeginUser;
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
 PetscErrorCode TSDestroy_Verlet(TS ts) {
   PetscFunctionBeginUser;
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, "VerletSetStepFunction_C", nullptr));
@@ -68,7 +63,6 @@ PetscErrorCode TSCreate_Verlet(TS ts) {
   ts->data = new VerletData;
   ts->ops->step = TSStep_Verlet;
   ts->ops->setup = TSSetUp_Verlet;
-  ts->ops->reset = TSReset_Verlet;
   ts->ops->destroy = TSDestroy_Verlet;
   ts->ops->view = TSView_Verlet;
   PetscCall(PetscObjectComposeFunction((PetscObject)ts, "VerletSetStepFunction_C", SetStep_Verlet));
