@@ -499,7 +499,8 @@ PetscErrorCode RunDynamic(Simulation &s) {
 
   // Integrator and step chosen before TSSetFromOptions so that the defaults fit the formulation.
   PetscCall(RegisterVerletTS());
-  char type_name[64] = "verlet";
+  char type_name[64];
+  PetscCall(PetscStrncpy(type_name, ts_type_verlet, sizeof(type_name)));
   PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", type_name, sizeof(type_name), nullptr));
   c.formulation = FormulationOf(type_name);
   if (c.formulation == Formulation::second_order_implicit) {

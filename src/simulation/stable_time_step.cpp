@@ -4,6 +4,7 @@
 #include "model/element_topology.hpp"
 #include "model/spring_element.hpp"
 #include "model/volume_element.hpp"
+#include "simulation/verlet_ts.hpp"
 
 #include <Eigen/Eigenvalues>
 
@@ -24,7 +25,7 @@ double MaximumAngularFrequency(const ElementConstants &constants) {
 }
 
 double ExplicitStabilityBound(const std::string &ts_type, const std::string &subtype) {
-  if (ts_type == "verlet") return 2.0;
+  if (ts_type == ts_type_verlet) return 2.0;
   if (ts_type == "basicsymplectic") return subtype == "1" || subtype == "2" ? 2.0 : 1.0; // 3, 4: conservative
   if (ts_type == "rk") {
     if (subtype == "3" || subtype == "3bs") return std::sqrt(3.0);
