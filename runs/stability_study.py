@@ -17,7 +17,6 @@ steps and rejected steps. Writes <out>/stability.csv and prints a Markdown table
 
     /usr/bin/python3 runs/stability_study.py build/mss [--out output/stability]
 """
-import argparse
 import csv
 import json
 import os
@@ -63,9 +62,7 @@ INTEGRATORS = {
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("mss")
-    parser.add_argument("--out", default="output/stability")
+    parser = cases.study_parser(__doc__, "output/stability")
     arguments = parser.parse_args()
     os.makedirs(arguments.out, exist_ok=True)
     directory = os.path.join(arguments.out, "run")

@@ -19,7 +19,6 @@ one line per method).
 
     /usr/bin/python3 runs/work_precision.py build/mss [--out output/work_precision] [--quick]
 """
-import argparse
 import csv
 import json
 import math
@@ -151,9 +150,7 @@ def plot(rows, path):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("mss")
-    parser.add_argument("--out", default="output/work_precision")
+    parser = cases.study_parser(__doc__, "output/work_precision")
     parser.add_argument("--quick", action="store_true", help="fewer points (a smoke run of the driver)")
     arguments = parser.parse_args()
     arguments.lattice = [1, 2] if arguments.quick else [1, 2, 4]

@@ -4,6 +4,7 @@ Every case is a box of size L that an mss lattice of n cells per unit of resolut
 Case object drives the CalculiX input (calculix.py) and the mss command line (mss_options), so the
 two solve the same geometry, material and boundary conditions.
 """
+import argparse
 import json
 import os
 import shlex
@@ -104,6 +105,14 @@ class MssResult:
         self.reference = calculix.reference_positions(case.cells(resolution), case.spacing(resolution), ids)
         self.displacement = self.position - self.reference
         self.wall_seconds = wall_seconds
+
+
+def study_parser(description, default_out):
+    """The command line every study script shares: the mss program and the output folder (--out)."""
+    parser = argparse.ArgumentParser(description=description, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("mss")
+    parser.add_argument("--out", default=default_out)
+    return parser
 
 
 def launch(mss, options, directory, ranks=1, mpiexec="", timeout=None):

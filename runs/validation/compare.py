@@ -9,7 +9,6 @@ prints a Markdown table of relative errors (see cases.metrics for their definiti
     /usr/bin/python3 runs/validation/compare.py build/mss --out output/validation [--cases compression_1%_nu0.4999,...]
         [--lattice 1,2,4] [--fem 1,2,3] [--threads 2]
 """
-import argparse
 import csv
 import os
 import sys
@@ -24,9 +23,7 @@ FIELDS = ["case", "model", "solver", "resolution", "unknowns", "wall_seconds", "
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("mss")
-    parser.add_argument("--out", default="output/validation")
+    parser = cases.study_parser(__doc__, "output/validation")
     parser.add_argument("--cases", default="", help="comma-separated case names; default: all")
     parser.add_argument("--lattice", default="1,2,4", help="lattice resolutions (multiples of the base cells)")
     parser.add_argument("--fem", default="1,2,3", help="FEM resolutions; the last is the reference")

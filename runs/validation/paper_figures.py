@@ -16,7 +16,6 @@ Writes <out>/paper_figures.csv, compression.png and beam.png, and prints a Markd
 
     /usr/bin/python3 runs/validation/paper_figures.py build/mss [--out output/paper_figures]
 """
-import argparse
 import csv
 import json
 import os
@@ -76,9 +75,7 @@ def wrinkle(index, position, cells, spacing):
 
 
 def main():
-    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("mss")
-    parser.add_argument("--out", default="output/paper_figures")
+    parser = cases.study_parser(__doc__, "output/paper_figures")
     arguments = parser.parse_args()
     os.makedirs(arguments.out, exist_ok=True)
     rows = []
