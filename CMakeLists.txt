@@ -61,6 +61,8 @@ target_link_libraries(mss-force-benchmark PRIVATE mss_core)
 # Linear solvers at nu -> 1/2: why the iterations grow (runs/benchmarks/pressure_schur_study.cpp).
 add_executable(mss-pressure-schur-study runs/benchmarks/pressure_schur_study.cpp)
 target_link_libraries(mss-pressure-schur-study PRIVATE mss_core)
+# How much two processes slow each other on this machine (no MPI): runs/benchmarks/machine_contention.sh.
+add_executable(mss-contention-probe runs/benchmarks/contention_probe.cpp)
 
 if(MSS_TESTS)
   enable_testing()

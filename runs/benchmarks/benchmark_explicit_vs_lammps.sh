@@ -2,8 +2,8 @@
 # Explicit step cost of mss against LAMMPS on the same 64,000-particle cubic lattice, in one
 # invocation: LAMMPS (Debian lammps) runs ../shared/peers/lammps-lattice.in (13 harmonic bonds per
 # atom, velocity Verlet, no volume term); mss runs runs/benchmarks/explicit_step.yaml (springs of
-# the hybrid model plus the volume correction at nu = 0.4999, velocity Verlet through
-# TSBASICSYMPLECTIC, ghost exchange included), built with -O3 -march=native (MSS_NATIVE=ON).
+# the hybrid model plus the volume correction at nu = 0.4999, velocity Verlet through mss's
+# own TS type verlet, the default, ghost exchange included), built with -O3 -march=native (MSS_NATIVE=ON).
 # Prints ns per particle-step for both and their ratio. One rank each.
 #   bash runs/benchmarks/benchmark_explicit_vs_lammps.sh [REPEATS]
 set -euo pipefail

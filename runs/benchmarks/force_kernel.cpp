@@ -33,11 +33,13 @@ static PetscErrorCode Run() {
   PetscCall(VecCopy(model.ReferencePositions(), positions));
   PetscCall(VecScale(positions, 1.001)); // a stretched state: every spring and volume term acts
   std::vector<double> seconds(repetitions);
+  double fastest_local = 1e300; // this rank's own fastest evaluation, for the load balance
   for (PetscInt r = 0; r < repetitions; ++r) {
     PetscCallMPI(MPI_Barrier(PETSC_COMM_WORLD));
     const double start = MPI_Wtime();
     PetscCall(model.ComputeForces(positions, forces, nullptr));
     double elapsed = MPI_Wtime() - start;
+    fastest_local = std::min(fastest_local, elapsed);
     PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &elapsed, 1, MPI_DOUBLE, MPI_MAX, PETSC_COMM_WORLD));
     seconds[r] = elapsed;
   }
@@ -48,6 +50,13 @@ static PetscErrorCode Run() {
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "cells in contiguous row batches: %.1f %% (interior %lu, boundary %lu rows)\n",
                         100.0 * 8 * (counts[0] + counts[1]) / counts[2], counts[0], counts[1]));
+  PetscCall(PetscSynchronizedPrintf(PETSC_COMM_WORLD,
+                                    "  rank: %" PetscInt_FMT " cells, %" PetscInt_FMT " owned and %" PetscInt_FMT
+                                    " ghost particles, rows %zu interior %zu boundary, fastest %.2f ms\n",
+                                    distributed.LocalCellCount(), distributed.OwnedCount(),
+                                    distributed.LocalCount() - distributed.OwnedCount(), rows[0], rows[1],
+                                    fastest_local * 1e3));
+  PetscCall(PetscSynchronizedFlush(PETSC_COMM_WORLD, PETSC_STDOUT));
   const double particles = (double)distributed.GlobalParticleCount();
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &size));

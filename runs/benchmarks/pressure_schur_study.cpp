@@ -12,7 +12,10 @@
 //   2. GMRES + the block preconditioner y = A^-1 r, p = S_p^-1 B y, z = A^-1 (r - B^T p) with
 //      S_p = (1/k + V0/mu) I, A^-1 one GAMG V-cycle (-inner_pc_type lu for exact solves),
 // and prints the iterations to a relative residual of 1e-8. Asserts nothing.
-//   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-inner_pc_type lu]
+// -macro_cells (n even) replaces the per-cell constraint rows by their sums over 2x2x2 macro-cells
+// (B_m = P B, the volume of each macro-cell; J_m = A + k B_m^T B_m): the Q1 displacement with a
+// pressure constant per macro-cell, the inf-sup-stable variant a change of the model would give.
+//   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-inner_pc_type lu] [-macro_cells]
 #include "model/volume_element.hpp"
 #include "simulation/force_model.hpp"
 
@@ -45,8 +48,9 @@ PetscErrorCode ApplyBlockPreconditioner(PC pc, Vec residual, Vec result) {
 }
 
 // B: one row per local cell, dV_c/dx at the reference positions; constrained columns left out.
-PetscErrorCode AssembleVolumeGradient(const DistributedLattice &lattice, Vec reference,
-                                      const std::vector<char> &constrained, Mat *gradient) {
+// With macro_cells, one row per 2x2x2 macro-cell of the box (the sum of its cells' rows).
+PetscErrorCode AssembleVolumeGradient(const DistributedLattice &lattice, const Lattice &box, Vec reference,
+                                      const std::vector<char> &constrained, bool macro_cells, Mat *gradient) {
   const PetscInt cells = lattice.LocalCellCount();
   PetscInt offset = 0;
   PetscFunctionBeginUser;
@@ -54,8 +58,15 @@ PetscErrorCode AssembleVolumeGradient(const DistributedLattice &lattice, Vec ref
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
   if (rank == 0) offset = 0;
-  PetscCall(MatCreateAIJ(lattice.Comm(), cells, 3 * lattice.OwnedCount(), PETSC_DETERMINE, PETSC_DETERMINE,
-                         24, nullptr, 24, nullptr, gradient));
+  const std::array<GlobalId, 3> size = box.Cells();
+  if (macro_cells)
+    PetscCall(MatCreateAIJ(lattice.Comm(), PETSC_DECIDE, 3 * lattice.OwnedCount(),
+                           (PetscInt)(size[0] * size[1] * size[2] / 8), PETSC_DETERMINE, 81, nullptr, 81, nullptr,
+                           gradient));
+  else
+    PetscCall(MatCreateAIJ(lattice.Comm(), cells, 3 * lattice.OwnedCount(), PETSC_DETERMINE, PETSC_DETERMINE,
+                           24, nullptr, 24, nullptr, gradient));
+  PetscCall(MatSetOption(*gradient, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
   const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
   Vec local;
   const PetscScalar *x;
@@ -68,7 +79,11 @@ PetscErrorCode AssembleVolumeGradient(const DistributedLattice &lattice, Vec ref
       for (int d = 0; d < 3; ++d)
         element(d, a) = x[3 * corners[8 * c + a] + d];
     const ElementVectors g = ElementVolumeGradient(AveragedEdgeVectors(element));
-    const PetscInt row = offset + c;
+    PetscInt row = offset + c;
+    if (macro_cells) {
+      const std::array<GlobalId, 3> index = box.CellIndex(lattice.CellIds()[c]);
+      row = (PetscInt)(index[0] / 2 + size[0] / 2 * (index[1] / 2 + size[1] / 2 * (index[2] / 2)));
+    }
     for (int a = 0; a < corner_count; ++a) {
       const PetscInt p = corners[8 * c + a];
       if (constrained[p]) continue;
@@ -131,9 +146,12 @@ PetscErrorCode Report(KSP ksp, const char *name, double seconds) {
 PetscErrorCode Run() {
   PetscInt n = 8;
   PetscReal nu = 0.4999;
+  PetscBool macro_cells = PETSC_FALSE;
   PetscFunctionBeginUser;
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-n", &n, nullptr));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-nu", &nu, nullptr));
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-macro_cells", &macro_cells, nullptr));
+  PetscCheck(!macro_cells || n % 2 == 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-macro_cells needs an even -n");
   PetscCheck(n >= 2, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-n must be at least 2");
   PetscCheck(nu > 0 && nu < 0.5, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-nu must lie in ]0, 0.5[");
   const Lattice lattice = Lattice::Shape(LatticeShape::box, {n, n, n}, 1.0 / n);
@@ -163,7 +181,8 @@ PetscErrorCode Run() {
   Mat jacobian, springs_matrix, gradient;
   PetscCall(AssembleOperator(full, shift, rows, scale, &jacobian));
   PetscCall(AssembleOperator(springs, shift, rows, scale, &springs_matrix));
-  PetscCall(AssembleVolumeGradient(distributed, full.ReferencePositions(), constrained, &gradient));
+  PetscCall(AssembleVolumeGradient(distributed, lattice, full.ReferencePositions(), constrained, PETSC_FALSE,
+                                    &gradient));
 
   Vec right, solution, check, split, cell_values;
   PetscCall(MatCreateVecs(jacobian, &solution, &right));
@@ -189,6 +208,23 @@ PetscErrorCode Run() {
                         "n = %d (%lld particles), nu = %g: |J - (A + k B^T B)| / |J| = %.1e\n", (int)n,
                         (long long)distributed.GlobalParticleCount(), (double)nu, difference / size));
 
+  if (macro_cells) { // J_m = A + k B_m^T B_m
+    Mat product;
+    PetscCall(MatDestroy(&gradient));
+    PetscCall(AssembleVolumeGradient(distributed, lattice, full.ReferencePositions(), constrained, PETSC_TRUE,
+                                      &gradient));
+    PetscCall(MatTransposeMatMult(gradient, gradient, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &product));
+    PetscCall(MatAXPY(product, 1.0 / k, springs_matrix, DIFFERENT_NONZERO_PATTERN));
+    PetscCall(MatScale(product, k));
+    PetscCall(MatDestroy(&jacobian));
+    jacobian = product;
+    PetscCall(VecDestroy(&cell_values));
+    PetscCall(MatCreateVecs(gradient, nullptr, &cell_values));
+    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "macro-cells: %lld volume constraints\n",
+                          (long long)(n * n * n / 8)));
+  }
+  const double constraint_volume = (macro_cells ? 8 : 1) * full.Constants().rest_volume;
+
   PetscCall(VecSetRandom(right, random));
   for (const PetscInt row : rows)
     PetscCall(VecSetValue(right, row, 0.0, INSERT_VALUES));
@@ -212,7 +248,7 @@ PetscErrorCode Run() {
   PetscCall(VecDuplicate(right, &block.corrected));
   PetscCall(VecDuplicate(cell_values, &block.pressure));
   PetscCall(VecDuplicate(cell_values, &block.schur_inverse));
-  PetscCall(VecSet(block.schur_inverse, 1.0 / (1.0 / k + full.Constants().rest_volume / LameMu(material))));
+  PetscCall(VecSet(block.schur_inverse, 1.0 / (1.0 / k + constraint_volume / LameMu(material))));
   KSP outer;
   PetscCall(CreateSolver(jacobian, KSPGMRES, PCSHELL, "outer_", &outer));
   PetscCall(KSPGMRESSetRestart(outer, 300));
