@@ -62,6 +62,9 @@ static PetscErrorCode PartitionBlockGraph(const Lattice &lattice, int block_edge
   METIS_SetDefaultOptions(options);
   options[METIS_OPTION_SEED] = 1;
   options[METIS_OPTION_NUMBERING] = 0;
+  // Load imbalance at most 0.1 % in cells (METIS's k-way default allows 3 %; the step time of an
+  // explicit run is that of the most loaded rank).
+  options[METIS_OPTION_UFACTOR] = 1;
   std::vector<idx_t> part(vertex_count, 0);
   idx_t vertices = vertex_count;
   MetisCall(METIS_PartGraphKway(&vertices, &constraints, offsets.data(), adjacency.data(),
