@@ -50,12 +50,12 @@ static PetscErrorCode Run() {
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "cells in contiguous row batches: %.1f %% (interior %lu, boundary %lu rows)\n",
                         100.0 * 8 * (counts[0] + counts[1]) / counts[2], counts[0], counts[1]));
-  PetscCall(PetscSynchronizedPrintf(PETSC_COMM_WORLD,
-                                    "  rank: %" PetscInt_FMT " cells, %" PetscInt_FMT " owned and %" PetscInt_FMT
-                                    " ghost particles, rows %zu interior %zu boundary, fastest %.2f ms\n",
-                                    distributed.LocalCellCount(), distributed.OwnedCount(),
-                                    distributed.LocalCount() - distributed.OwnedCount(), rows[0], rows[1],
-                                    fastest_local * 1e3));
+  PetscCall(PetscSynchronizedPrintf(
+      PETSC_COMM_WORLD,
+      "  rank: %" PetscInt_FMT " cells, %" PetscInt_FMT " owned and %" PetscInt_FMT
+      " ghost particles, rows %zu interior %zu boundary, fastest %.2f ms\n",
+      distributed.LocalCellCount(), distributed.OwnedCount(),
+      distributed.LocalCount() - distributed.OwnedCount(), rows[0], rows[1], fastest_local * 1e3));
   PetscCall(PetscSynchronizedFlush(PETSC_COMM_WORLD, PETSC_STDOUT));
   const double particles = (double)distributed.GlobalParticleCount();
   PetscMPIInt size;

@@ -61,8 +61,8 @@ PetscErrorCode AssembleVolumeGradient(const DistributedLattice &lattice, const L
   const std::array<GlobalId, 3> size = box.Cells();
   if (macro_cells)
     PetscCall(MatCreateAIJ(lattice.Comm(), PETSC_DECIDE, 3 * lattice.OwnedCount(),
-                           (PetscInt)(size[0] * size[1] * size[2] / 8), PETSC_DETERMINE, 81, nullptr, 81, nullptr,
-                           gradient));
+                           (PetscInt)(size[0] * size[1] * size[2] / 8), PETSC_DETERMINE, 81, nullptr, 81,
+                           nullptr, gradient));
   else
     PetscCall(MatCreateAIJ(lattice.Comm(), cells, 3 * lattice.OwnedCount(), PETSC_DETERMINE, PETSC_DETERMINE,
                            24, nullptr, 24, nullptr, gradient));
@@ -151,7 +151,8 @@ PetscErrorCode Run() {
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-n", &n, nullptr));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-nu", &nu, nullptr));
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-macro_cells", &macro_cells, nullptr));
-  PetscCheck(!macro_cells || n % 2 == 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-macro_cells needs an even -n");
+  PetscCheck(!macro_cells || n % 2 == 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+             "-macro_cells needs an even -n");
   PetscCheck(n >= 2, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-n must be at least 2");
   PetscCheck(nu > 0 && nu < 0.5, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-nu must lie in ]0, 0.5[");
   const Lattice lattice = Lattice::Shape(LatticeShape::box, {n, n, n}, 1.0 / n);
@@ -182,7 +183,7 @@ PetscErrorCode Run() {
   PetscCall(AssembleOperator(full, shift, rows, scale, &jacobian));
   PetscCall(AssembleOperator(springs, shift, rows, scale, &springs_matrix));
   PetscCall(AssembleVolumeGradient(distributed, lattice, full.ReferencePositions(), constrained, PETSC_FALSE,
-                                    &gradient));
+                                   &gradient));
 
   Vec right, solution, check, split, cell_values;
   PetscCall(MatCreateVecs(jacobian, &solution, &right));
@@ -212,7 +213,7 @@ PetscErrorCode Run() {
     Mat product;
     PetscCall(MatDestroy(&gradient));
     PetscCall(AssembleVolumeGradient(distributed, lattice, full.ReferencePositions(), constrained, PETSC_TRUE,
-                                      &gradient));
+                                     &gradient));
     PetscCall(MatTransposeMatMult(gradient, gradient, MAT_INITIAL_MATRIX, PETSC_DEFAULT, &product));
     PetscCall(MatAXPY(product, 1.0 / k, springs_matrix, DIFFERENT_NONZERO_PATTERN));
     PetscCall(MatScale(product, k));
@@ -220,8 +221,8 @@ PetscErrorCode Run() {
     jacobian = product;
     PetscCall(VecDestroy(&cell_values));
     PetscCall(MatCreateVecs(gradient, nullptr, &cell_values));
-    PetscCall(PetscPrintf(PETSC_COMM_WORLD, "macro-cells: %lld volume constraints\n",
-                          (long long)(n * n * n / 8)));
+    PetscCall(
+        PetscPrintf(PETSC_COMM_WORLD, "macro-cells: %lld volume constraints\n", (long long)(n * n * n / 8)));
   }
   const double constraint_volume = (macro_cells ? 8 : 1) * full.Constants().rest_volume;
 
