@@ -131,6 +131,6 @@ endforeach()
 find_program(CLANG_FORMAT NAMES clang-format clang-format-14)
 if(CLANG_FORMAT)
   file(GLOB_RECURSE MSS_SOURCES ${PROJECT_SOURCE_DIR}/src/*.[ch]pp ${PROJECT_SOURCE_DIR}/partition/*.[ch]pp
-       ${PROJECT_SOURCE_DIR}/io/*.[ch]pp ${PROJECT_SOURCE_DIR}/tests/*.[ch]pp)
+       ${PROJECT_SOURCE_DIR}/io/*.[ch]pp ${PROJECT_SOURCE_DIR}/tests/*.[ch]pp ${PROJECT_SOURCE_DIR}/runs/*.[ch]pp)
   add_test(NAME format COMMAND ${CLANG_FORMAT} --dry-run -Werror ${MSS_SOURCES})
 endif()
