@@ -6,7 +6,8 @@
 // [r; 0]; a block (Schur-complement) preconditioner for it is pressure-robust only when the
 // Schur complement S = I/k + B A^-1 B^T is spectrally equivalent to a diagonal (pressure mass)
 // matrix, which needs a uniform inf-sup constant; Q1-P0's decays like h. This program solves
-// one generalized-alpha-like system (shift = 4 / dt^2, dt = 0.01 s, bonded plates at z = 0 and
+// one generalized-alpha-like system (shift = 4 / dt^2, -dt 0.01 s by default, 0 for the static
+// stiffness alone; bonded plates at z = 0 and
 // z = n) on an n^3 box with
 //   1. CG + GAMG on J (what mss uses),
 //   2. GMRES + the block preconditioner y = A^-1 r, p = S_p^-1 B y, z = A^-1 (r - B^T p) with
@@ -146,8 +147,11 @@ PetscErrorCode Report(KSP ksp, const char *name, double seconds) {
 PetscErrorCode Run() {
   PetscInt n = 8;
   PetscReal nu = 0.4999;
+  PetscReal dt = 0.01;
   PetscBool macro_cells = PETSC_FALSE;
   PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-dt", &dt, nullptr));
+  PetscCheck(dt >= 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-dt must be 0 (static) or positive");
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-n", &n, nullptr));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-nu", &nu, nullptr));
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-macro_cells", &macro_cells, nullptr));
@@ -165,7 +169,7 @@ PetscErrorCode Run() {
   ForceModel full, springs;
   PetscCall(full.Setup(distributed, material, Eigen::Vector3d::Zero()));
   PetscCall(springs.Setup(distributed, springs_only, Eigen::Vector3d::Zero()));
-  const double k = full.Constants().volume_energy_scale, shift = 4.0 / (0.01 * 0.01);
+  const double k = full.Constants().volume_energy_scale, shift = dt > 0 ? 4.0 / (dt * dt) : 0.0;
 
   std::vector<PetscInt> rows;
   std::vector<char> constrained(distributed.LocalCount(), 0);
@@ -178,7 +182,8 @@ PetscErrorCode Run() {
       for (int d = 0; d < 3; ++d)
         rows.push_back(3 * blocks[p] + d);
   }
-  const double scale = shift * full.Constants().corner_mass * 8;
+  // constrained rows: the mass term's diagonal, or a stiffness-sized one for the static system
+  const double scale = shift > 0 ? shift * full.Constants().corner_mass * 8 : material.young_modulus / n;
   Mat jacobian, springs_matrix, gradient;
   PetscCall(AssembleOperator(full, shift, rows, scale, &jacobian));
   PetscCall(AssembleOperator(springs, shift, rows, scale, &springs_matrix));
