@@ -9,17 +9,8 @@
 
 #include <array>
 #include <cmath>
-#include <type_traits>
-#include <utility>
 #if defined(__AVX512F__)
 #include <immintrin.h>
-#endif
-
-/// Forces inlining of the kernel's lambdas (GCC and Clang), which their size would otherwise prevent.
-#if defined(__GNUC__)
-#define MSS_ALWAYS_INLINE __attribute__((always_inline))
-#else
-#define MSS_ALWAYS_INLINE
 #endif
 
 namespace mss {
@@ -62,24 +53,6 @@ inline void InverseSquareRoots(const double *squared, double *inverse) {
   for (int c = 0; c < cell_batch; ++c)
     inverse[c] = 1.0 / std::sqrt(squared[c]);
 #endif
-}
-
-/// Calls function(std::integral_constant<int, I>{}) for I = 0 .. count - 1: a loop unrolled at
-/// compile time, so that indices derived from I are constants (fixed addresses, no index arithmetic).
-template <typename Function, int... I>
-inline void ForEachIndex(Function &&function, std::integer_sequence<int, I...>) {
-  (function(std::integral_constant<int, I>{}), ...);
-}
-template <int count, typename Function> inline void ForEachIndex(Function &&function) {
-  ForEachIndex(function, std::make_integer_sequence<int, count>{});
-}
-
-/// The stiffness of lane c: one value for all lanes, or one per lane.
-inline double LaneValue(double stiffness, int) {
-  return stiffness;
-}
-inline double LaneValue(const double *stiffness, int c) {
-  return stiffness[c];
 }
 
 /// Stiffness share of one cell for each spring kind (ke/4, kf/2, kc), indexed by SpringKind.
@@ -128,7 +101,7 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
         f[d][a][c] = 0;
   alignas(64) double spring_energy[B] = {}, volume_energy[B] = {};
   const std::array<double, 3> shares = SpringShares(constants), rests = RestLengths(constants);
-  auto add_spring = [&](const ElementSpring &spring, auto stiffness) MSS_ALWAYS_INLINE {
+  auto add_spring = [&](const ElementSpring &spring, const double *stiffness) {
     const double rest = rests[(int)spring.kind];
     const int i = spring.first, j = spring.second;
     alignas(64) double squared[B], inverse[B];
@@ -143,19 +116,22 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
       const double dx = x[0][j][c] - x[0][i][c], dy = x[1][j][c] - x[1][i][c], dz = x[2][j][c] - x[2][i][c];
       if constexpr (with_energy) {
         const double stretch = squared[c] * inverse[c] - rest;
-        spring_energy[c] += 0.5 * LaneValue(stiffness, c) * stretch * stretch;
+        spring_energy[c] += 0.5 * stiffness[c] * stretch * stretch;
       }
-      const double scale = LaneValue(stiffness, c) * (1.0 - rest * inverse[c]); // k (L - L0) / L
+      const double scale = stiffness[c] * (1.0 - rest * inverse[c]); // k (L - L0) / L
       f[0][i][c] += scale * dx, f[1][i][c] += scale * dy, f[2][i][c] += scale * dz;
       f[0][j][c] -= scale * dx, f[1][j][c] -= scale * dy, f[2][j][c] -= scale * dz;
     }
   };
   if constexpr (cell_class == CellClass::interior) {
     constexpr double sharing[3] = {4, 2, 1}; // cells sharing an edge, a face diagonal, an inner diagonal
-    ForEachIndex<interior_spring_count>([&](auto index) MSS_ALWAYS_INLINE {
-      constexpr ElementSpring spring = element_springs[interior_springs[decltype(index)::value]];
-      add_spring(spring, sharing[(int)spring.kind] * shares[(int)spring.kind]);
-    });
+    for (const int s : interior_springs) {
+      const ElementSpring &spring = element_springs[s];
+      alignas(64) double stiffness[B];
+      for (int c = 0; c < B; ++c)
+        stiffness[c] = sharing[(int)spring.kind] * shares[(int)spring.kind];
+      add_spring(spring, stiffness);
+    }
   } else {
     for (int s = 0; s < element_spring_count; ++s) {
       const ElementSpring &spring = element_springs[s];
