@@ -16,12 +16,17 @@
 // -macro_cells (n even) replaces the per-cell constraint rows by their sums over 2x2x2 macro-cells
 // (B_m = P B, the volume of each macro-cell; J_m = A + k B_m^T B_m): the Q1 displacement with a
 // pressure constant per macro-cell, the inf-sup-stable variant a change of the model would give.
-//   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-inner_pc_type lu] [-macro_cells]
+// -patch_smoother puts multiplicative Schwarz over the free corner coordinates of each cell (exact
+// patch solves) on GAMG's finest level, with GMRES outside: the patches whose local kernels of B
+// span ker B (runs/benchmarks/volume_constraint_kernel.py).
+//   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-dt 0] [-inner_pc_type lu] [-macro_cells]
+//                                         [-patch_smoother]
 #include "model/volume_element.hpp"
 #include "simulation/force_model.hpp"
 
 #include <petscksp.h>
 
+#include <algorithm>
 #include <vector>
 
 using namespace mss;
@@ -241,6 +246,52 @@ PetscErrorCode Run() {
   PC pc;
   PetscCall(CreateSolver(jacobian, KSPCG, PCGAMG, "plain_", &plain));
   PetscCall(KSPSetFromOptions(plain));
+  PetscBool patches = PETSC_FALSE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-patch_smoother", &patches, nullptr));
+  if (patches) { // finest level: multiplicative Schwarz over the free coordinates of each cell's 8 corners
+    PetscCall(KSPSetType(plain, KSPGMRES));
+    PetscCall(KSPSetUp(plain));
+    PC mg, smoother_pc;
+    KSP smoother;
+    PetscInt levels;
+    PetscCall(KSPGetPC(plain, &mg));
+    PetscCall(PCMGGetLevels(mg, &levels));
+    PetscCall(PCMGGetSmoother(mg, levels - 1, &smoother));
+    PetscCall(KSPSetType(smoother, KSPRICHARDSON));
+    PetscCall(KSPGetPC(smoother, &smoother_pc));
+    PetscCall(PCSetType(smoother_pc, PCASM));
+    PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
+    PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_MULTIPLICATIVE));
+    std::vector<IS> sets;
+    const std::vector<PetscInt> &corners = distributed.Corners();
+    for (PetscInt c = 0; c < distributed.LocalCellCount(); ++c) {
+      std::vector<PetscInt> indices;
+      for (int a = 0; a < corner_count; ++a) {
+        const PetscInt p = corners[8 * c + a];
+        if (constrained[p] || p >= distributed.OwnedCount()) continue;
+        for (int d = 0; d < 3; ++d)
+          indices.push_back(3 * blocks[p] + d);
+      }
+      if (indices.empty()) continue;
+      std::sort(indices.begin(), indices.end());
+      IS set;
+      PetscCall(ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES,
+                                &set));
+      sets.push_back(set);
+    }
+    PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+    PetscCall(PCSetUp(smoother_pc));
+    PetscInt local_count;
+    KSP *sub;
+    PetscCall(PCASMGetSubKSP(smoother_pc, &local_count, nullptr, &sub));
+    for (PetscInt b = 0; b < local_count; ++b) {
+      PC sub_pc;
+      PetscCall(KSPGetPC(sub[b], &sub_pc));
+      PetscCall(PCSetType(sub_pc, PCLU));
+    }
+    for (IS &set : sets)
+      PetscCall(ISDestroy(&set));
+  }
   double start = MPI_Wtime();
   PetscCall(KSPSolve(plain, right, solution));
   PetscCall(Report(plain, "CG + GAMG on J", MPI_Wtime() - start));
