@@ -8,6 +8,8 @@
 #   bash runs/benchmarks/benchmark_explicit_vs_lammps.sh [REPEATS]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
+repeats=${1:-3}
+[[ "$repeats" =~ ^[1-9][0-9]*$ ]] || { echo "benchmark_explicit_vs_lammps: REPEATS must be a positive integer, got '$repeats'" >&2; exit 2; }
 peer=../shared/peers/lammps-lattice.in
 [ -f "$peer" ] || { echo "benchmark: $peer not found (the shared/ folder beside the checkout)" >&2; exit 2; }
 command -v lmp > /dev/null || { echo "benchmark: LAMMPS (lmp) not found: apt-get install lammps" >&2; exit 2; }
@@ -19,7 +21,6 @@ launcher=(mpiexec --quiet -n 1)
 
 # Alternating runs, REPEATS of each (default 3); the fastest run of each program is the figure
 # (on a shared machine other tenants only ever slow a run down), every run is printed.
-repeats=${1:-3}
 best_lammps="" best_mss="" best_force=""
 for run in $(seq "$repeats"); do
   (cd "$directory" && lmp -in "$OLDPWD/$peer" -var n 40 -log none -screen lammps.txt > /dev/null)

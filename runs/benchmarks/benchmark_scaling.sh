@@ -7,6 +7,9 @@
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 steps=${1:-100}
+repeats=${2:-3}
+[[ "$steps" =~ ^[1-9][0-9]*$ ]] || { echo "benchmark_scaling: STEPS must be a positive integer, got '$steps'" >&2; exit 2; }
+[[ "$repeats" =~ ^[1-9][0-9]*$ ]] || { echo "benchmark_scaling: REPEATS must be a positive integer, got '$repeats'" >&2; exit 2; }
 cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF > /dev/null
 cmake --build build-native -j "$(nproc)" > /dev/null
 directory=$(mktemp -d /tmp/mss-scaling-benchmark.XXXXXX)
@@ -27,7 +30,6 @@ PY
 # REPEATS rounds (default 3), each running the four configurations one after the other; every
 # round is printed with its own efficiencies, then the fastest run of each configuration (on a
 # shared machine other tenants only ever slow a run down) and the median of the rounds.
-repeats=${2:-3}
 rounds=()
 for round in $(seq "$repeats"); do
   read -r strong1 particles1 <<< "$(measure 1 99,99,99)"
