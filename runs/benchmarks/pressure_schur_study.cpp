@@ -20,7 +20,16 @@
 // patch solves) on GAMG's finest level, with GMRES outside: the patches whose local kernels of B
 // span ker B (runs/benchmarks/volume_constraint_kernel.py).
 //   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-dt 0] [-inner_pc_type lu] [-macro_cells]
-//                                         [-patch_smoother]
+//                                         [-patch_smoother] [-saddle]
+// -saddle also solves [A B^T; B -I/k] [u; p] = [r; 0] with FGMRES + PCFIELDSPLIT (prefix saddle_),
+// and J u = r with FGMRES preconditioned by the displacement part of that PC (prefix condensed_);
+// the least-squares commutator runs of docs/performance.md used
+//   -saddle_pc_fieldsplit_type schur -saddle_pc_fieldsplit_schur_precondition self
+//   -saddle_pc_fieldsplit_schur_fact_type upper (full for the condensed solve)
+//   -saddle_fieldsplit_1_ksp_type preonly -saddle_fieldsplit_1_pc_type lsc
+//   -saddle_fieldsplit_1_lsc_ksp_type cg -saddle_fieldsplit_1_lsc_ksp_rtol 1e-2
+//   -saddle_fieldsplit_1_lsc_pc_type gamg -saddle_fieldsplit_0_ksp_type preonly
+//   -saddle_fieldsplit_0_pc_type lu|gamg [-saddle_fieldsplit_0_mg_levels_ksp_max_it 4]
 #include "model/volume_element.hpp"
 #include "simulation/force_model.hpp"
 
@@ -50,6 +59,29 @@ PetscErrorCode ApplyBlockPreconditioner(PC pc, Vec residual, Vec result) {
   PetscCall(MatMultTranspose(block->volume_gradient, block->pressure, block->corrected));
   PetscCall(VecAYPX(block->corrected, -1.0, residual));
   PetscCall(KSPSolve(block->inner, block->corrected, result));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The saddle-point preconditioner used for J: z = first block of P^-1 [r; 0].
+struct CondensedPreconditioner {
+  PC saddle = nullptr;
+  IS fields[2] = {nullptr, nullptr};
+  Vec in = nullptr, out = nullptr;
+};
+
+PetscErrorCode ApplyCondensedPreconditioner(PC pc, Vec residual, Vec result) {
+  CondensedPreconditioner *condensed;
+  Vec part;
+  PetscFunctionBeginUser;
+  PetscCall(PCShellGetContext(pc, &condensed));
+  PetscCall(VecSet(condensed->in, 0.0));
+  PetscCall(VecGetSubVector(condensed->in, condensed->fields[0], &part));
+  PetscCall(VecCopy(residual, part));
+  PetscCall(VecRestoreSubVector(condensed->in, condensed->fields[0], &part));
+  PetscCall(PCApply(condensed->saddle, condensed->in, condensed->out));
+  PetscCall(VecGetSubVector(condensed->out, condensed->fields[0], &part));
+  PetscCall(VecCopy(part, result));
+  PetscCall(VecRestoreSubVector(condensed->out, condensed->fields[0], &part));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -323,6 +355,59 @@ PetscErrorCode Run() {
   PetscCall(KSPSolve(outer, right, solution));
   PetscCall(Report(outer, name, MPI_Wtime() - start));
 
+  PetscBool saddle = PETSC_FALSE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-saddle", &saddle, nullptr));
+  if (saddle) { // [A B^T; B -I/k] [u; p] = [r; 0] with PCFIELDSPLIT, options prefix saddle_
+    Mat transpose, penalty, blocks[4], system;
+    PetscCall(MatTranspose(gradient, MAT_INITIAL_MATRIX, &transpose));
+    PetscInt local_cells;
+    PetscCall(MatGetLocalSize(gradient, &local_cells, nullptr));
+    PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, local_cells, local_cells, PETSC_DETERMINE, PETSC_DETERMINE, 1,
+                           nullptr, 0, nullptr, &penalty));
+    PetscCall(MatAssemblyBegin(penalty, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(penalty, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatShift(penalty, -1.0 / k));
+    blocks[0] = springs_matrix, blocks[1] = transpose, blocks[2] = gradient, blocks[3] = penalty;
+    PetscCall(MatCreateNest(PETSC_COMM_WORLD, 2, nullptr, 2, nullptr, blocks, &system));
+    Vec saddle_right, saddle_solution, part;
+    IS fields[2];
+    PetscCall(MatCreateVecs(system, &saddle_solution, &saddle_right));
+    PetscCall(MatNestGetISs(system, fields, nullptr));
+    PetscCall(VecSet(saddle_right, 0.0));
+    PetscCall(VecGetSubVector(saddle_right, fields[0], &part));
+    PetscCall(VecCopy(right, part));
+    PetscCall(VecRestoreSubVector(saddle_right, fields[0], &part));
+    KSP saddle_solver;
+    PetscCall(CreateSolver(system, KSPFGMRES, PCFIELDSPLIT, "saddle_", &saddle_solver));
+    PetscCall(KSPGMRESSetRestart(saddle_solver, 300));
+    PetscCall(KSPSetFromOptions(saddle_solver));
+    start = MPI_Wtime();
+    PetscCall(KSPSolve(saddle_solver, saddle_right, saddle_solution));
+    PetscCall(Report(saddle_solver, "FGMRES + fieldsplit on [A B^T; B -I/k]", MPI_Wtime() - start));
+    // The same preconditioner for J itself (what mss would use): FGMRES on J u = r.
+    CondensedPreconditioner condensed;
+    PetscCall(KSPGetPC(saddle_solver, &condensed.saddle));
+    condensed.fields[0] = fields[0], condensed.fields[1] = fields[1];
+    condensed.in = saddle_right, condensed.out = saddle_solution;
+    KSP condensed_solver;
+    PC shell;
+    PetscCall(CreateSolver(jacobian, KSPFGMRES, PCSHELL, "condensed_", &condensed_solver));
+    PetscCall(KSPGMRESSetRestart(condensed_solver, 300));
+    PetscCall(KSPGetPC(condensed_solver, &shell));
+    PetscCall(PCShellSetContext(shell, &condensed));
+    PetscCall(PCShellSetApply(shell, ApplyCondensedPreconditioner));
+    PetscCall(KSPSetFromOptions(condensed_solver));
+    start = MPI_Wtime();
+    PetscCall(KSPSolve(condensed_solver, right, solution));
+    PetscCall(Report(condensed_solver, "FGMRES on J, the fieldsplit as preconditioner", MPI_Wtime() - start));
+    PetscCall(KSPDestroy(&condensed_solver));
+    PetscCall(KSPDestroy(&saddle_solver));
+    PetscCall(VecDestroy(&saddle_right));
+    PetscCall(VecDestroy(&saddle_solution));
+    PetscCall(MatDestroy(&system));
+    PetscCall(MatDestroy(&penalty));
+    PetscCall(MatDestroy(&transpose));
+  }
   PetscCall(KSPDestroy(&outer));
   PetscCall(KSPDestroy(&block.inner));
   PetscCall(KSPDestroy(&plain));
