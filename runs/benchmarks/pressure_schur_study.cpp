@@ -170,6 +170,20 @@ PetscErrorCode CreateSolver(Mat matrix, KSPType type, PCType pc_type, const char
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// A Krylov solver on matrix (restart 300) preconditioned by apply(context), options prefix prefix.
+PetscErrorCode CreateShellSolver(Mat matrix, KSPType type, const char *prefix, void *context,
+                                 PetscErrorCode (*apply)(PC, Vec, Vec), KSP *ksp) {
+  PC pc;
+  PetscFunctionBeginUser;
+  PetscCall(CreateSolver(matrix, type, PCSHELL, prefix, ksp));
+  PetscCall(KSPGMRESSetRestart(*ksp, 300));
+  PetscCall(KSPGetPC(*ksp, &pc));
+  PetscCall(PCShellSetContext(pc, context));
+  PetscCall(PCShellSetApply(pc, apply));
+  PetscCall(KSPSetFromOptions(*ksp));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Report(KSP ksp, const char *name, double seconds) {
   PetscInt iterations;
   KSPConvergedReason reason;
@@ -275,7 +289,6 @@ PetscErrorCode Run() {
   PetscCall(VecAssemblyEnd(right));
 
   KSP plain;
-  PC pc;
   PetscCall(CreateSolver(jacobian, KSPCG, PCGAMG, "plain_", &plain));
   PetscCall(KSPSetFromOptions(plain));
   PetscBool patches = PETSC_FALSE;
@@ -339,12 +352,7 @@ PetscErrorCode Run() {
   PetscCall(VecDuplicate(cell_values, &block.schur_inverse));
   PetscCall(VecSet(block.schur_inverse, 1.0 / (1.0 / k + constraint_volume / LameMu(material))));
   KSP outer;
-  PetscCall(CreateSolver(jacobian, KSPGMRES, PCSHELL, "outer_", &outer));
-  PetscCall(KSPGMRESSetRestart(outer, 300));
-  PetscCall(KSPGetPC(outer, &pc));
-  PetscCall(PCShellSetContext(pc, &block));
-  PetscCall(PCShellSetApply(pc, ApplyBlockPreconditioner));
-  PetscCall(KSPSetFromOptions(outer));
+  PetscCall(CreateShellSolver(jacobian, KSPGMRES, "outer_", &block, ApplyBlockPreconditioner, &outer));
   PC inner_pc;
   PetscCall(KSPGetPC(block.inner, &inner_pc));
   PCType inner_type;
@@ -390,13 +398,8 @@ PetscErrorCode Run() {
     condensed.fields[0] = fields[0], condensed.fields[1] = fields[1];
     condensed.in = saddle_right, condensed.out = saddle_solution;
     KSP condensed_solver;
-    PC shell;
-    PetscCall(CreateSolver(jacobian, KSPFGMRES, PCSHELL, "condensed_", &condensed_solver));
-    PetscCall(KSPGMRESSetRestart(condensed_solver, 300));
-    PetscCall(KSPGetPC(condensed_solver, &shell));
-    PetscCall(PCShellSetContext(shell, &condensed));
-    PetscCall(PCShellSetApply(shell, ApplyCondensedPreconditioner));
-    PetscCall(KSPSetFromOptions(condensed_solver));
+    PetscCall(CreateShellSolver(jacobian, KSPFGMRES, "condensed_", &condensed, ApplyCondensedPreconditioner,
+                                &condensed_solver));
     start = MPI_Wtime();
     PetscCall(KSPSolve(condensed_solver, right, solution));
     PetscCall(Report(condensed_solver, "FGMRES on J, the fieldsplit as preconditioner", MPI_Wtime() - start));
