@@ -19,7 +19,7 @@ double Seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-/// One pass of the compute kernel: flops multiply-adds (2 flops each) on 64 chains.
+/// One pass of the compute kernel: `iterations` multiply-adds on each of 64 chains; returns the flops.
 double ComputePass(std::vector<double> &chains, long iterations) {
   const double factor = 0.999999999, offset = 1e-9;
   double *values = chains.data();
@@ -37,9 +37,11 @@ int main(int argc, char **argv) {
     return 2;
   }
   const bool compute = std::strcmp(argv[1], "compute") == 0;
-  const int repetitions = argc > 2 ? std::atoi(argv[2]) : 40;
-  if (repetitions < 1) {
-    std::fprintf(stderr, "mss-contention-probe: REPETITIONS must be a positive integer\n");
+  char *end = nullptr;
+  const long repetitions = argc > 2 ? std::strtol(argv[2], &end, 10) : 40;
+  if (repetitions < 1 || repetitions > 1000000 || (end && *end != '\0')) {
+    std::fprintf(stderr, "mss-contention-probe: REPETITIONS must be an integer from 1 to 1000000, got '%s'\n",
+                 argv[2]);
     return 2;
   }
   double best = 1e300, total = 0, amount = 0, check = 0;
@@ -47,7 +49,7 @@ int main(int argc, char **argv) {
     std::vector<double> chains(64);
     for (int i = 0; i < 64; ++i)
       chains[i] = 1.0 + 1e-9 * i;
-    for (int r = 0; r < repetitions; ++r) {
+    for (long r = 0; r < repetitions; ++r) {
       const double start = Seconds();
       amount = ComputePass(chains, 20000000);
       const double seconds = Seconds() - start;
@@ -60,7 +62,7 @@ int main(int argc, char **argv) {
     const long n = 20000000;
     std::vector<double> a(n, 0.0), b(n, 1.0), c(n, 2.0);
     amount = 24.0 * (double)n;
-    for (int r = 0; r < repetitions; ++r) {
+    for (long r = 0; r < repetitions; ++r) {
       const double start = Seconds();
       double *x = a.data();
       const double *y = b.data(), *z = c.data();
@@ -72,8 +74,8 @@ int main(int argc, char **argv) {
     }
     check = a[n / 2];
   }
-  std::printf("%s: mean %.2f, best %.2f %s over %d repetitions (check %g)\n", argv[1],
-              amount * repetitions / total * 1e-9, amount / best * 1e-9, compute ? "Gflop/s" : "GB/s",
+  std::printf("%s: mean %.2f, best %.2f %s over %ld repetitions (check %g)\n", argv[1],
+              amount * (double)repetitions / total * 1e-9, amount / best * 1e-9, compute ? "Gflop/s" : "GB/s",
               repetitions, check);
   return 0;
 }

@@ -9,22 +9,22 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 rounds=${1:-2}
 [[ "$rounds" =~ ^[1-9][0-9]*$ ]] || { echo "machine_contention: ROUNDS must be a positive integer, got '$rounds'" >&2; exit 2; }
+[ "$(nproc)" -ge 2 ] || { echo "machine_contention: needs 2 cores, this machine has $(nproc)" >&2; exit 2; }
 cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF > /dev/null
 cmake --build build-native -j "$(nproc)" --target mss-contention-probe > /dev/null
 probe=build-native/mss-contention-probe
-[ "$(nproc)" -ge 2 ] || { echo "machine_contention: needs 2 cores, this machine has $(nproc)" >&2; exit 2; }
+directory=$(mktemp -d /tmp/mss-contention.XXXXXX)
+trap 'rm -rf "$directory"' EXIT
 mean() { awk '{ print $3 }' | tr -d ','; }
 for kernel in compute triad; do
   for round in $(seq "$rounds"); do
     alone0=$(taskset -c 0 "$probe" "$kernel" | mean)
     alone1=$(taskset -c 1 "$probe" "$kernel" | mean)
-    output=$(mktemp)
-    taskset -c 0 "$probe" "$kernel" > "$output.0" &
-    taskset -c 1 "$probe" "$kernel" > "$output.1"
+    taskset -c 0 "$probe" "$kernel" > "$directory/0" &
+    taskset -c 1 "$probe" "$kernel" > "$directory/1"
     wait
-    together0=$(mean < "$output.0")
-    together1=$(mean < "$output.1")
-    rm -f "$output" "$output.0" "$output.1"
+    together0=$(mean < "$directory/0")
+    together1=$(mean < "$directory/1")
     /usr/bin/python3 - "$kernel" "$round" "$alone0" "$alone1" "$together0" "$together1" <<'PY'
 import sys
 kernel, round_ = sys.argv[1:3]

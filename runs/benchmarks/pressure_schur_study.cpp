@@ -6,21 +6,20 @@
 // [r; 0]; a block (Schur-complement) preconditioner for it is pressure-robust only when the
 // Schur complement S = I/k + B A^-1 B^T is spectrally equivalent to a diagonal (pressure mass)
 // matrix, which needs a uniform inf-sup constant; Q1-P0's decays like h. This program solves
-// one generalized-alpha-like system (shift = 4 / dt^2, -dt 0.01 s by default, 0 for the static
-// stiffness alone; bonded plates at z = 0 and
-// z = n) on an n^3 box with
+// one generalized-alpha-like system (shift = 4 / dt^2; -dt 0.01 s by default, -dt 0 for the static
+// stiffness alone; bonded plates at z = 0 and z = n) on an n^3 box with
 //   1. CG + GAMG on J (what mss uses),
 //   2. GMRES + the block preconditioner y = A^-1 r, p = S_p^-1 B y, z = A^-1 (r - B^T p) with
 //      S_p = (1/k + V0/mu) I, A^-1 one GAMG V-cycle (-inner_pc_type lu for exact solves),
 // and prints the iterations to a relative residual of 1e-8. Asserts nothing.
+//   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-dt 0] [-inner_pc_type lu] [-macro_cells]
+//                                         [-patch_smoother] [-saddle]
 // -macro_cells (n even) replaces the per-cell constraint rows by their sums over 2x2x2 macro-cells
 // (B_m = P B, the volume of each macro-cell; J_m = A + k B_m^T B_m): the Q1 displacement with a
 // pressure constant per macro-cell, the inf-sup-stable variant a change of the model would give.
 // -patch_smoother puts multiplicative Schwarz over the free corner coordinates of each cell (exact
-// patch solves) on GAMG's finest level, with GMRES outside: the patches whose local kernels of B
-// span ker B (runs/benchmarks/volume_constraint_kernel.py).
-//   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-dt 0] [-inner_pc_type lu] [-macro_cells]
-//                                         [-patch_smoother] [-saddle]
+// patch solves) on GAMG's finest level in solver 1, with GMRES outside: the patches whose local
+// kernels of B span ker B (runs/benchmarks/volume_constraint_kernel.py).
 // -saddle also solves [A B^T; B -I/k] [u; p] = [r; 0] with FGMRES + PCFIELDSPLIT (prefix saddle_),
 // and J u = r with FGMRES preconditioned by the displacement part of that PC (prefix condensed_);
 // the least-squares commutator runs of docs/performance.md used
@@ -65,7 +64,7 @@ PetscErrorCode ApplyBlockPreconditioner(PC pc, Vec residual, Vec result) {
 /// The saddle-point preconditioner used for J: z = first block of P^-1 [r; 0].
 struct CondensedPreconditioner {
   PC saddle = nullptr;
-  IS fields[2] = {nullptr, nullptr};
+  IS displacement = nullptr; ///< the displacement rows of the saddle-point vectors
   Vec in = nullptr, out = nullptr;
 };
 
@@ -75,13 +74,13 @@ PetscErrorCode ApplyCondensedPreconditioner(PC pc, Vec residual, Vec result) {
   PetscFunctionBeginUser;
   PetscCall(PCShellGetContext(pc, &condensed));
   PetscCall(VecSet(condensed->in, 0.0));
-  PetscCall(VecGetSubVector(condensed->in, condensed->fields[0], &part));
+  PetscCall(VecGetSubVector(condensed->in, condensed->displacement, &part));
   PetscCall(VecCopy(residual, part));
-  PetscCall(VecRestoreSubVector(condensed->in, condensed->fields[0], &part));
+  PetscCall(VecRestoreSubVector(condensed->in, condensed->displacement, &part));
   PetscCall(PCApply(condensed->saddle, condensed->in, condensed->out));
-  PetscCall(VecGetSubVector(condensed->out, condensed->fields[0], &part));
+  PetscCall(VecGetSubVector(condensed->out, condensed->displacement, &part));
   PetscCall(VecCopy(part, result));
-  PetscCall(VecRestoreSubVector(condensed->out, condensed->fields[0], &part));
+  PetscCall(VecRestoreSubVector(condensed->out, condensed->displacement, &part));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -195,12 +194,117 @@ PetscErrorCode Report(KSP ksp, const char *name, double seconds) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// Solver 1 with -patch_smoother: GMRES, and on GAMG's finest level multiplicative Schwarz over the
+// free owned coordinates of each cell's 8 corners, exact (LU) patch solves.
+PetscErrorCode UseCellPatchSmoother(const DistributedLattice &lattice, const std::vector<char> &constrained,
+                                    KSP solver) {
+  const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
+  PetscFunctionBeginUser;
+  PetscCall(KSPSetType(solver, KSPGMRES));
+  PetscCall(KSPSetUp(solver));
+  PC mg, smoother_pc;
+  KSP smoother;
+  PetscInt levels;
+  PetscCall(KSPGetPC(solver, &mg));
+  PetscCall(PCMGGetLevels(mg, &levels));
+  PetscCall(PCMGGetSmoother(mg, levels - 1, &smoother));
+  PetscCall(KSPSetType(smoother, KSPRICHARDSON));
+  PetscCall(KSPGetPC(smoother, &smoother_pc));
+  PetscCall(PCSetType(smoother_pc, PCASM));
+  PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
+  PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_MULTIPLICATIVE));
+  std::vector<IS> sets;
+  const std::vector<PetscInt> &corners = lattice.Corners();
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
+    std::vector<PetscInt> indices;
+    for (int a = 0; a < corner_count; ++a) {
+      const PetscInt p = corners[8 * c + a];
+      if (constrained[p] || p >= lattice.OwnedCount()) continue;
+      for (int d = 0; d < 3; ++d)
+        indices.push_back(3 * blocks[p] + d);
+    }
+    if (indices.empty()) continue;
+    std::sort(indices.begin(), indices.end());
+    IS set;
+    PetscCall(
+        ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES, &set));
+    sets.push_back(set);
+  }
+  PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+  PetscCall(PCSetUp(smoother_pc));
+  PetscInt local_count;
+  KSP *sub;
+  PetscCall(PCASMGetSubKSP(smoother_pc, &local_count, nullptr, &sub));
+  for (PetscInt b = 0; b < local_count; ++b) {
+    PC sub_pc;
+    PetscCall(KSPGetPC(sub[b], &sub_pc));
+    PetscCall(PCSetType(sub_pc, PCLU));
+  }
+  for (IS &set : sets)
+    PetscCall(ISDestroy(&set));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// -saddle: [A B^T; B -I/k] [u; p] = [r; 0] with FGMRES + PCFIELDSPLIT (prefix saddle_), then J u = r
+// with FGMRES preconditioned by the displacement part of that PC (prefix condensed_).
+PetscErrorCode SolveSaddlePoint(Mat springs_matrix, Mat gradient, Mat jacobian, double k, Vec right,
+                                Vec solution) {
+  PetscFunctionBeginUser;
+  Mat transpose, penalty, blocks[4], system;
+  PetscCall(MatTranspose(gradient, MAT_INITIAL_MATRIX, &transpose));
+  PetscInt local_cells;
+  PetscCall(MatGetLocalSize(gradient, &local_cells, nullptr));
+  PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, local_cells, local_cells, PETSC_DETERMINE, PETSC_DETERMINE, 1,
+                         nullptr, 0, nullptr, &penalty));
+  PetscCall(MatAssemblyBegin(penalty, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(penalty, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatShift(penalty, -1.0 / k));
+  blocks[0] = springs_matrix, blocks[1] = transpose, blocks[2] = gradient, blocks[3] = penalty;
+  PetscCall(MatCreateNest(PETSC_COMM_WORLD, 2, nullptr, 2, nullptr, blocks, &system));
+  Vec saddle_right, saddle_solution, part;
+  IS fields[2];
+  PetscCall(MatCreateVecs(system, &saddle_solution, &saddle_right));
+  PetscCall(MatNestGetISs(system, fields, nullptr));
+  PetscCall(VecSet(saddle_right, 0.0));
+  PetscCall(VecGetSubVector(saddle_right, fields[0], &part));
+  PetscCall(VecCopy(right, part));
+  PetscCall(VecRestoreSubVector(saddle_right, fields[0], &part));
+  KSP saddle_solver;
+  PetscCall(CreateSolver(system, KSPFGMRES, PCFIELDSPLIT, "saddle_", &saddle_solver));
+  PetscCall(KSPGMRESSetRestart(saddle_solver, 300));
+  PetscCall(KSPSetFromOptions(saddle_solver));
+  double start = MPI_Wtime();
+  PetscCall(KSPSolve(saddle_solver, saddle_right, saddle_solution));
+  PetscCall(Report(saddle_solver, "FGMRES + fieldsplit on [A B^T; B -I/k]", MPI_Wtime() - start));
+  // The same preconditioner for J itself (what mss would use): FGMRES on J u = r.
+  CondensedPreconditioner condensed;
+  PetscCall(KSPGetPC(saddle_solver, &condensed.saddle));
+  condensed.displacement = fields[0];
+  condensed.in = saddle_right, condensed.out = saddle_solution;
+  KSP condensed_solver;
+  PetscCall(CreateShellSolver(jacobian, KSPFGMRES, "condensed_", &condensed, ApplyCondensedPreconditioner,
+                              &condensed_solver));
+  start = MPI_Wtime();
+  PetscCall(KSPSolve(condensed_solver, right, solution));
+  PetscCall(Report(condensed_solver, "FGMRES on J, the fieldsplit as preconditioner", MPI_Wtime() - start));
+  PetscCall(KSPDestroy(&condensed_solver));
+  PetscCall(KSPDestroy(&saddle_solver));
+  PetscCall(VecDestroy(&saddle_right));
+  PetscCall(VecDestroy(&saddle_solution));
+  PetscCall(MatDestroy(&system));
+  PetscCall(MatDestroy(&penalty));
+  PetscCall(MatDestroy(&transpose));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Run() {
   PetscInt n = 8;
   PetscReal nu = 0.4999;
   PetscReal dt = 0.01;
-  PetscBool macro_cells = PETSC_FALSE;
+  PetscBool macro_cells = PETSC_FALSE, patches = PETSC_FALSE, saddle = PETSC_FALSE;
   PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-patch_smoother", &patches, nullptr));
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-saddle", &saddle, nullptr));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-dt", &dt, nullptr));
   PetscCheck(dt >= 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-dt must be 0 (static) or positive");
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-n", &n, nullptr));
@@ -291,55 +395,11 @@ PetscErrorCode Run() {
   KSP plain;
   PetscCall(CreateSolver(jacobian, KSPCG, PCGAMG, "plain_", &plain));
   PetscCall(KSPSetFromOptions(plain));
-  PetscBool patches = PETSC_FALSE;
-  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-patch_smoother", &patches, nullptr));
-  if (patches) { // finest level: multiplicative Schwarz over the free coordinates of each cell's 8 corners
-    PetscCall(KSPSetType(plain, KSPGMRES));
-    PetscCall(KSPSetUp(plain));
-    PC mg, smoother_pc;
-    KSP smoother;
-    PetscInt levels;
-    PetscCall(KSPGetPC(plain, &mg));
-    PetscCall(PCMGGetLevels(mg, &levels));
-    PetscCall(PCMGGetSmoother(mg, levels - 1, &smoother));
-    PetscCall(KSPSetType(smoother, KSPRICHARDSON));
-    PetscCall(KSPGetPC(smoother, &smoother_pc));
-    PetscCall(PCSetType(smoother_pc, PCASM));
-    PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
-    PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_MULTIPLICATIVE));
-    std::vector<IS> sets;
-    const std::vector<PetscInt> &corners = distributed.Corners();
-    for (PetscInt c = 0; c < distributed.LocalCellCount(); ++c) {
-      std::vector<PetscInt> indices;
-      for (int a = 0; a < corner_count; ++a) {
-        const PetscInt p = corners[8 * c + a];
-        if (constrained[p] || p >= distributed.OwnedCount()) continue;
-        for (int d = 0; d < 3; ++d)
-          indices.push_back(3 * blocks[p] + d);
-      }
-      if (indices.empty()) continue;
-      std::sort(indices.begin(), indices.end());
-      IS set;
-      PetscCall(ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES,
-                                &set));
-      sets.push_back(set);
-    }
-    PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
-    PetscCall(PCSetUp(smoother_pc));
-    PetscInt local_count;
-    KSP *sub;
-    PetscCall(PCASMGetSubKSP(smoother_pc, &local_count, nullptr, &sub));
-    for (PetscInt b = 0; b < local_count; ++b) {
-      PC sub_pc;
-      PetscCall(KSPGetPC(sub[b], &sub_pc));
-      PetscCall(PCSetType(sub_pc, PCLU));
-    }
-    for (IS &set : sets)
-      PetscCall(ISDestroy(&set));
-  }
+  if (patches) PetscCall(UseCellPatchSmoother(distributed, constrained, plain));
   double start = MPI_Wtime();
   PetscCall(KSPSolve(plain, right, solution));
-  PetscCall(Report(plain, "CG + GAMG on J", MPI_Wtime() - start));
+  PetscCall(Report(plain, patches ? "GMRES + GAMG, cell-patch smoother, on J" : "CG + GAMG on J",
+                   MPI_Wtime() - start));
 
   BlockPreconditioner block;
   block.volume_gradient = gradient;
@@ -363,54 +423,7 @@ PetscErrorCode Run() {
   PetscCall(KSPSolve(outer, right, solution));
   PetscCall(Report(outer, name, MPI_Wtime() - start));
 
-  PetscBool saddle = PETSC_FALSE;
-  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-saddle", &saddle, nullptr));
-  if (saddle) { // [A B^T; B -I/k] [u; p] = [r; 0] with PCFIELDSPLIT, options prefix saddle_
-    Mat transpose, penalty, blocks[4], system;
-    PetscCall(MatTranspose(gradient, MAT_INITIAL_MATRIX, &transpose));
-    PetscInt local_cells;
-    PetscCall(MatGetLocalSize(gradient, &local_cells, nullptr));
-    PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, local_cells, local_cells, PETSC_DETERMINE, PETSC_DETERMINE, 1,
-                           nullptr, 0, nullptr, &penalty));
-    PetscCall(MatAssemblyBegin(penalty, MAT_FINAL_ASSEMBLY));
-    PetscCall(MatAssemblyEnd(penalty, MAT_FINAL_ASSEMBLY));
-    PetscCall(MatShift(penalty, -1.0 / k));
-    blocks[0] = springs_matrix, blocks[1] = transpose, blocks[2] = gradient, blocks[3] = penalty;
-    PetscCall(MatCreateNest(PETSC_COMM_WORLD, 2, nullptr, 2, nullptr, blocks, &system));
-    Vec saddle_right, saddle_solution, part;
-    IS fields[2];
-    PetscCall(MatCreateVecs(system, &saddle_solution, &saddle_right));
-    PetscCall(MatNestGetISs(system, fields, nullptr));
-    PetscCall(VecSet(saddle_right, 0.0));
-    PetscCall(VecGetSubVector(saddle_right, fields[0], &part));
-    PetscCall(VecCopy(right, part));
-    PetscCall(VecRestoreSubVector(saddle_right, fields[0], &part));
-    KSP saddle_solver;
-    PetscCall(CreateSolver(system, KSPFGMRES, PCFIELDSPLIT, "saddle_", &saddle_solver));
-    PetscCall(KSPGMRESSetRestart(saddle_solver, 300));
-    PetscCall(KSPSetFromOptions(saddle_solver));
-    start = MPI_Wtime();
-    PetscCall(KSPSolve(saddle_solver, saddle_right, saddle_solution));
-    PetscCall(Report(saddle_solver, "FGMRES + fieldsplit on [A B^T; B -I/k]", MPI_Wtime() - start));
-    // The same preconditioner for J itself (what mss would use): FGMRES on J u = r.
-    CondensedPreconditioner condensed;
-    PetscCall(KSPGetPC(saddle_solver, &condensed.saddle));
-    condensed.fields[0] = fields[0], condensed.fields[1] = fields[1];
-    condensed.in = saddle_right, condensed.out = saddle_solution;
-    KSP condensed_solver;
-    PetscCall(CreateShellSolver(jacobian, KSPFGMRES, "condensed_", &condensed, ApplyCondensedPreconditioner,
-                                &condensed_solver));
-    start = MPI_Wtime();
-    PetscCall(KSPSolve(condensed_solver, right, solution));
-    PetscCall(Report(condensed_solver, "FGMRES on J, the fieldsplit as preconditioner", MPI_Wtime() - start));
-    PetscCall(KSPDestroy(&condensed_solver));
-    PetscCall(KSPDestroy(&saddle_solver));
-    PetscCall(VecDestroy(&saddle_right));
-    PetscCall(VecDestroy(&saddle_solution));
-    PetscCall(MatDestroy(&system));
-    PetscCall(MatDestroy(&penalty));
-    PetscCall(MatDestroy(&transpose));
-  }
+  if (saddle) PetscCall(SolveSaddlePoint(springs_matrix, gradient, jacobian, k, right, solution));
   PetscCall(KSPDestroy(&outer));
   PetscCall(KSPDestroy(&block.inner));
   PetscCall(KSPDestroy(&plain));
