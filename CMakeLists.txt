@@ -40,6 +40,8 @@ add_library(mss_core
   src/simulation/first_order_implicit.cpp
   src/simulation/integrator_state.cpp
   src/simulation/linear_solver.cpp
+  src/solvers/cell_patch_smoother.cpp
+  src/solvers/cell_multigrid.cpp
   src/common/signals.cpp
   io/scene.cpp
   io/mask_file.cpp

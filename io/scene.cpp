@@ -162,6 +162,14 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                              "(exact with LU, positive otherwise)",
                              nullptr, jacobians, jacobian, &jacobian, nullptr));
   scene.jacobian = (JacobianKind)jacobian;
+  const char *linear_solvers[] = {"auto", "direct", "gamg", "cell_multigrid", "LinearSolverKind",
+                                  "",     nullptr};
+  PetscEnum linear_solver = (PetscEnum)scene.linear_solver;
+  PetscCall(PetscOptionsEnum("-linear_solver",
+                             "implicit linear solver: MUMPS LU, CG + GAMG, CG + the cell multigrid, or auto "
+                             "(README: Implicit solvers)",
+                             nullptr, linear_solvers, linear_solver, &linear_solver, nullptr));
+  scene.linear_solver = (LinearSolverKind)linear_solver;
   PetscCall(PetscOptionsBool("-force_dt", "explicit: run even when dt exceeds the stable estimate", nullptr,
                              scene.force_dt, &scene.force_dt, nullptr));
   PetscCall(PetscOptionsInt("-partition_max_blocks", "largest graph handed to METIS (blocks of cells)",

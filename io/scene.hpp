@@ -42,6 +42,10 @@ enum class ProblemKind { dynamic, statics };
 /// auto (exact with a direct factorization, positive semidefinite with iterative solvers).
 enum class JacobianKind { automatic, exact, positive };
 
+/// Linear solver of the implicit solvers (before -ksp_type/-pc_type): auto (MUMPS LU on small
+/// lattices, else the cell multigrid at nu above cell_multigrid_poisson_ratio or GAMG), or one of them.
+enum class LinearSolverKind { automatic, direct, gamg, cell_multigrid };
+
 struct Scene {
   std::string file; ///< the scene file, or empty
   // lattice
@@ -63,6 +67,7 @@ struct Scene {
   PetscInt load_retries = 6;        ///< static: halvings of a load increment that does not converge
   PetscBool force_dt = PETSC_FALSE; ///< explicit: accept a dt above the estimated stable limit
   JacobianKind jacobian = JacobianKind::automatic;
+  LinearSolverKind linear_solver = LinearSolverKind::automatic;
   PetscInt partition_max_blocks = 100000;
   // output
   std::string output_dir = "output";

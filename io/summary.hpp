@@ -24,8 +24,10 @@ struct FaceSummary {
 struct RunSummary {
   std::string status = "ok"; ///< "ok" or the reason the run stopped
   std::string problem;
-  std::string integrator; ///< TS type (dynamic) or SNES/KSP/PC (static)
-  std::string jacobian;   ///< Newton matrix of implicit solves: "exact" or "positive", empty when explicit
+  std::string integrator;    ///< TS type (dynamic) or SNES/KSP/PC (static)
+  std::string linear_solver; ///< implicit: "direct", "gamg" or "cell_multigrid" (before -pc_type), empty when
+                             ///< explicit
+  std::string jacobian;      ///< Newton matrix of implicit solves: "exact" or "positive", empty when explicit
   double time = 0;
   PetscInt steps = 0;
   double dt = 0;

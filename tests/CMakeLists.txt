@@ -71,6 +71,10 @@ add_test(NAME newton_matrix.alpha2
                  ${CMAKE_CURRENT_BINARY_DIR}/newton-alpha2 ${MSS_RUNS}/compression.yaml -problem dynamic
                  -lattice_cells 8,8,8 -lattice_spacing 0.625 -ts_type alpha2 -ts_dt 0.01 -ts_max_time 0.05
                  -bc_z1_ramp 0.05)
+add_test(NAME cell_multigrid
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} cell-multigrid "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/cell-multigrid ${MSS_RUNS}/compression.yaml)
+set_tests_properties(cell_multigrid PROPERTIES PROCESSORS 2 TIMEOUT 600)
 add_test(NAME damped_beam_settles
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} damped-settling "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/settling ${MSS_RUNS}/beam.yaml)

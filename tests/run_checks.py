@@ -24,6 +24,12 @@
       (positive semidefinite part, chosen by auto) reach the same state within 1e-7 relative, and
       -jacobian exact / positive are honoured.
 
+  run_checks.py cell-multigrid MPIEXEC MSS WORKDIR SCENE [options...]
+      -linear_solver cell_multigrid reaches MUMPS's final state within 1e-7 relative at 1, 2 and 4
+      ranks (box, odd cell counts, masked ellipsoid; static and alpha2) with the same iteration
+      counts (5 %), and at nu = 0.4999 needs under a quarter of GAMG's iterations per Newton
+      iteration at 16^3 cells, growing at most 2x from 8^3.
+
 MPIEXEC is the launcher with its flags as one string, e.g. "mpiexec --oversubscribe".
 """
 import json
@@ -147,6 +153,7 @@ def bad_input(mpiexec, mss, workdir, scene):
         (["-bc_x0", "glue"], "glue"),
         (["-problem", "dynamic", "-ts_dt", "1"], "exceeds the explicit stable limit"),
         (["-problem", "dynamic", "-ts_type", "nosuchmethod"], "nosuchmethod"),
+        (["-linear_solver", "amg"], "linear_solver"),
         (["-output_dir", os.path.join(not_a_directory, "out")], "output_dir"),
         (["-output_dir", results_dir, "-output_overwrite", "false"], "earlier run"),
     ]
@@ -481,6 +488,63 @@ def newton_matrix(mpiexec, mss, workdir, scene, options):
     return failures
 
 
+def cell_multigrid(mpiexec, mss, workdir, scene, options):
+    """The cell multigrid (-linear_solver cell_multigrid): the same final state as MUMPS LU at 1, 2
+    and 4 ranks on a box, on odd cell counts and on a masked ellipsoid (static and alpha2) with the
+    same iteration counts at every rank count (within 5 %: the smoother's patches are whole across
+    ranks), and at nu = 0.4999 under a quarter of GAMG's iterations per Newton iteration at 16^3
+    cells, growing at most 2x from 8^3 (measured 2026-12-13: 36.0 -> 58.8, GAMG 313.5 -> 546.8)."""
+    failures = 0
+    runs_dir = os.path.dirname(scene)
+    cases = [
+        ("box", scene, ["-lattice_cells", "8,8,8", "-lattice_spacing", "0.625", "-load_steps", "2"]),
+        ("odd", scene, ["-lattice_cells", "7,6,9", "-lattice_spacing", "0.625", "-load_steps", "2"]),
+        ("ellipsoid", os.path.join(runs_dir, "organ.yaml"),
+         ["-ts_type", "alpha2", "-ts_dt", "0.002", "-ts_max_time", "0.01", "-material_nu", "0.4999"]),
+    ]
+    for case, case_scene, extra in cases:
+        directory = os.path.join(workdir, case + "-direct")
+        run(mpiexec, mss, 1, case_scene, directory, list(options) + extra + ["-linear_solver", "direct"])
+        reference = read_final(directory)[1]
+        size = np.abs(reference).max()
+        serial_iterations = None
+        for ranks in (1, 2, 4):
+            directory = os.path.join(workdir, "%s-np%d" % (case, ranks))
+            run(mpiexec, mss, ranks, case_scene, directory, list(options) + extra + ["-linear_solver", "cell_multigrid"])
+            with open(os.path.join(directory, "summary.json")) as f:
+                summary = json.load(f)
+            difference = np.abs(read_final(directory)[1] - reference).max() / size
+            iterations = summary["solver"]["linear_iterations"]
+            serial_iterations = serial_iterations or iterations
+            ok = (summary["status"] == "ok" and summary.get("linear_solver") == "cell_multigrid" and difference < 1e-7
+                  and abs(iterations - serial_iterations) <= 0.05 * serial_iterations)
+            print("%s %s at %d ranks: %s, %d Newton and %d linear iterations, relative difference to LU %.2e" % (
+                "ok  " if ok else "FAIL", case, ranks, summary.get("linear_solver"),
+                summary["solver"]["nonlinear_iterations"], summary["solver"]["linear_iterations"], difference))
+            failures += not ok
+    per_newton = {}
+    for n in (8, 16):
+        for solver in ("cell_multigrid", "gamg"):
+            directory = os.path.join(workdir, "refine-%s-%d" % (solver, n))
+            run(mpiexec, mss, 2, scene, directory, list(options) + [
+                "-lattice_cells", "%d,%d,%d" % (n, n, n), "-lattice_spacing", repr(5.0 / n), "-load_steps", "1",
+                "-bc_z1_displacement", "0,0,-0.05", "-linear_solver", solver, "-ksp_max_it", "5000"])
+            with open(os.path.join(directory, "summary.json")) as f:
+                solver_summary = json.load(f)["solver"]
+            per_newton[solver, n] = solver_summary["linear_iterations"] / solver_summary["nonlinear_iterations"]
+            print("%d^3 cells, nu = 0.4999, %s: %.1f linear iterations per Newton iteration" % (
+                n, solver, per_newton[solver, n]))
+    growth = per_newton["cell_multigrid", 16] / per_newton["cell_multigrid", 8]
+    print("cell multigrid: growth 8^3 -> 16^3 %.2fx (at most 2x); GAMG %.2fx" % (
+        growth, per_newton["gamg", 16] / per_newton["gamg", 8]))
+    if not growth <= 2.0:
+        failures += 1
+    if not per_newton["cell_multigrid", 16] < 0.25 * per_newton["gamg", 16]:
+        print("FAIL: the cell multigrid should need under a quarter of GAMG's iterations at 16^3")
+        failures += 1
+    return failures
+
+
 def main():
     check, mpiexec, mss, workdir, scene = sys.argv[1:6]
     options = sys.argv[6:]
@@ -488,6 +552,8 @@ def main():
     os.makedirs(workdir)
     if check == "rank-independence":
         failures = rank_independence(mpiexec, mss, workdir, scene, options)
+    elif check == "cell-multigrid":
+        failures = cell_multigrid(mpiexec, mss, workdir, scene, options)
     elif check == "damped-settling":
         failures = damped_settling(mpiexec, mss, workdir, scene)
     elif check == "paraview-frames":

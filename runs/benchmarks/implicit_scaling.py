@@ -3,8 +3,10 @@
 
 One generalized-alpha step (dt = 0.01 s) of a 1 m cube (n^3 cells, E = 20 kPa, rho = 1000) whose
 bonded top plate is being pressed down (1 % over 0.1 s), for n in --sizes and nu in --nu, with the
-default linear solver (MUMPS LU up to 20,000 particles, CG + GAMG with the rigid-body near-null
-space beyond) and with CG + GAMG forced at every size. Prints, from -log_view and summary.json:
+default linear solver (MUMPS LU up to 20,000 particles; beyond, CG + the cell multigrid at nu > 0.45
+and CG + GAMG with the rigid-body near-null space at nu <= 0.45) and with CG + GAMG and CG + the
+cell multigrid forced (-linear_solver gamg, cell_multigrid; a forced run the default already made is
+not repeated). Prints, from -log_view and summary.json:
 Jacobian assemblies and seconds per assembly, Newton iterations, linear iterations per Newton
 iteration, and seconds per time step.
 
@@ -29,6 +31,7 @@ def main():
     parser.add_argument("--sizes", default="8,16,32,64")
     parser.add_argument("--nu", default="0.3,0.45,0.49,0.4999")
     parser.add_argument("--gamg-sizes", default="8,16,32,64", help="sizes at which GAMG is also forced")
+    parser.add_argument("--cell-sizes", default="8,16,32,64", help="sizes at which the cell multigrid is forced")
     parser.add_argument("--timeout", type=int, default=1200)
     arguments = parser.parse_args()
     work = tempfile.mkdtemp(prefix="mss-implicit-scaling.")
@@ -36,11 +39,15 @@ def main():
     print("|---|---|---|---|---|---|---|---|---|---|")
     for n in map(int, arguments.sizes.split(",")):
         for nu in arguments.nu.split(","):
-            solvers = [("default", [])]
+            solvers = [("default", "", [])]
             if str(n) in arguments.gamg_sizes.split(","):
-                solvers.append(("CG + GAMG", ["-ksp_type", "cg", "-pc_type", "gamg", "-ksp_rtol", "1e-8",
-                                              "-ksp_max_it", "5000"]))
-            for name, options in solvers:
+                solvers.append(("CG + GAMG", "gamg", ["-linear_solver", "gamg", "-ksp_max_it", "5000"]))
+            if str(n) in arguments.cell_sizes.split(","):
+                solvers.append(("CG + cell multigrid", "cell_multigrid", ["-linear_solver", "cell_multigrid"]))
+            chosen = None
+            for name, kind, options in solvers:
+                if kind == chosen:
+                    continue  # the default run was this one
                 directory = os.path.join(work, "run")
                 command = [arguments.mss, "run", "-lattice_cells", "%d,%d,%d" % (n, n, n), "-lattice_spacing",
                            repr(1.0 / n), "-material_E", "20e3", "-material_nu", nu, "-bc_z0", "fixed", "-bc_z1",
@@ -56,13 +63,16 @@ def main():
                     continue
                 with open(os.path.join(directory, "summary.json")) as f:
                     summary = json.load(f)
+                if name == "default":
+                    chosen = summary.get("linear_solver")
                 assemblies, assembly_seconds = event(log, "MssJacobian")
                 steps, step_seconds = event(log, "TSStep")
                 newton = summary["solver"]["nonlinear_iterations"]
                 linear = summary["solver"]["linear_iterations"]
                 print("| %d | %d | %s | %s | %d | %.3f | %d | %.1f | %.2f | %s |" % (
-                    n ** 3, summary["particles"], nu, name if name != "default" else "default (%s)" % (
-                        "MUMPS LU" if linear == newton else "CG + GAMG"), assemblies,
+                    n ** 3, summary["particles"], nu, name if name != "default" else "default (%s)" % {
+                        "direct": "MUMPS LU", "gamg": "CG + GAMG", "cell_multigrid": "CG + cell multigrid"}.get(
+                        summary.get("linear_solver"), "?"), assemblies,
                     assembly_seconds / max(assemblies, 1), newton, linear / max(newton, 1),
                     step_seconds / max(steps, 1), summary["status"][:40]), flush=True)
 

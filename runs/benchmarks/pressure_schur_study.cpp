@@ -13,7 +13,11 @@
 //      S_p = (1/k + V0/mu) I, A^-1 one GAMG V-cycle (-inner_pc_type lu for exact solves),
 // and prints the iterations to a relative residual of 1e-8. Asserts nothing.
 //   build-native/mss-pressure-schur-study -n 16 [-nu 0.4999] [-dt 0] [-inner_pc_type lu] [-macro_cells]
-//                                         [-patch_smoother] [-saddle]
+//                                         [-patch_smoother] [-saddle] [-two_level]
+// -two_level (n even) makes solver 1 CG + the cell multigrid of mss (solvers/cell_multigrid.hpp:
+// cell-patch Schwarz smoother, trilinear interpolation, exact coarse solve; its options with the
+// prefix plain_, e.g. -plain_mg_levels_ksp_max_it 4); with -patch_smoother as well its smoother is
+// replaced by the multiplicative PCASM one (GMRES outside).
 // -macro_cells (n even) replaces the per-cell constraint rows by their sums over 2x2x2 macro-cells
 // (B_m = P B, the volume of each macro-cell; J_m = A + k B_m^T B_m): the Q1 displacement with a
 // pressure constant per macro-cell, the inf-sup-stable variant a change of the model would give.
@@ -31,6 +35,7 @@
 //   -saddle_fieldsplit_0_pc_type lu|gamg [-saddle_fieldsplit_0_mg_levels_ksp_max_it 4]
 #include "model/volume_element.hpp"
 #include "simulation/force_model.hpp"
+#include "solvers/cell_multigrid.hpp"
 
 #include <petscksp.h>
 
@@ -231,6 +236,7 @@ PetscErrorCode UseCellPatchSmoother(const DistributedLattice &lattice, const std
     sets.push_back(set);
   }
   PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+  PetscCall(KSPSetFromOptions(smoother));
   PetscCall(PCSetUp(smoother_pc));
   PetscInt local_count;
   KSP *sub;
@@ -301,8 +307,9 @@ PetscErrorCode Run() {
   PetscInt n = 8;
   PetscReal nu = 0.4999;
   PetscReal dt = 0.01;
-  PetscBool macro_cells = PETSC_FALSE, patches = PETSC_FALSE, saddle = PETSC_FALSE;
+  PetscBool macro_cells = PETSC_FALSE, patches = PETSC_FALSE, saddle = PETSC_FALSE, two_level = PETSC_FALSE;
   PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-two_level", &two_level, nullptr));
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-patch_smoother", &patches, nullptr));
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-saddle", &saddle, nullptr));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-dt", &dt, nullptr));
@@ -312,6 +319,8 @@ PetscErrorCode Run() {
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-macro_cells", &macro_cells, nullptr));
   PetscCheck(!macro_cells || n % 2 == 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
              "-macro_cells needs an even -n");
+  PetscCheck(!two_level || n % 2 == 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
+             "-two_level needs an even -n");
   PetscCheck(n >= 2, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-n must be at least 2");
   PetscCheck(nu > 0 && nu < 0.5, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-nu must lie in ]0, 0.5[");
   const Lattice lattice = Lattice::Shape(LatticeShape::box, {n, n, n}, 1.0 / n);
@@ -393,12 +402,15 @@ PetscErrorCode Run() {
   PetscCall(VecAssemblyEnd(right));
 
   KSP plain;
-  PetscCall(CreateSolver(jacobian, KSPCG, PCGAMG, "plain_", &plain));
+  PetscCall(CreateSolver(jacobian, KSPCG, two_level ? PCMG : PCGAMG, "plain_", &plain));
+  if (two_level) PetscCall(SetCellMultigrid(plain, lattice, distributed, rows));
   PetscCall(KSPSetFromOptions(plain));
   if (patches) PetscCall(UseCellPatchSmoother(distributed, constrained, plain));
   double start = MPI_Wtime();
   PetscCall(KSPSolve(plain, right, solution));
-  PetscCall(Report(plain, patches ? "GMRES + GAMG, cell-patch smoother, on J" : "CG + GAMG on J",
+  PetscCall(Report(plain,
+                   two_level ? (patches ? "GMRES + two-level, ASM cell patches" : "CG + cell multigrid on J")
+                             : (patches ? "GMRES + GAMG, cell-patch smoother, on J" : "CG + GAMG on J"),
                    MPI_Wtime() - start));
 
   BlockPreconditioner block;

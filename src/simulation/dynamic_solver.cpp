@@ -595,8 +595,7 @@ PetscErrorCode RunDynamic(Simulation &s) {
     PetscCall(TSGetSNES(ts, &snes));
     PetscCall(SNESGetKSP(snes, &ksp));
     if (c.formulation == Formulation::second_order_implicit)
-      PetscCall(SetDefaultLinearSolver(ksp, s.Lattice().GlobalParticleCount(),
-                                       direct_solver_particle_limit_dynamic));
+      PetscCall(SetDefaultLinearSolver(ksp, s, direct_solver_particle_limit_dynamic));
     const double force_scale = scene.material.young_modulus * scene.spacing * scene.spacing;
     PetscCall(SNESSetTolerances(snes, 1e-10 * force_scale, 1e-10, 1e-14, 50, PETSC_DEFAULT));
   }

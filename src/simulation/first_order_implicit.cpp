@@ -206,8 +206,7 @@ PetscErrorCode SetupFirstOrderImplicit(DynamicContext &c, TS ts, Vec state) {
   PetscCall(PCShellSetName(pc, "mss Schur elimination of the velocity"));
   PetscCall(KSPCreate(s.Comm(), &op.inner));
   PetscCall(KSPSetOptionsPrefix(op.inner, "schur_"));
-  PetscCall(SetDefaultLinearSolver(op.inner, s.Lattice().GlobalParticleCount(),
-                                   direct_solver_particle_limit_dynamic));
+  PetscCall(SetDefaultLinearSolver(op.inner, s, direct_solver_particle_limit_dynamic));
   PetscCall(KSPSetFromOptions(op.inner));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

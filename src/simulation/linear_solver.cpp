@@ -1,34 +1,66 @@
 // Default linear solver choice.
 #include "simulation/linear_solver.hpp"
 
+#include "solvers/cell_multigrid.hpp"
+
 namespace mss {
 
-PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles, GlobalId limit) {
+PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric) {
   PC pc;
   PetscMPIInt size;
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)ksp), &size));
   PetscCall(KSPGetPC(ksp, &pc));
-  if (particles <= limit) {
-    PetscCall(KSPSetType(ksp, KSPPREONLY));
-    if (size == 1) {
-      PetscCall(PCSetType(pc, PCLU));
-      PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
-    } else {
-      PetscCall(PCSetType(pc, PCREDUNDANT));
-      PetscCall(PCRedundantSetNumber(pc, size));
-      KSP inner;
-      PC inner_pc;
-      PetscCall(PCRedundantGetKSP(pc, &inner));
-      PetscCall(KSPSetType(inner, KSPPREONLY));
-      PetscCall(KSPGetPC(inner, &inner_pc));
-      PetscCall(PCSetType(inner_pc, PCLU));
-      PetscCall(PCFactorSetMatSolverType(inner_pc, MATSOLVERMUMPS));
-    }
+  PetscCall(KSPSetType(ksp, KSPPREONLY));
+  const PCType factorization = symmetric ? PCCHOLESKY : PCLU;
+  if (size == 1) {
+    PetscCall(PCSetType(pc, factorization));
+    PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
   } else {
+    PetscCall(PCSetType(pc, PCREDUNDANT));
+    PetscCall(PCRedundantSetNumber(pc, size));
+    KSP inner;
+    PC inner_pc;
+    PetscCall(PCRedundantGetKSP(pc, &inner));
+    PetscCall(KSPSetType(inner, KSPPREONLY));
+    PetscCall(KSPGetPC(inner, &inner_pc));
+    PetscCall(PCSetType(inner_pc, factorization));
+    PetscCall(PCFactorSetMatSolverType(inner_pc, MATSOLVERMUMPS));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode SetDefaultLinearSolver(KSP ksp, Simulation &simulation, GlobalId direct_limit) {
+  const Scene &scene = simulation.GetScene();
+  LinearSolverKind kind = scene.linear_solver;
+  PetscFunctionBeginUser;
+  if (kind == LinearSolverKind::automatic) {
+    if (simulation.Lattice().GlobalParticleCount() <= direct_limit)
+      kind = LinearSolverKind::direct;
+    else if (scene.material.poisson_ratio > cell_multigrid_poisson_ratio &&
+             CellMultigridCoarseCount(simulation.GlobalLattice()) <= cell_multigrid_coarse_limit)
+      kind = LinearSolverKind::cell_multigrid;
+    else
+      kind = LinearSolverKind::gamg;
+  }
+  switch (kind) {
+  case LinearSolverKind::direct:
+    PetscCall(SetDirectSolver(ksp));
+    simulation.MutableSummary().linear_solver = "direct";
+    break;
+  case LinearSolverKind::cell_multigrid:
+    PetscCall(SetCellMultigrid(ksp, simulation.GlobalLattice(), simulation.Lattice(),
+                               simulation.Conditions().ConstrainedRows()));
+    simulation.MutableSummary().linear_solver = "cell_multigrid";
+    break;
+  default: {
+    PC pc;
     PetscCall(KSPSetType(ksp, KSPCG));
+    PetscCall(KSPGetPC(ksp, &pc));
     PetscCall(PCSetType(pc, PCGAMG));
     PetscCall(KSPSetTolerances(ksp, 1e-8, PETSC_DEFAULT, PETSC_DEFAULT, 2000));
+    simulation.MutableSummary().linear_solver = "gamg";
+  }
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -18,13 +18,28 @@ namespace mss {
 constexpr GlobalId direct_solver_particle_limit = 200000;
 constexpr GlobalId direct_solver_particle_limit_dynamic = 20000;
 
-/// Up to `limit` particles: LU with MUMPS, on one rank directly and on several ranks redundantly
-/// (PCREDUNDANT: each rank factors the whole matrix with sequential MUMPS), because MUMPS's
-/// parallel factorization is not bitwise reproducible from run to run and exact restarts need
-/// reproducible solves. Larger: CG with smoothed-aggregation AMG (GAMG) using the rigid-body
-/// near-null space of the matrix.
-PetscErrorCode SetDefaultLinearSolver(KSP ksp, GlobalId particles,
-                                      GlobalId limit = direct_solver_particle_limit);
+/// Above this Poisson ratio the iterative default is the cell multigrid (solvers/cell_multigrid.hpp),
+/// at and below it CG + GAMG: at nu <= 0.45 GAMG's iterations stay flat as the lattice is refined
+/// and it is the cheaper of the two; towards nu = 1/2 they grow, the cell multigrid's do not
+/// (docs/performance.md, runs/benchmarks/implicit_scaling.py).
+constexpr double cell_multigrid_poisson_ratio = 0.45;
+/// Largest coarse lattice (particles) the cell multigrid factors exactly; beyond, GAMG.
+constexpr GlobalId cell_multigrid_coarse_limit = 50000;
+
+/// LU with MUMPS, on one rank directly and on several ranks redundantly (PCREDUNDANT: each rank
+/// factors the whole matrix with sequential MUMPS), because MUMPS's parallel factorization is not
+/// bitwise reproducible from run to run and exact restarts need reproducible solves. symmetric:
+/// MUMPS's symmetric (LDL^T) factorization instead, half the work, for symmetric matrices.
+PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric = false);
+
+/// The simulation's linear solver for matrices on its particles whose constrained rows and columns
+/// are those of its boundary conditions (scene option -linear_solver, auto by default): up to
+/// direct_limit particles the direct solver; larger, the cell multigrid when nu exceeds
+/// cell_multigrid_poisson_ratio and its coarse lattice has at most cell_multigrid_coarse_limit
+/// particles, else CG with smoothed-aggregation AMG (GAMG) using the rigid-body near-null space.
+/// Records the choice in the summary.
+PetscErrorCode SetDefaultLinearSolver(KSP ksp, Simulation &simulation,
+                                      GlobalId direct_limit = direct_solver_particle_limit);
 
 /// Whether ksp solves by a direct factorization (LU or Cholesky, also inside PCREDUNDANT), after
 /// its options are set.

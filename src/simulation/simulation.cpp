@@ -49,7 +49,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   stages_ = registered;
   PetscCall(PetscLogStagePush(stages_.setup));
 
-  mss::Lattice lattice;
+  mss::Lattice &lattice = lattice_;
   if (scene.shape == LatticeShape::mask)
     PetscCall(ReadMaskLattice(comm, scene.mask_file, scene.spacing, lattice));
   else

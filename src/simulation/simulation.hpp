@@ -60,6 +60,8 @@ public:
   MPI_Comm Comm() const { return comm_; }
   const Scene &GetScene() const { return scene_; }
   const DistributedLattice &Lattice() const { return distributed_; }
+  /// The whole lattice (every rank holds it: box size and cell mask).
+  const mss::Lattice &GlobalLattice() const { return lattice_; }
   ForceModel &Model() { return model_; }
   const BoundaryConditions &Conditions() const { return conditions_; }
   Vec Positions() const { return positions_; }
@@ -78,6 +80,7 @@ public:
 private:
   MPI_Comm comm_ = MPI_COMM_NULL;
   Scene scene_;
+  mss::Lattice lattice_;
   DistributedLattice distributed_;
   ForceModel model_;
   BoundaryConditions conditions_;

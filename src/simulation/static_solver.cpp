@@ -113,7 +113,7 @@ PetscErrorCode RunStatic(Simulation &s) {
   PC pc;
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPGetPC(ksp, &pc));
-  PetscCall(SetDefaultLinearSolver(ksp, s.Lattice().GlobalParticleCount()));
+  PetscCall(SetDefaultLinearSolver(ksp, s));
   PetscCall(SNESSetFromOptions(snes));
   PetscCall(CheckUnusedOptions(s.Comm(), true));
   PetscCall(ChooseNewtonMatrix(s, ksp));

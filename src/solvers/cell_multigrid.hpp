@@ -1,0 +1,34 @@
+// The cell multigrid: a two-level preconditioner for the implicit Newton systems
+//   J = A + k B^T B   (A: spring Hessian and mass term, B: per-cell volume gradients)
+// that keeps its iteration count as the lattice is refined at nu -> 1/2, where smoothed
+// aggregation (GAMG) does not (docs/performance.md). PCMG with two levels:
+//   - fine smoother: Chebyshev on additive Schwarz over the free coordinates of each cell's 8
+//     corners (CellPatchSmoother, exact patch inverses), ghost corners included, so that it is
+//     the same operator at every rank count; a patch of its own for every coordinate in no cell's
+//     patch (constrained ones);
+//   - interpolation: trilinear from the lattice with twice the spacing (the particles with even
+//     lattice coordinates), renormalized where a coarse particle does not exist (masked lattices,
+//     odd cell counts), zero towards constrained coarse coordinates;
+//   - coarse level: Galerkin (P^T J P), solved exactly (MUMPS LDL^T, redundantly on several ranks).
+// It is a symmetric preconditioner (pre- and post-smoothing alike), for CG.
+#pragma once
+
+#include "lattice/lattice.hpp"
+#include "partition/distributed_lattice.hpp"
+
+#include <petscksp.h>
+
+#include <vector>
+
+namespace mss {
+
+/// Number of coarse particles of the cell multigrid of lattice.
+GlobalId CellMultigridCoarseCount(const Lattice &lattice);
+
+/// Makes ksp CG preconditioned by the cell multigrid on the given lattice; constrained_rows are the
+/// global rows of the constrained owned coordinates (increasing). Call before KSPSetFromOptions
+/// (its options: -mg_levels_ksp_max_it, -mg_coarse_..., or -pc_type to replace it).
+PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const DistributedLattice &distributed,
+                                const std::vector<PetscInt> &constrained_rows);
+
+} // namespace mss
