@@ -6,6 +6,7 @@
 #include <cmath>
 #include <cstring>
 #include <fstream>
+#include <type_traits>
 
 namespace mss {
 
@@ -155,21 +156,26 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
              (int)scene.load_steps);
   PetscCall(PetscOptionsInt("-load_retries", "static: halvings of a failed load increment", nullptr,
                             scene.load_retries, &scene.load_retries, nullptr));
+  const auto read_enum = [&](const char *name, const char *help, const char *const *values,
+                             auto &kind) -> PetscErrorCode {
+    PetscEnum value = (PetscEnum)kind;
+    PetscFunctionBeginUser;
+    PetscCall(PetscOptionsEnum(name, help, nullptr, values, value, &value, nullptr));
+    kind = (std::remove_reference_t<decltype(kind)>)value;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  };
   const char *jacobians[] = {"auto", "exact", "positive", "JacobianKind", "", nullptr};
-  PetscEnum jacobian = (PetscEnum)scene.jacobian;
-  PetscCall(PetscOptionsEnum("-jacobian",
-                             "implicit Newton matrix: exact Hessian, its positive semidefinite part, or auto "
-                             "(exact with LU, positive otherwise)",
-                             nullptr, jacobians, jacobian, &jacobian, nullptr));
-  scene.jacobian = (JacobianKind)jacobian;
+  PetscCall(read_enum("-jacobian",
+                      "implicit Newton matrix: exact Hessian, its positive semidefinite part, or auto "
+                      "(exact with LU, positive otherwise)",
+                      jacobians, scene.jacobian));
   const char *linear_solvers[] = {"auto", "direct", "gamg", "cell_multigrid", "LinearSolverKind",
                                   "",     nullptr};
-  PetscEnum linear_solver = (PetscEnum)scene.linear_solver;
-  PetscCall(PetscOptionsEnum("-linear_solver",
-                             "implicit linear solver: MUMPS LU, CG + GAMG, CG + the cell multigrid, or auto "
-                             "(README: Implicit solvers)",
-                             nullptr, linear_solvers, linear_solver, &linear_solver, nullptr));
-  scene.linear_solver = (LinearSolverKind)linear_solver;
+  PetscCall(
+      read_enum("-linear_solver",
+                "implicit linear solver: MUMPS LU, CG + GAMG, CG + the cell multigrid, or auto (by size "
+                "and nu)",
+                linear_solvers, scene.linear_solver));
   PetscCall(PetscOptionsBool("-force_dt", "explicit: run even when dt exceeds the stable estimate", nullptr,
                              scene.force_dt, &scene.force_dt, nullptr));
   PetscCall(PetscOptionsInt("-partition_max_blocks", "largest graph handed to METIS (blocks of cells)",

@@ -493,7 +493,7 @@ def cell_multigrid(mpiexec, mss, workdir, scene, options):
     and 4 ranks on a box, on odd cell counts and on a masked ellipsoid (static and alpha2) with the
     same iteration counts at every rank count (within 5 %: the smoother's patches are whole across
     ranks), and at nu = 0.4999 under a quarter of GAMG's iterations per Newton iteration at 16^3
-    cells, growing at most 2x from 8^3 (measured 2026-12-13: 36.0 -> 58.8, GAMG 313.5 -> 546.8)."""
+    cells, growing at most 2x from 8^3 (measured 2026-12-13: 36.8 -> 62.0, GAMG 313.5 -> 546.8)."""
     failures = 0
     runs_dir = os.path.dirname(scene)
     cases = [

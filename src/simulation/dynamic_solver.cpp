@@ -10,6 +10,7 @@
 #include "simulation/linear_solver.hpp"
 #include "simulation/stable_time_step.hpp"
 #include "simulation/verlet_ts.hpp"
+#include "solvers/cell_multigrid.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -314,6 +315,17 @@ DynamicContext &ContextOf(TS ts) {
 PetscErrorCode PreStep(TS ts) {
   PetscFunctionBeginUser;
   DynamicContext &c = ContextOf(ts);
+  if (c.formulation == Formulation::second_order_implicit ||
+      c.formulation == Formulation::first_order_implicit) {
+    KSP ksp;
+    if (c.formulation == Formulation::second_order_implicit) {
+      SNES snes;
+      PetscCall(TSGetSNES(ts, &snes));
+      PetscCall(SNESGetKSP(snes, &ksp));
+    } else
+      PetscCall(FirstOrderImplicitLinearSolver(c, &ksp));
+    PetscCall(RefreshCellMultigrid(ksp)); // rebuilt once per time step
+  }
   if (!c.restore_state) PetscFunctionReturn(PETSC_SUCCESS);
   c.restore_state = false;
   PetscCall(CheckStateAccess(c, ts));

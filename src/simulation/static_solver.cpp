@@ -5,6 +5,7 @@
 // K_ff dx_f = -(r_f + K_fc dx_c) at the last converged state; a failed increment is retried at
 // half the size, up to load_retries times.
 #include "simulation/linear_solver.hpp"
+#include "solvers/cell_multigrid.hpp"
 #include "simulation/simulation.hpp"
 
 #include <petscsnes.h>
@@ -136,6 +137,7 @@ PetscErrorCode RunStatic(Simulation &s) {
     c.load = std::min(1.0, load + increment);
     PetscCall(VecCopy(s.Positions(), previous));
     PetscCall(Predict(c, snes, stiffness, previous, load, s.Positions()));
+    PetscCall(RefreshCellMultigrid(ksp)); // rebuilt at the first Newton iteration of each load step
     PetscCall(SNESSolve(snes, nullptr, s.Positions()));
     SNESConvergedReason reason;
     PetscInt iterations, linear;

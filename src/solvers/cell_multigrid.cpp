@@ -7,11 +7,14 @@
 
 #include <algorithm>
 #include <array>
+#include <cstring>
 #include <limits>
 
 namespace mss {
 
 namespace {
+
+constexpr const char *smoother_name = "mss cell-patch additive Schwarz";
 
 /// Coarse particles: the lattice particles with even coordinates, on a box of (cells / 2 + 1)^3.
 struct CoarseGrid {
@@ -136,6 +139,9 @@ struct Smoother {
   VecScatter scatter = nullptr; ///< global vector -> coordinates
   Vec in = nullptr, out = nullptr;
   Mat *block = nullptr; ///< the operator on coordinates x coordinates (one sequential matrix)
+  KSP coarse = nullptr; ///< the coarse solver, whose factorization is kept as long as the patches
+  bool rebuild = true;  ///< factor patches and coarse matrix at the next set-up
+  bool reuse = true;    ///< keep them until RefreshCellMultigrid (else rebuild at every set-up)
 };
 
 /// The patches: the free corner coordinates of each local cell, and a patch of its own for each
@@ -217,6 +223,11 @@ PetscErrorCode SmootherSetUp(PC pc) {
   const PetscScalar *values;
   PetscFunctionBeginUser;
   PetscCall(PCShellGetContext(pc, &smoother));
+  // PCMG sets up the fine smoother before the coarse solver: this decides for both
+  const bool keep = smoother->reuse && !smoother->rebuild;
+  PetscCall(KSPSetReusePreconditioner(smoother->coarse, keep ? PETSC_TRUE : PETSC_FALSE));
+  if (keep) PetscFunctionReturn(PETSC_SUCCESS);
+  smoother->rebuild = false;
   PetscCall(PCGetOperators(pc, nullptr, &operator_matrix));
   PetscCall(PetscObjectTypeCompareAny((PetscObject)operator_matrix, &aij, MATMPIAIJ, MATSEQAIJ, ""));
   PetscCheck(
@@ -314,10 +325,38 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   PetscCall(PCShellSetSetUp(smoother_pc, SmootherSetUp));
   PetscCall(PCShellSetApply(smoother_pc, SmootherApply));
   PetscCall(PCShellSetDestroy(smoother_pc, SmootherDestroy));
-  PetscCall(PCShellSetName(smoother_pc, "cell-patch additive Schwarz"));
+  PetscCall(PCShellSetName(smoother_pc, smoother_name));
 
   PetscCall(PCMGGetCoarseSolve(pc, &coarse));
   PetscCall(SetDirectSolver(coarse, true));
+  state->coarse = coarse;
+  PetscBool reuse = PETSC_TRUE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_reuse", &reuse, nullptr));
+  state->reuse = reuse;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode RefreshCellMultigrid(KSP ksp) {
+  PC pc, smoother_pc;
+  KSP smoother;
+  PetscBool multigrid, shell;
+  PetscInt levels;
+  const char *name;
+  PetscFunctionBeginUser;
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCMG, &multigrid));
+  if (!multigrid) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(PCMGGetLevels(pc, &levels));
+  if (levels != 2) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(PCMGGetSmoother(pc, 1, &smoother));
+  PetscCall(KSPGetPC(smoother, &smoother_pc));
+  PetscCall(PetscObjectTypeCompare((PetscObject)smoother_pc, PCSHELL, &shell));
+  if (!shell) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(PCShellGetName(smoother_pc, &name));
+  if (!name || std::strcmp(name, smoother_name)) PetscFunctionReturn(PETSC_SUCCESS);
+  Smoother *state;
+  PetscCall(PCShellGetContext(smoother_pc, &state));
+  state->rebuild = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

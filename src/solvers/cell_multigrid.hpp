@@ -31,4 +31,10 @@ GlobalId CellMultigridCoarseCount(const Lattice &lattice);
 PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const DistributedLattice &distributed,
                                 const std::vector<PetscInt> &constrained_rows);
 
+/// The patch inverses and the coarse factorization are built at the first set-up after this call
+/// and kept for later Jacobians (Newton iterations of one nonlinear solve; the operator itself is
+/// always the current one): the solvers call it before every time or load step. A no-op when ksp
+/// does not use the cell multigrid. -cell_multigrid_reuse false rebuilds at every set-up.
+PetscErrorCode RefreshCellMultigrid(KSP ksp);
+
 } // namespace mss

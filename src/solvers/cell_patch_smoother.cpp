@@ -16,35 +16,73 @@ void CellPatchSmoother::SetPatches(std::vector<PetscInt> offsets, std::vector<Pe
   inverses_.assign(inverse_offsets_.back(), 0.0);
 }
 
+namespace {
+
+constexpr int full_patch = 24; // an interior cell: 8 corners, 3 free coordinates each
+
+/// Inverse of a symmetric block: Cholesky when it is positive definite (the usual case), else
+/// LDL^T (the exact Hessian of a compressed state can be indefinite). False if singular.
+template <typename Matrix> bool InvertSymmetric(const Matrix &block, Matrix &inverse) {
+  const Eigen::LLT<Matrix> cholesky(block);
+  if (cholesky.info() == Eigen::Success) {
+    inverse = cholesky.solve(Matrix::Identity(block.rows(), block.cols()));
+    return true;
+  }
+  const Eigen::LDLT<Matrix> factor(block);
+  if (factor.info() != Eigen::Success || factor.vectorD().cwiseAbs().minCoeff() == 0.0) return false;
+  inverse = factor.solve(Matrix::Identity(block.rows(), block.cols()));
+  return true;
+}
+
+/// Copies the patch block of the CSR matrix into block (zeroed, size x size); position[row] is
+/// the row's place in the patch or -1.
+template <typename Matrix>
+void GatherBlock(const PetscInt *patch, PetscInt size, const PetscInt *row_start, const PetscInt *columns,
+                 const PetscScalar *values, const std::vector<PetscInt> &position, Matrix &block) {
+  block.setZero(size, size);
+  for (PetscInt a = 0; a < size; ++a)
+    for (PetscInt entry = row_start[patch[a]]; entry < row_start[patch[a] + 1]; ++entry) {
+      const PetscInt b = position[columns[entry]];
+      if (b >= 0) block(a, b) = values[entry];
+    }
+}
+
+} // namespace
+
 PetscInt CellPatchSmoother::Factor(PetscInt rows, const PetscInt *row_start, const PetscInt *columns,
                                    const PetscScalar *values) {
   std::vector<PetscInt> position(rows, -1); // row -> place in the current patch
-  Eigen::MatrixXd block;
+  Eigen::MatrixXd block, inverse;
+  Eigen::Matrix<double, full_patch, full_patch> full_block, full_inverse;
   for (PetscInt p = 0; p < PatchCount(); ++p) {
     const PetscInt *patch = indices_.data() + offsets_[p];
     const PetscInt size = offsets_[p + 1] - offsets_[p];
+    float *stored = inverses_.data() + inverse_offsets_[p];
     for (PetscInt a = 0; a < size; ++a)
       position[patch[a]] = a;
-    block.setZero(size, size);
-    for (PetscInt a = 0; a < size; ++a)
-      for (PetscInt entry = row_start[patch[a]]; entry < row_start[patch[a] + 1]; ++entry) {
-        const PetscInt b = position[columns[entry]];
-        if (b >= 0) block(a, b) = values[entry];
+    bool invertible;
+    if (size == full_patch) { // fixed size: unrolled by the compiler
+      GatherBlock(patch, size, row_start, columns, values, position, full_block);
+      invertible = InvertSymmetric(full_block, full_inverse);
+      Eigen::Map<Eigen::Matrix<float, full_patch, full_patch>> target(stored);
+      target = (0.5 * (full_inverse + full_inverse.transpose())).cast<float>();
+    } else {
+      GatherBlock(patch, size, row_start, columns, values, position, block);
+      invertible = InvertSymmetric(block, inverse);
+      if (invertible) {
+        Eigen::Map<Eigen::MatrixXf> target(stored, size, size);
+        target = (0.5 * (inverse + inverse.transpose())).cast<float>();
       }
+    }
     for (PetscInt a = 0; a < size; ++a)
       position[patch[a]] = -1;
-    // symmetric, possibly indefinite (the exact Hessian of a compressed state): LDL^T
-    const Eigen::LDLT<Eigen::MatrixXd> factor(block);
-    if (factor.info() != Eigen::Success || factor.vectorD().cwiseAbs().minCoeff() == 0.0) return p;
-    const Eigen::MatrixXd inverse = factor.solve(Eigen::MatrixXd::Identity(size, size));
-    Eigen::Map<Eigen::MatrixXf>(inverses_.data() + inverse_offsets_[p], size, size) =
-        (0.5 * (inverse + inverse.transpose())).cast<float>();
+    if (!invertible) return p;
   }
   return -1;
 }
 
 void CellPatchSmoother::Apply(const PetscScalar *residual, PetscScalar *result) const {
-  constexpr int full = 24; // an interior cell: 8 corners, 3 free coordinates each
+  constexpr int full = full_patch;
   Eigen::Matrix<double, full, 1> full_local, full_correction;
   Eigen::VectorXd local, correction;
   for (PetscInt p = 0; p < PatchCount(); ++p) {
