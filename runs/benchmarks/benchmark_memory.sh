@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
-# Peak resident memory per particle of explicit (velocity Verlet) and implicit (generalized-alpha,
-# MUMPS) runs, one rank: the difference in peak RSS between two lattice sizes divided by the
+# Peak resident memory per particle of explicit (velocity Verlet) and implicit (generalized-alpha:
+# MUMPS, CG + GAMG, CG + the cell multigrid) runs, one rank: the difference in peak RSS between two lattice sizes divided by the
 # difference in particles (so fixed costs, MPI and PETSc libraries, drop out).
 #   bash runs/benchmarks/benchmark_memory.sh
 set -euo pipefail
@@ -25,4 +25,8 @@ print('%-34s %8.0f bytes per particle (peak %d kB at %d particles, %d kB at %d)'
 }
 report "explicit (velocity Verlet)" 49,49,49 99,99,99 -ts_max_steps 5
 report "implicit (alpha2, MUMPS LU)" 11,11,11 19,19,19 -ts_type alpha2 -ts_dt 1e-4 -ts_max_steps 2
+report "implicit (alpha2, CG + GAMG)" 23,23,23 39,39,39 -ts_type alpha2 -ts_dt 1e-4 -ts_max_steps 2 \
+  -linear_solver gamg
+report "implicit (alpha2, CG + cell multigrid)" 23,23,23 39,39,39 -ts_type alpha2 -ts_dt 1e-4 -ts_max_steps 2 \
+  -linear_solver cell_multigrid
 rm -rf "$directory"
