@@ -311,21 +311,28 @@ DynamicContext &ContextOf(TS ts) {
   return *(DynamicContext *)context;
 }
 
-// Before every step: after a restart, hand the integrator the state it had at the checkpoint.
+// The KSP that solves the particle-sized systems of an implicit method (SNES's for alpha2, the
+// velocity-eliminating preconditioner's for the first-order methods); null when explicit.
+PetscErrorCode ImplicitLinearSolver(const DynamicContext &c, TS ts, KSP *ksp) {
+  PetscFunctionBeginUser;
+  *ksp = nullptr;
+  if (c.formulation == Formulation::second_order_implicit) {
+    SNES snes;
+    PetscCall(TSGetSNES(ts, &snes));
+    PetscCall(SNESGetKSP(snes, ksp));
+  } else if (c.formulation == Formulation::first_order_implicit)
+    PetscCall(FirstOrderImplicitLinearSolver(c, ksp));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Before every step: a fresh cell multigrid for the step's Newton iterations; after a restart,
+// hand the integrator the state it had at the checkpoint.
 PetscErrorCode PreStep(TS ts) {
   PetscFunctionBeginUser;
   DynamicContext &c = ContextOf(ts);
-  if (c.formulation == Formulation::second_order_implicit ||
-      c.formulation == Formulation::first_order_implicit) {
-    KSP ksp;
-    if (c.formulation == Formulation::second_order_implicit) {
-      SNES snes;
-      PetscCall(TSGetSNES(ts, &snes));
-      PetscCall(SNESGetKSP(snes, &ksp));
-    } else
-      PetscCall(FirstOrderImplicitLinearSolver(c, &ksp));
-    PetscCall(RefreshCellMultigrid(ksp)); // rebuilt once per time step
-  }
+  KSP ksp;
+  PetscCall(ImplicitLinearSolver(c, ts, &ksp));
+  if (ksp) PetscCall(RefreshCellMultigrid(ksp)); // rebuilt once per time step
   if (!c.restore_state) PetscFunctionReturn(PETSC_SUCCESS);
   c.restore_state = false;
   PetscCall(CheckStateAccess(c, ts));
@@ -633,16 +640,10 @@ PetscErrorCode RunDynamic(Simulation &s) {
   PetscCall(TSSetPreStep(ts, PreStep));
   PetscCall(TSSetFromOptions(ts));
   PetscCall(CheckUnusedOptions(comm, true));
-  if (c.formulation == Formulation::second_order_implicit ||
-      c.formulation == Formulation::first_order_implicit) {
-    KSP ksp = nullptr;
-    if (c.formulation == Formulation::second_order_implicit) {
-      SNES snes;
-      PetscCall(TSGetSNES(ts, &snes));
-      PetscCall(SNESGetKSP(snes, &ksp));
-    } else
-      PetscCall(FirstOrderImplicitLinearSolver(c, &ksp));
-    PetscCall(ChooseNewtonMatrix(s, ksp));
+  {
+    KSP ksp;
+    PetscCall(ImplicitLinearSolver(c, ts, &ksp));
+    if (ksp) PetscCall(ChooseNewtonMatrix(s, ksp));
   }
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(TSGetMaxTime(ts, &max_time));
