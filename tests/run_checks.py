@@ -154,6 +154,7 @@ def bad_input(mpiexec, mss, workdir, scene):
         (["-problem", "dynamic", "-ts_dt", "1"], "exceeds the explicit stable limit"),
         (["-problem", "dynamic", "-ts_type", "nosuchmethod"], "nosuchmethod"),
         (["-linear_solver", "amg"], "linear_solver"),
+        (["-linear_solver", "cell_multigrid", "-stiffness_mat_type", "baij"], "stiffness_mat_type"),
         (["-output_dir", os.path.join(not_a_directory, "out")], "output_dir"),
         (["-output_dir", results_dir, "-output_overwrite", "false"], "earlier run"),
     ]

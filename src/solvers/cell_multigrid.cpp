@@ -300,6 +300,17 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   KSP smoother, coarse;
   Mat interpolation;
   PetscFunctionBeginUser;
+  char matrix_type[64];
+  PetscBool type_given;
+  PetscCall(PetscOptionsGetString(nullptr, "stiffness_", "-mat_type", matrix_type, sizeof(matrix_type),
+                                  &type_given));
+  const bool aij = !std::strcmp(matrix_type, MATAIJ) || !std::strcmp(matrix_type, MATSEQAIJ) ||
+                   !std::strcmp(matrix_type, MATMPIAIJ);
+  PetscCheck(
+      !type_given || aij, distributed.Comm(), PETSC_ERR_USER_INPUT,
+      "stiffness_mat_type %s: the cell multigrid needs an AIJ matrix; drop stiffness_mat_type or choose "
+      "linear_solver direct",
+      matrix_type);
   for (const PetscInt row : constrained_rows)
     constrained[(std::size_t)(row - 3 * distributed.OwnedOffset())] = 1;
   PetscCall(KSPSetType(ksp, KSPCG));
