@@ -27,7 +27,7 @@
   run_checks.py cell-multigrid MPIEXEC MSS WORKDIR SCENE [options...]
       -linear_solver cell_multigrid reaches MUMPS's final state within 1e-7 relative at 1, 2 and 4
       ranks (box, odd cell counts, masked ellipsoid; static and alpha2) with the same iteration
-      counts (5 %), and at nu = 0.4999 needs under a quarter of GAMG's iterations per Newton
+      counts (5 %), continues bitwise from a checkpoint, and at nu = 0.4999 needs under a quarter of GAMG's iterations per Newton
       iteration at 16^3 cells, growing at most 2x from 8^3.
 
 MPIEXEC is the launcher with its flags as one string, e.g. "mpiexec --oversubscribe".
@@ -493,7 +493,8 @@ def cell_multigrid(mpiexec, mss, workdir, scene, options):
     """The cell multigrid (-linear_solver cell_multigrid): the same final state as MUMPS LU at 1, 2
     and 4 ranks on a box, on odd cell counts and on a masked ellipsoid (static and alpha2) with the
     same iteration counts at every rank count (within 5 %: the smoother's patches are whole across
-    ranks), and at nu = 0.4999 under a quarter of GAMG's iterations per Newton iteration at 16^3
+    ranks), a restart from a checkpoint that continues bitwise (2 ranks, alpha2), and at nu = 0.4999
+    under a quarter of GAMG's iterations per Newton iteration at 16^3
     cells, growing at most 2x from 8^3 (measured 2026-12-13: 36.8 -> 62.0, GAMG 313.5 -> 546.8)."""
     failures = 0
     runs_dir = os.path.dirname(scene)
@@ -523,6 +524,20 @@ def cell_multigrid(mpiexec, mss, workdir, scene, options):
                 "ok  " if ok else "FAIL", case, ranks, summary.get("linear_solver"),
                 summary["solver"]["nonlinear_iterations"], summary["solver"]["linear_iterations"], difference))
             failures += not ok
+    # a restart from a checkpoint continues bitwise: the patches and the coarse factorization are
+    # rebuilt at the first Newton iteration of every step, restarted or not
+    continuous = os.path.join(workdir, "restart-continuous")
+    restart_options = list(options) + [
+        "-problem", "dynamic", "-lattice_cells", "8,8,8", "-lattice_spacing", "0.625", "-ts_type", "alpha2",
+        "-ts_dt", "0.005", "-ts_max_time", "0.05", "-bc_z1_ramp", "0.05", "-linear_solver", "cell_multigrid",
+        "-checkpoint_interval", "0.02"]
+    run(mpiexec, mss, 2, scene, continuous, restart_options)
+    restarted = os.path.join(workdir, "restart-restarted")
+    restart(mpiexec, mss, 2, os.path.join(continuous, checkpoints_in(continuous)[0]), restarted)
+    bitwise = np.array_equal(read_final(continuous)[1], read_final(restarted)[1])
+    print("%s restart from %s: final positions %s" % ("ok  " if bitwise else "FAIL", checkpoints_in(continuous)[0],
+                                                     "bitwise equal" if bitwise else "differ"))
+    failures += not bitwise
     per_newton = {}
     for n in (8, 16):
         for solver in ("cell_multigrid", "gamg"):
