@@ -59,6 +59,15 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
     vector = Eigen::Vector3d(values[0], values[1], values[2]);
     PetscFunctionReturn(PETSC_SUCCESS);
   };
+  // An enum option into an enum class value.
+  auto ReadEnum = [&](const char *name, const char *help, const char *const *values,
+                      auto &kind) -> PetscErrorCode {
+    PetscEnum value = (PetscEnum)kind;
+    PetscFunctionBeginUser;
+    PetscCall(PetscOptionsEnum(name, help, nullptr, values, value, &value, nullptr));
+    kind = (std::remove_reference_t<decltype(kind)>)value;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  };
   // lattice
   PetscInt cells[3] = {(PetscInt)scene.cells[0], (PetscInt)scene.cells[1], (PetscInt)scene.cells[2]},
            count = 3;
@@ -70,10 +79,7 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing,
                              &scene.spacing, nullptr));
   const char *shapes[] = {"box", "sphere", "cylinder", "ellipsoid", "LatticeShape", "", nullptr};
-  PetscEnum shape = (PetscEnum)scene.shape;
-  PetscCall(PetscOptionsEnum("-lattice_shape", "which cells of the box exist", nullptr, shapes, shape, &shape,
-                             nullptr));
-  scene.shape = (LatticeShape)shape;
+  PetscCall(ReadEnum("-lattice_shape", "which cells of the box exist", shapes, scene.shape));
   PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)",
                                nullptr, "", text, sizeof(text), &set));
   if (set) scene.mask_file = text, scene.shape = LatticeShape::mask;
@@ -89,10 +95,8 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscCall(PetscOptionsReal("-material_A", "stiffness ratio A = kc/kf > 0", nullptr,
                              material.stiffness_ratio, &material.stiffness_ratio, nullptr));
   const char *calibrations[] = {"consistent", "paper", "Calibration", "", nullptr};
-  PetscEnum calibration = (PetscEnum)material.calibration;
-  PetscCall(PetscOptionsEnum("-material_calibration", "consistent (MODEL.md) or paper (as printed)", nullptr,
-                             calibrations, calibration, &calibration, nullptr));
-  material.calibration = (Calibration)calibration;
+  PetscCall(ReadEnum("-material_calibration", "consistent (MODEL.md) or paper (as printed)", calibrations,
+                     material.calibration));
   PetscBool volume_correction = material.volume_correction ? PETSC_TRUE : PETSC_FALSE;
   PetscCall(PetscOptionsBool("-material_volume_correction", "volume-correction forces (false: classical MSS)",
                              nullptr, volume_correction, &volume_correction, nullptr));
@@ -114,9 +118,7 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
     FaceCondition &condition = scene.faces[face];
     char name[64];
     std::snprintf(name, sizeof(name), "-bc_%s", FaceName(face));
-    PetscEnum kind = (PetscEnum)condition.kind;
-    PetscCall(PetscOptionsEnum(name, "boundary condition of the face", nullptr, kinds, kind, &kind, nullptr));
-    condition.kind = (FaceKind)kind;
+    PetscCall(ReadEnum(name, "boundary condition of the face", kinds, condition.kind));
     std::snprintf(name, sizeof(name), "-bc_%s_displacement", FaceName(face));
     PetscCall(ReadVector(name, "prescribed displacement (m); a roller uses its normal component",
                          condition.displacement));
@@ -146,36 +148,24 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                        scene.initial_velocity));
 
   const char *problems[] = {"dynamic", "static", "ProblemKind", "", nullptr};
-  PetscEnum problem = (PetscEnum)scene.problem;
-  PetscCall(PetscOptionsEnum("-problem", "dynamic (PETSc TS) or static (PETSc SNES)", nullptr, problems,
-                             problem, &problem, nullptr));
-  scene.problem = (ProblemKind)problem;
+  PetscCall(ReadEnum("-problem", "dynamic (PETSc TS) or static (PETSc SNES)", problems, scene.problem));
   PetscCall(PetscOptionsInt("-load_steps", "static: number of load increments", nullptr, scene.load_steps,
                             &scene.load_steps, nullptr));
   PetscCheck(scene.load_steps >= 1, comm, PETSC_ERR_USER_INPUT, "load_steps = %d is invalid: it must be >= 1",
              (int)scene.load_steps);
   PetscCall(PetscOptionsInt("-load_retries", "static: halvings of a failed load increment", nullptr,
                             scene.load_retries, &scene.load_retries, nullptr));
-  const auto read_enum = [&](const char *name, const char *help, const char *const *values,
-                             auto &kind) -> PetscErrorCode {
-    PetscEnum value = (PetscEnum)kind;
-    PetscFunctionBeginUser;
-    PetscCall(PetscOptionsEnum(name, help, nullptr, values, value, &value, nullptr));
-    kind = (std::remove_reference_t<decltype(kind)>)value;
-    PetscFunctionReturn(PETSC_SUCCESS);
-  };
   const char *jacobians[] = {"auto", "exact", "positive", "JacobianKind", "", nullptr};
-  PetscCall(read_enum("-jacobian",
-                      "implicit Newton matrix: exact Hessian, its positive semidefinite part, or auto "
-                      "(exact with LU, positive otherwise)",
-                      jacobians, scene.jacobian));
+  PetscCall(ReadEnum("-jacobian",
+                     "implicit Newton matrix: exact Hessian, its positive semidefinite part, or auto "
+                     "(exact with LU, positive otherwise)",
+                     jacobians, scene.jacobian));
   const char *linear_solvers[] = {"auto", "direct", "gamg", "cell_multigrid", "LinearSolverKind",
                                   "",     nullptr};
-  PetscCall(
-      read_enum("-linear_solver",
-                "implicit linear solver: MUMPS LU, CG + GAMG, CG + the cell multigrid, or auto (by size "
-                "and nu)",
-                linear_solvers, scene.linear_solver));
+  PetscCall(ReadEnum("-linear_solver",
+                     "implicit linear solver: MUMPS LU, CG + GAMG, CG + the cell multigrid, or auto (by size "
+                     "and nu)",
+                     linear_solvers, scene.linear_solver));
   PetscCall(PetscOptionsBool("-force_dt", "explicit: run even when dt exceeds the stable estimate", nullptr,
                              scene.force_dt, &scene.force_dt, nullptr));
   PetscCall(PetscOptionsInt("-partition_max_blocks", "largest graph handed to METIS (blocks of cells)",

@@ -53,7 +53,8 @@ PetscErrorCode SetDefaultLinearSolver(KSP ksp, Simulation &simulation, GlobalId 
                                simulation.Conditions().ConstrainedRows()));
     simulation.MutableSummary().linear_solver = "cell_multigrid";
     break;
-  default: {
+  case LinearSolverKind::gamg:
+  case LinearSolverKind::automatic: { // automatic is resolved above
     PC pc;
     PetscCall(KSPSetType(ksp, KSPCG));
     PetscCall(KSPGetPC(ksp, &pc));

@@ -5,8 +5,8 @@
 // K_ff dx_f = -(r_f + K_fc dx_c) at the last converged state; a failed increment is retried at
 // half the size, up to load_retries times.
 #include "simulation/linear_solver.hpp"
-#include "solvers/cell_multigrid.hpp"
 #include "simulation/simulation.hpp"
+#include "solvers/cell_multigrid.hpp"
 
 #include <petscsnes.h>
 

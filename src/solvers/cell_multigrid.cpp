@@ -217,7 +217,7 @@ PetscErrorCode BuildSmoother(const DistributedLattice &distributed, const std::v
 PetscErrorCode SmootherSetUp(PC pc) {
   Smoother *smoother;
   Mat operator_matrix;
-  PetscBool aij, done;
+  PetscBool done;
   PetscInt rows;
   const PetscInt *row_start, *columns;
   const PetscScalar *values;
@@ -229,10 +229,6 @@ PetscErrorCode SmootherSetUp(PC pc) {
   if (keep) PetscFunctionReturn(PETSC_SUCCESS);
   smoother->rebuild = false;
   PetscCall(PCGetOperators(pc, nullptr, &operator_matrix));
-  PetscCall(PetscObjectTypeCompareAny((PetscObject)operator_matrix, &aij, MATMPIAIJ, MATSEQAIJ, ""));
-  PetscCheck(
-      aij, PetscObjectComm((PetscObject)pc), PETSC_ERR_SUP,
-      "the cell multigrid needs an AIJ matrix: drop -stiffness_mat_type, or choose -linear_solver gamg");
   PetscCall(MatCreateSubMatrices(operator_matrix, 1, &smoother->coordinates, &smoother->coordinates,
                                  smoother->block ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX, &smoother->block));
   const Mat block = smoother->block[0];
