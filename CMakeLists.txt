@@ -41,6 +41,7 @@ add_library(mss_core
   src/simulation/integrator_state.cpp
   src/simulation/linear_solver.cpp
   src/solvers/cell_patch_smoother.cpp
+  src/solvers/line_patch_smoother.cpp
   src/solvers/cell_multigrid.cpp
   src/common/signals.cpp
   io/scene.cpp

@@ -1,5 +1,7 @@
-// The cell-patch Schwarz smoother (solvers/cell_patch_smoother.hpp) against dense linear algebra.
+// The cell-patch and line-patch Schwarz smoothers (solvers/cell_patch_smoother.hpp,
+// solvers/line_patch_smoother.hpp) against dense linear algebra.
 #include "solvers/cell_patch_smoother.hpp"
+#include "solvers/line_patch_smoother.hpp"
 
 #include <Eigen/Dense>
 #include <gtest/gtest.h>
@@ -45,13 +47,26 @@ Eigen::VectorXd DenseSchwarz(const Eigen::MatrixXd &matrix, const std::vector<st
   return result;
 }
 
-void SetPatches(CellPatchSmoother &smoother, const std::vector<std::vector<PetscInt>> &patches) {
-  std::vector<PetscInt> offsets{0}, indices;
+void Flatten(const std::vector<std::vector<PetscInt>> &patches, std::vector<PetscInt> &offsets,
+             std::vector<PetscInt> &indices) {
+  offsets.assign(1, 0);
+  indices.clear();
   for (const std::vector<PetscInt> &patch : patches) {
     indices.insert(indices.end(), patch.begin(), patch.end());
     offsets.push_back((PetscInt)indices.size());
   }
+}
+
+void SetPatches(CellPatchSmoother &smoother, const std::vector<std::vector<PetscInt>> &patches) {
+  std::vector<PetscInt> offsets, indices;
+  Flatten(patches, offsets, indices);
   smoother.SetPatches(offsets, indices);
+}
+
+void SetLines(LinePatchSmoother &smoother, const std::vector<std::vector<PetscInt>> &lines) {
+  std::vector<PetscInt> offsets, indices;
+  Flatten(lines, offsets, indices);
+  smoother.SetLines(offsets, indices);
 }
 
 // Overlapping patches of 24 rows (the unrolled path) and of other sizes, on a sparse symmetric
@@ -105,6 +120,64 @@ TEST(CellPatchSmoother, ReportsSingularPatch) {
   CellPatchSmoother smoother;
   SetPatches(smoother, {{0, 1}, {1, 2, 3}});
   EXPECT_EQ(smoother.Factor(4, csr.row_start.data(), csr.columns.data(), csr.values.data()), 1);
+}
+
+// Lines on a matrix whose couplings along each line reach at most the half bandwidth (5), as
+// lattice lines do, with other couplings off the lines: banded LDL^T against dense solves, positive
+// definite and indefinite.
+TEST(LinePatchSmoother, EqualsDenseAdditiveSchwarz) {
+  const int rows = 48;
+  std::mt19937 generator(5);
+  std::uniform_real_distribution<double> uniform(-1.0, 1.0);
+  // two interleaved lines of 24 rows (even and odd rows, in order), and a third on rows 10..30
+  const std::vector<std::vector<PetscInt>> lines = {[] {
+                                                      std::vector<PetscInt> p;
+                                                      for (PetscInt i = 0; i < 24; ++i)
+                                                        p.push_back(2 * i);
+                                                      return p;
+                                                    }(),
+                                                    [] {
+                                                      std::vector<PetscInt> p;
+                                                      for (PetscInt i = 0; i < 24; ++i)
+                                                        p.push_back(2 * i + 1);
+                                                      return p;
+                                                    }(),
+                                                    [] {
+                                                      std::vector<PetscInt> p;
+                                                      for (PetscInt i = 10; i <= 30; ++i)
+                                                        p.push_back(i);
+                                                      return p;
+                                                    }()};
+  Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(rows, rows);
+  for (int i = 0; i < rows; ++i)
+    for (int j = 0; j <= i; ++j)
+      if (i - j <= 5 && (i - j) % 2 == 0) sparse(i, j) = sparse(j, i) = uniform(generator);
+  Eigen::VectorXd residual(rows);
+  for (int i = 0; i < rows; ++i)
+    residual[i] = uniform(generator);
+  for (const double shift : {6.0, -0.2}) { // positive definite; indefinite
+    const Eigen::MatrixXd matrix = sparse + shift * Eigen::MatrixXd::Identity(rows, rows);
+    const Csr csr = ToCsr(matrix);
+    LinePatchSmoother smoother;
+    SetLines(smoother, lines);
+    ASSERT_EQ(smoother.Factor(rows, csr.row_start.data(), csr.columns.data(), csr.values.data()), -1);
+    std::vector<PetscScalar> result(rows, 1.0); // Apply adds
+    smoother.Apply(residual.data(), result.data());
+    const Eigen::VectorXd expected = DenseSchwarz(matrix, lines, residual);
+    const double error =
+        ((Eigen::Map<Eigen::VectorXd>(result.data(), rows).array() - 1.0).matrix() - expected).norm() /
+        expected.norm();
+    EXPECT_LT(error, 1e-12) << "shift " << shift;
+  }
+}
+
+TEST(LinePatchSmoother, ReportsSingularLine) {
+  Eigen::MatrixXd matrix = Eigen::MatrixXd::Identity(6, 6);
+  matrix(4, 4) = 0; // a zero row and column
+  const Csr csr = ToCsr(matrix);
+  LinePatchSmoother smoother;
+  SetLines(smoother, {{0, 1, 2}, {3, 4, 5}});
+  EXPECT_EQ(smoother.Factor(6, csr.row_start.data(), csr.columns.data(), csr.values.data()), 1);
 }
 
 } // namespace

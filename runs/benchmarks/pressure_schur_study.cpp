@@ -40,6 +40,8 @@
 #include <petscksp.h>
 
 #include <algorithm>
+#include <cstdio>
+#include <map>
 #include <vector>
 
 using namespace mss;
@@ -303,6 +305,285 @@ PetscErrorCode SolveSaddlePoint(Mat springs_matrix, Mat gradient, Mat jacobian, 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// -vanka (one rank, n even): [A B^T; B -I/k] [u; p] = [r; 0] with FGMRES + PCMG (prefix vanka_):
+// interpolation diag(P, P_p) (P the cell multigrid's, P_p each coarse cell's pressure to its 8
+// children), Galerkin coarse level solved exactly, smoother Richardson + multiplicative PCASM over
+// each cell's free corner coordinates and its own pressure (Vanka). Prints the relative residual of
+// J u = r of the displacement part.
+PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double k, const Lattice &box,
+                          const DistributedLattice &lattice, const std::vector<PetscInt> &rows,
+                          const std::vector<char> &constrained, Vec right, Vec solution) {
+  PetscFunctionBeginUser;
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(lattice.Comm(), &size));
+  PetscCheck(size == 1, lattice.Comm(), PETSC_ERR_SUP, "-vanka runs on one rank");
+  Mat transpose, penalty, blocks[4], nest, system, displacement_interpolation, pressure_interpolation,
+      interpolation;
+  PetscCall(MatTranspose(gradient, MAT_INITIAL_MATRIX, &transpose));
+  const PetscInt cells = lattice.LocalCellCount();
+  PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, cells, cells, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr, 0,
+                         nullptr, &penalty));
+  PetscCall(MatAssemblyBegin(penalty, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(penalty, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatShift(penalty, -1.0 / k));
+  blocks[0] = springs_matrix, blocks[1] = transpose, blocks[2] = gradient, blocks[3] = penalty;
+  PetscCall(MatCreateNest(PETSC_COMM_WORLD, 2, nullptr, 2, nullptr, blocks, &nest));
+  PetscCall(MatConvert(nest, MATAIJ, MAT_INITIAL_MATRIX, &system));
+  PetscCall(AssembleCellInterpolation(box, lattice, rows, &displacement_interpolation));
+  const std::array<GlobalId, 3> size_cells = box.Cells();
+  const PetscInt coarse_cells = (PetscInt)(size_cells[0] * size_cells[1] * size_cells[2] / 8);
+  PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, cells, coarse_cells, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr,
+                         0, nullptr, &pressure_interpolation));
+  for (PetscInt c = 0; c < cells; ++c) {
+    const std::array<GlobalId, 3> index = box.CellIndex(lattice.CellIds()[c]);
+    const PetscInt coarse =
+        (PetscInt)(index[0] / 2 + size_cells[0] / 2 * (index[1] / 2 + size_cells[1] / 2 * (index[2] / 2)));
+    PetscCall(MatSetValue(pressure_interpolation, c, coarse, 1.0, INSERT_VALUES));
+  }
+  PetscCall(MatAssemblyBegin(pressure_interpolation, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(pressure_interpolation, MAT_FINAL_ASSEMBLY));
+  {
+    Mat parts[4] = {displacement_interpolation, nullptr, nullptr, pressure_interpolation}, nested;
+    PetscCall(MatCreateNest(PETSC_COMM_WORLD, 2, nullptr, 2, nullptr, parts, &nested));
+    PetscCall(MatConvert(nested, MATAIJ, MAT_INITIAL_MATRIX, &interpolation));
+    PetscCall(MatDestroy(&nested));
+  }
+  KSP solver, smoother, coarse;
+  PC pc, smoother_pc, coarse_pc;
+  PetscCall(KSPCreate(PETSC_COMM_WORLD, &solver));
+  PetscCall(KSPSetOperators(solver, system, system));
+  PetscCall(KSPSetType(solver, KSPFGMRES));
+  PetscCall(KSPGMRESSetRestart(solver, 300));
+  PetscCall(KSPSetTolerances(solver, 1e-10, PETSC_DEFAULT, PETSC_DEFAULT, 2000));
+  PetscCall(KSPGetPC(solver, &pc));
+  PetscCall(PCSetType(pc, PCMG));
+  PetscCall(PCMGSetLevels(pc, 2, nullptr));
+  PetscCall(PCMGSetGalerkin(pc, PC_MG_GALERKIN_BOTH));
+  PetscCall(PCMGSetInterpolation(pc, 1, interpolation));
+  PetscCall(PCMGGetCoarseSolve(pc, &coarse));
+  PetscCall(KSPSetType(coarse, KSPPREONLY));
+  PetscCall(KSPGetPC(coarse, &coarse_pc));
+  PetscCall(PCSetType(coarse_pc, PCLU));
+  PetscCall(PCFactorSetMatSolverType(coarse_pc, MATSOLVERMUMPS));
+  PetscCall(PCMGGetSmoother(pc, 1, &smoother));
+  PetscCall(KSPSetType(smoother, KSPRICHARDSON));
+  PetscCall(KSPSetTolerances(smoother, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT, 1));
+  PetscCall(KSPGetPC(smoother, &smoother_pc));
+  PetscCall(PCSetType(smoother_pc, PCASM));
+  PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
+  PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_MULTIPLICATIVE));
+  std::vector<IS> sets;
+  const std::vector<PetscInt> &corners = lattice.Corners();
+  const std::vector<PetscInt> particle_blocks = lattice.LocalToGlobalBlocks();
+  const PetscInt displacement_count = 3 * lattice.OwnedCount();
+  for (PetscInt c = 0; c < cells; ++c) {
+    std::vector<PetscInt> indices;
+    for (int a = 0; a < corner_count; ++a) {
+      const PetscInt p = corners[8 * c + a];
+      if (constrained[p]) continue;
+      for (int d = 0; d < 3; ++d)
+        indices.push_back(3 * particle_blocks[p] + d);
+    }
+    indices.push_back(displacement_count + c);
+    std::sort(indices.begin(), indices.end());
+    IS set;
+    PetscCall(
+        ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES, &set));
+    sets.push_back(set);
+  }
+  PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+  PetscCall(KSPSetOptionsPrefix(solver, "vanka_"));
+  PetscCall(KSPSetFromOptions(solver));
+  PetscCall(KSPSetUp(solver));
+  {
+    PetscInt local_count;
+    KSP *sub;
+    PetscCall(PCASMGetSubKSP(smoother_pc, &local_count, nullptr, &sub));
+    for (PetscInt b = 0; b < local_count; ++b) {
+      PC sub_pc;
+      PetscCall(KSPGetPC(sub[b], &sub_pc));
+      PetscCall(PCSetType(sub_pc, PCLU));
+    }
+  }
+  for (IS &set : sets)
+    PetscCall(ISDestroy(&set));
+  Vec saddle_right, saddle_solution, part, check;
+  IS fields[2];
+  PetscCall(MatCreateVecs(nest, &saddle_solution, &saddle_right));
+  PetscCall(MatNestGetISs(nest, fields, nullptr));
+  PetscCall(VecSet(saddle_right, 0.0));
+  PetscCall(VecGetSubVector(saddle_right, fields[0], &part));
+  PetscCall(VecCopy(right, part));
+  PetscCall(VecRestoreSubVector(saddle_right, fields[0], &part));
+  Vec flat_right, flat_solution;
+  PetscCall(MatCreateVecs(system, &flat_solution, &flat_right));
+  PetscCall(VecCopy(saddle_right, flat_right)); // one rank: the same layout
+  const double start = MPI_Wtime();
+  PetscCall(KSPSolve(solver, flat_right, flat_solution));
+  PetscCall(Report(solver, "FGMRES + Vanka multigrid on [A B^T; B -I/k]", MPI_Wtime() - start));
+  PetscCall(VecCopy(flat_solution, saddle_solution));
+  PetscCall(VecGetSubVector(saddle_solution, fields[0], &part));
+  PetscCall(VecCopy(part, solution));
+  PetscCall(VecRestoreSubVector(saddle_solution, fields[0], &part));
+  PetscCall(VecDuplicate(right, &check));
+  PetscCall(MatMult(jacobian, solution, check));
+  PetscCall(VecAYPX(check, -1.0, right));
+  PetscReal residual, norm;
+  PetscCall(VecNorm(check, NORM_2, &residual));
+  PetscCall(VecNorm(right, NORM_2, &norm));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "  |r - J u| / |r| of its displacement: %.2e\n",
+                        (double)(residual / norm)));
+  for (Vec *v : {&saddle_right, &saddle_solution, &flat_right, &flat_solution, &check})
+    PetscCall(VecDestroy(v));
+  PetscCall(KSPDestroy(&solver));
+  for (Mat *m : {&transpose, &penalty, &nest, &system, &displacement_interpolation, &pressure_interpolation,
+                 &interpolation})
+    PetscCall(MatDestroy(m));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// -harmonic_interpolation K (one rank, with -two_level): replaces the rows of the cell multigrid's
+// interpolation at the fine particles with K = 1 (cell centres: three odd coordinates), 2 (face
+// centres and cell centres) or 3 (edge midpoints too) odd coordinates by their J-harmonic
+// extension, in the order edges, faces, centres: P_i <- -J_ii^-1 sum_{j != i} J_ij P_j.
+PetscErrorCode HarmonicInterpolation(Mat jacobian, const Lattice &box, const DistributedLattice &lattice,
+                                     PetscInt classes, Mat *interpolation) {
+  PetscFunctionBeginUser;
+  PetscInt rows_count, columns_count;
+  PetscCall(MatGetSize(*interpolation, &rows_count, &columns_count));
+  std::vector<std::map<PetscInt, double>> rows((std::size_t)rows_count);
+  for (PetscInt r = 0; r < rows_count; ++r) {
+    PetscInt count;
+    const PetscInt *columns;
+    const PetscScalar *values;
+    PetscCall(MatGetRow(*interpolation, r, &count, &columns, &values));
+    for (PetscInt e = 0; e < count; ++e)
+      rows[(std::size_t)r][columns[e]] = values[e];
+    PetscCall(MatRestoreRow(*interpolation, r, &count, &columns, &values));
+  }
+  const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
+  for (int odd = 4 - (int)classes; odd <= 3; ++odd) {
+    for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
+      const auto index = box.ParticleIndex(lattice.ParticleIds()[p]);
+      if ((int)(index[0] % 2 + index[1] % 2 + index[2] % 2) != odd) continue;
+      Eigen::Matrix3d block = Eigen::Matrix3d::Zero();
+      std::array<std::map<PetscInt, double>, 3> sums;
+      bool free[3];
+      for (int d = 0; d < 3; ++d) {
+        const PetscInt row = 3 * blocks[p] + d;
+        PetscInt count;
+        const PetscInt *columns;
+        const PetscScalar *values;
+        PetscCall(MatGetRow(jacobian, row, &count, &columns, &values));
+        free[d] = count > 1;
+        for (PetscInt e = 0; e < count; ++e) {
+          if (columns[e] / 3 == blocks[p]) {
+            block(d, columns[e] % 3) = values[e];
+            continue;
+          }
+          for (const auto &[column, weight] : rows[(std::size_t)columns[e]])
+            sums[(std::size_t)d][column] += values[e] * weight;
+        }
+        PetscCall(MatRestoreRow(jacobian, row, &count, &columns, &values));
+      }
+      if (!free[0] || !free[1] || !free[2]) continue; // constrained: keep
+      const Eigen::Matrix3d inverse = block.inverse();
+      for (int d = 0; d < 3; ++d) {
+        std::map<PetscInt, double> updated;
+        for (int e = 0; e < 3; ++e)
+          for (const auto &[column, value] : sums[(std::size_t)e])
+            updated[column] -= inverse(d, e) * value;
+        rows[(std::size_t)(3 * blocks[p] + d)] = updated;
+      }
+    }
+  }
+  Mat result;
+  PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, rows_count, columns_count, rows_count, columns_count, 200, nullptr,
+                         0, nullptr, &result));
+  PetscCall(MatSetOption(result, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
+  for (PetscInt r = 0; r < rows_count; ++r)
+    for (const auto &[column, value] : rows[(std::size_t)r])
+      if (value != 0) PetscCall(MatSetValue(result, r, column, value, INSERT_VALUES));
+  PetscCall(MatAssemblyBegin(result, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(result, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatDestroy(interpolation));
+  *interpolation = result;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// -line_patches L (with -two_level): the cell multigrid's smoother becomes additive Schwarz
+// (PCASM, exact LU patch solves, inside the same Chebyshev) over the free coordinates of each
+// cell's corners (L >= 0) and, for L >= 1, of every lattice line of particles in x, y and z as
+// well: the lines carry the volume-preserving alternating modes u_d = (-1)^i g(j, k) (d != x),
+// whose every restriction to a cell patch violates a neighbouring cell's volume.
+PetscErrorCode UseLinePatchSmoother(const Lattice &box, const DistributedLattice &lattice,
+                                    const std::vector<char> &constrained, PetscInt lines, KSP solver) {
+  const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
+  PetscFunctionBeginUser;
+  PC mg, smoother_pc;
+  KSP smoother;
+  PetscCall(KSPGetPC(solver, &mg));
+  PetscCall(PCMGGetSmoother(mg, 1, &smoother));
+  PetscCall(KSPGetPC(smoother, &smoother_pc));
+  PetscCall(PCSetType(smoother_pc, PCASM));
+  PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
+  PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_ADDITIVE));
+  std::vector<std::vector<PetscInt>> patches;
+  const std::vector<PetscInt> &corners = lattice.Corners();
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
+    std::vector<PetscInt> indices;
+    for (int a = 0; a < corner_count; ++a) {
+      const PetscInt p = corners[8 * c + a];
+      if (constrained[p]) continue;
+      for (int d = 0; d < 3; ++d)
+        indices.push_back(3 * blocks[p] + d);
+    }
+    if (!indices.empty()) patches.push_back(indices);
+  }
+  if (lines > 0) {
+    const std::array<GlobalId, 3> cells = box.Cells();
+    std::map<std::array<GlobalId, 4>, std::vector<PetscInt>> by_line; // direction, the other two indices
+    for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
+      if (constrained[p]) continue;
+      const auto index = box.ParticleIndex(lattice.ParticleIds()[p]);
+      for (int e = 0; e < 3; ++e) {
+        std::array<GlobalId, 4> key = {e, index[(e + 1) % 3], index[(e + 2) % 3], 0};
+        for (int d = 0; d < 3; ++d)
+          by_line[key].push_back(3 * blocks[p] + d);
+      }
+    }
+    (void)cells;
+    for (auto &[key, indices] : by_line) {
+      std::sort(indices.begin(), indices.end());
+      if (lines == 1) {
+        patches.push_back(indices);
+        continue;
+      }
+      // segments of `lines` consecutive particles (3 coordinates each), every start; stride
+      // -line_stride
+      PetscInt stride = 1;
+      PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-line_stride", &stride, nullptr));
+      const PetscInt particles = (PetscInt)indices.size() / 3;
+      for (PetscInt start = 0; start + lines <= particles || start == 0; start += stride)
+        patches.push_back(std::vector<PetscInt>(indices.begin() + 3 * start,
+                                                indices.begin() + 3 * std::min(particles, start + lines)));
+    }
+  }
+  std::vector<IS> sets;
+  for (std::vector<PetscInt> &indices : patches) {
+    std::sort(indices.begin(), indices.end());
+    IS set;
+    PetscCall(
+        ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES, &set));
+    sets.push_back(set);
+  }
+  PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+  PetscCall(PetscOptionsSetValue(nullptr, "-plain_mg_levels_sub_pc_type", "lu"));
+  for (IS &set : sets)
+    PetscCall(ISDestroy(&set));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Run() {
   PetscInt n = 8;
   PetscReal nu = 0.4999;
@@ -312,6 +593,8 @@ PetscErrorCode Run() {
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-two_level", &two_level, nullptr));
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-patch_smoother", &patches, nullptr));
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-saddle", &saddle, nullptr));
+  PetscBool vanka = PETSC_FALSE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-vanka", &vanka, nullptr));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-dt", &dt, nullptr));
   PetscCheck(dt >= 0, PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE, "-dt must be 0 (static) or positive");
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-n", &n, nullptr));
@@ -404,8 +687,72 @@ PetscErrorCode Run() {
   KSP plain;
   PetscCall(CreateSolver(jacobian, KSPCG, two_level ? PCMG : PCGAMG, "plain_", &plain));
   if (two_level) PetscCall(SetCellMultigrid(plain, lattice, distributed, rows));
+  PetscInt harmonic = 0;
+  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-harmonic_interpolation", &harmonic, nullptr));
+  if (two_level && harmonic > 0) {
+    Mat interpolation;
+    PC pc;
+    PetscCall(AssembleCellInterpolation(lattice, distributed, rows, &interpolation));
+    PetscCall(HarmonicInterpolation(jacobian, lattice, distributed, harmonic, &interpolation));
+    PetscCall(KSPGetPC(plain, &pc));
+    PetscCall(PCMGSetInterpolation(pc, 1, interpolation));
+    PetscCall(MatDestroy(&interpolation));
+  }
   PetscCall(KSPSetFromOptions(plain));
   if (patches) PetscCall(UseCellPatchSmoother(distributed, constrained, plain));
+  PetscInt line_patches = -1;
+  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-line_patches", &line_patches, nullptr));
+  if (two_level && line_patches >= 0)
+    PetscCall(UseLinePatchSmoother(lattice, distributed, constrained, line_patches, plain));
+  PetscBool dump = PETSC_FALSE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-dump_dense", &dump, nullptr));
+  if (dump) { // one rank: J, the preconditioner applied to unit vectors, B, particle indices
+    PetscCall(KSPSetUp(plain));
+    PC pc;
+    PetscCall(KSPGetPC(plain, &pc));
+    PetscInt size;
+    PetscCall(VecGetSize(right, &size));
+    FILE *file = std::fopen("/tmp/dump_dense.bin", "wb");
+    Vec unit, image;
+    PetscCall(VecDuplicate(right, &unit));
+    PetscCall(VecDuplicate(right, &image));
+    for (int which = 0; which < 2; ++which)
+      for (PetscInt i = 0; i < size; ++i) {
+        PetscCall(VecSet(unit, 0.0));
+        PetscCall(VecSetValue(unit, i, 1.0, INSERT_VALUES));
+        PetscCall(VecAssemblyBegin(unit));
+        PetscCall(VecAssemblyEnd(unit));
+        if (which == 0)
+          PetscCall(MatMult(jacobian, unit, image));
+        else
+          PetscCall(PCApply(pc, unit, image));
+        const PetscScalar *values;
+        PetscCall(VecGetArrayRead(image, &values));
+        std::fwrite(values, sizeof(double), (std::size_t)size, file);
+        PetscCall(VecRestoreArrayRead(image, &values));
+      }
+    for (PetscInt i = 0; i < size; ++i) {
+      PetscCall(VecSet(unit, 0.0));
+      PetscCall(VecSetValue(unit, i, 1.0, INSERT_VALUES));
+      PetscCall(VecAssemblyBegin(unit));
+      PetscCall(VecAssemblyEnd(unit));
+      PetscCall(MatMult(gradient, unit, cell_values));
+      const PetscScalar *values;
+      PetscInt cells;
+      PetscCall(VecGetLocalSize(cell_values, &cells));
+      PetscCall(VecGetArrayRead(cell_values, &values));
+      std::fwrite(values, sizeof(double), (std::size_t)cells, file);
+      PetscCall(VecRestoreArrayRead(cell_values, &values));
+    }
+    for (PetscInt p = 0; p < distributed.OwnedCount(); ++p) {
+      const auto index = lattice.ParticleIndex(distributed.ParticleIds()[p]);
+      const double position[4] = {(double)blocks[p], (double)index[0], (double)index[1], (double)index[2]};
+      std::fwrite(position, sizeof(double), 4, file);
+    }
+    std::fclose(file);
+    PetscCall(VecDestroy(&unit));
+    PetscCall(VecDestroy(&image));
+  }
   double start = MPI_Wtime();
   PetscCall(KSPSolve(plain, right, solution));
   PetscCall(Report(plain,
@@ -435,6 +782,9 @@ PetscErrorCode Run() {
   PetscCall(KSPSolve(outer, right, solution));
   PetscCall(Report(outer, name, MPI_Wtime() - start));
 
+  if (vanka)
+    PetscCall(SolveVanka(springs_matrix, gradient, jacobian, k, lattice, distributed, rows, constrained,
+                         right, solution));
   if (saddle) PetscCall(SolveSaddlePoint(springs_matrix, gradient, jacobian, k, right, solution));
   PetscCall(KSPDestroy(&outer));
   PetscCall(KSPDestroy(&block.inner));

@@ -4,6 +4,10 @@
 
 #include "simulation/linear_solver.hpp"
 #include "solvers/cell_patch_smoother.hpp"
+#include "solvers/line_patch_smoother.hpp"
+
+#include <Eigen/Dense>
+#include <petscao.h>
 
 #include <algorithm>
 #include <array>
@@ -74,15 +78,18 @@ PetscErrorCode NumberCoarseParticles(const Lattice &lattice, const DistributedLa
 /// P: fine coordinates x coarse coordinates, trilinear. A free fine coordinate takes the weights of
 /// the existing coarse particles around it, divided by their sum, and none from constrained coarse
 /// coordinates; a constrained fine coordinate takes only the coarse one at its place (weight 1).
+/// harmonic: the rows of the cell centres (three odd lattice coordinates) hold every direction of
+/// their 8 coarse particles, zeros for now, for UpdateHarmonicRows.
 PetscErrorCode AssembleInterpolation(const Lattice &lattice, const DistributedLattice &distributed,
-                                     const std::vector<char> &constrained, Mat *interpolation) {
+                                     const std::vector<char> &constrained, bool harmonic,
+                                     Mat *interpolation) {
   std::vector<PetscInt> number, mask;
   PetscInt owned;
   const CoarseGrid grid(lattice);
   PetscFunctionBeginUser;
   PetscCall(NumberCoarseParticles(lattice, distributed, constrained, number, mask, &owned));
   PetscCall(MatCreateAIJ(distributed.Comm(), 3 * distributed.OwnedCount(), 3 * owned, PETSC_DETERMINE,
-                         PETSC_DETERMINE, 8, nullptr, 8, nullptr, interpolation));
+                         PETSC_DETERMINE, 24, nullptr, 24, nullptr, interpolation));
   for (PetscInt p = 0; p < distributed.OwnedCount(); ++p) {
     const std::array<GlobalId, 3> index = lattice.ParticleIndex(distributed.ParticleIds()[p]);
     struct Candidate {
@@ -109,6 +116,7 @@ PetscErrorCode AssembleInterpolation(const Lattice &lattice, const DistributedLa
       total += weight;
     }
     const bool at_coarse = index[0] % 2 == 0 && index[1] % 2 == 0 && index[2] % 2 == 0;
+    const bool centre = index[0] % 2 == 1 && index[1] % 2 == 1 && index[2] % 2 == 1;
     for (int d = 0; d < 3; ++d) {
       const PetscInt row = 3 * (distributed.OwnedOffset() + p) + d;
       if (constrained[3 * p + d]) {
@@ -118,11 +126,15 @@ PetscErrorCode AssembleInterpolation(const Lattice &lattice, const DistributedLa
         }
         continue;
       }
-      for (int b = 0; b < count; ++b) {
-        if (mask[(std::size_t)candidates[b].coarse] & (1 << d)) continue;
-        const PetscInt column = 3 * number[(std::size_t)candidates[b].coarse] + d;
-        PetscCall(MatSetValue(*interpolation, row, column, candidates[b].weight / total, INSERT_VALUES));
-      }
+      for (int b = 0; b < count; ++b)
+        for (int e = 0; e < 3; ++e) {
+          // a cell centre's row gets every direction (harmonic rows, UpdateHarmonicRows)
+          if ((e != d && !(harmonic && centre)) || (mask[(std::size_t)candidates[b].coarse] & (1 << e)))
+            continue;
+          const PetscInt column = 3 * number[(std::size_t)candidates[b].coarse] + e;
+          const double weight = e == d ? candidates[b].weight / total : 0.0;
+          PetscCall(MatSetValue(*interpolation, row, column, weight, INSERT_VALUES));
+        }
     }
   }
   PetscCall(MatAssemblyBegin(*interpolation, MAT_FINAL_ASSEMBLY));
@@ -130,66 +142,143 @@ PetscErrorCode AssembleInterpolation(const Lattice &lattice, const DistributedLa
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// A cell centre (three odd lattice coordinates) owned here: its global rows and which are free.
+struct Centre {
+  PetscInt rows[3];
+  bool free[3];
+};
+
 /// The smoother's state. Its patches are numbered in `coordinates`: this rank's owned and ghost
-/// coordinates, global indices increasing, so that every cell's patch is whole on the rank that owns
-/// the cell (ghost corners included) and the smoother is the same at every rank count.
+/// coordinates and those of the lattice lines it factors, global indices increasing, so that every
+/// cell's patch is whole on the rank that owns the cell (ghost corners included), every line whole
+/// on one rank, and the smoother the same at every rank count.
 struct Smoother {
   CellPatchSmoother patches;
+  LinePatchSmoother lines;
   IS coordinates = nullptr;
   VecScatter scatter = nullptr; ///< global vector -> coordinates
   Vec in = nullptr, out = nullptr;
-  Mat *block = nullptr; ///< the operator on coordinates x coordinates (one sequential matrix)
-  KSP coarse = nullptr; ///< the coarse solver, whose factorization is kept as long as the patches
-  bool rebuild = true;  ///< factor patches and coarse matrix at the next set-up
-  bool reuse = true;    ///< keep them until RefreshCellMultigrid (else rebuild at every set-up)
+  Mat *block = nullptr;        ///< the operator on coordinates x coordinates (one sequential matrix)
+  KSP coarse = nullptr;        ///< the coarse solver, whose factorization is kept as long as the patches
+  bool rebuild = true;         ///< factor patches and coarse matrix at the next set-up
+  bool reuse = true;           ///< keep them until RefreshCellMultigrid (else rebuild at every set-up)
+  Mat interpolation = nullptr; ///< P (a reference), whose centre rows UpdateHarmonicRows sets
+  Mat product = nullptr;       ///< J P
+  std::vector<Centre> centres; ///< empty: trilinear interpolation throughout
 };
 
-/// The patches: the free corner coordinates of each local cell, and a patch of its own for each
-/// owned coordinate in no cell's patch on any rank (constrained ones included).
-PetscErrorCode BuildSmoother(const DistributedLattice &distributed, const std::vector<char> &constrained,
-                             Smoother &smoother) {
+/// Whether the lattice edge from particle (i, j, k) to its neighbour along axis belongs to a cell.
+bool EdgeExists(const Lattice &lattice, std::array<GlobalId, 3> index, int axis) {
+  const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+  for (int da = -1; da <= 0; ++da)
+    for (int db = -1; db <= 0; ++db) {
+      std::array<GlobalId, 3> cell = index;
+      cell[a] += da, cell[b] += db;
+      if (lattice.CellExists(cell[0], cell[1], cell[2])) return true;
+    }
+  return false;
+}
+
+/// The lattice lines this rank factors: maximal runs of at least 3 particles joined by cell edges
+/// along one axis, each taken by the rank owning its middle particle. Returns their particles'
+/// global block indices, line after line, in order along the line. Collective.
+PetscErrorCode FindLines(const Lattice &lattice, const DistributedLattice &distributed,
+                         std::vector<PetscInt> &offsets, std::vector<PetscInt> &particles) {
+  const std::vector<PetscInt> blocks = distributed.LocalToGlobalBlocks();
+  const std::array<GlobalId, 3> cells = lattice.Cells();
+  PetscFunctionBeginUser;
+  PetscCheck((cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) <= std::numeric_limits<PetscInt>::max(),
+             distributed.Comm(), PETSC_ERR_SUP,
+             "the cell multigrid's line smoother needs 32-bit particle ids");
+  offsets.assign(1, 0);
+  particles.clear();
+  std::vector<PetscInt> application, petsc;
+  for (PetscInt p = 0; p < distributed.OwnedCount(); ++p) {
+    application.push_back((PetscInt)distributed.ParticleIds()[p]);
+    petsc.push_back(blocks[(std::size_t)p]);
+    const std::array<GlobalId, 3> index = lattice.ParticleIndex(distributed.ParticleIds()[p]);
+    for (int axis = 0; axis < 3; ++axis) {
+      std::array<GlobalId, 3> at = index;
+      GlobalId first = index[axis], last = index[axis];
+      for (at[axis] = index[axis] - 1; at[axis] >= 0 && EdgeExists(lattice, at, axis); --at[axis])
+        first = at[axis];
+      for (at[axis] = index[axis]; at[axis] < cells[axis] && EdgeExists(lattice, at, axis); ++at[axis])
+        last = at[axis] + 1;
+      if (last - first < 2 || index[axis] != (first + last) / 2) continue;
+      for (at[axis] = first; at[axis] <= last; ++at[axis])
+        particles.push_back((PetscInt)lattice.ParticleId(at[0], at[1], at[2]));
+      offsets.push_back((PetscInt)particles.size());
+    }
+  }
+  AO ordering;
+  // AOMAPPING: the lattice ids of a masked lattice are not a permutation of 0 .. N - 1
+  PetscCall(AOCreateMapping(distributed.Comm(), (PetscInt)application.size(), application.data(),
+                            petsc.data(), &ordering));
+  PetscCall(AOApplicationToPetsc(ordering, (PetscInt)particles.size(), particles.data()));
+  PetscCall(AODestroy(&ordering));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The patches: the free corner coordinates of each local cell, a patch of its own for each owned
+/// coordinate in no cell's patch on any rank (constrained ones included), and with lines the free
+/// coordinates of every lattice line this rank factors.
+PetscErrorCode BuildSmoother(const Lattice &lattice, const DistributedLattice &distributed,
+                             const std::vector<char> &constrained, bool with_lines, Smoother &smoother) {
   const PetscInt owned = 3 * distributed.OwnedCount(), local = 3 * distributed.LocalCount();
   const std::vector<PetscInt> blocks = distributed.LocalToGlobalBlocks();
-  Vec flags, local_flags;
+  Vec flags, local_flags, gathered;
   PetscScalar *flag;
   PetscFunctionBeginUser;
-  // constrained flags of the ghosts
+  std::vector<PetscInt> line_offsets{0}, line_particles;
+  if (with_lines) PetscCall(FindLines(lattice, distributed, line_offsets, line_particles));
+  // every coordinate the patches touch, global indices increasing
+  std::vector<PetscInt> global((std::size_t)local);
+  for (PetscInt p = 0; p < distributed.LocalCount(); ++p)
+    for (int d = 0; d < 3; ++d)
+      global[(std::size_t)(3 * p + d)] = 3 * blocks[(std::size_t)p] + d;
+  std::vector<PetscInt> sorted = global;
+  for (const PetscInt b : line_particles)
+    for (int d = 0; d < 3; ++d)
+      sorted.push_back(3 * b + d);
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  const auto place = [&](PetscInt coordinate) {
+    return (PetscInt)(std::lower_bound(sorted.begin(), sorted.end(), coordinate) - sorted.begin());
+  };
+  const PetscInt count_touched = (PetscInt)sorted.size();
+  PetscCall(ISCreateGeneral(PETSC_COMM_SELF, count_touched, sorted.data(), PETSC_COPY_VALUES,
+                            &smoother.coordinates));
+  PetscCall(VecCreateSeq(PETSC_COMM_SELF, count_touched, &smoother.in));
+  PetscCall(VecDuplicate(smoother.in, &smoother.out));
+  // constrained flags of every touched coordinate
   PetscCall(distributed.CreateParticleVector(&flags));
   PetscCall(VecGetArray(flags, &flag));
   for (PetscInt q = 0; q < owned; ++q)
     flag[q] = constrained[(std::size_t)q];
   PetscCall(VecRestoreArray(flags, &flag));
-  PetscCall(VecGhostUpdateBegin(flags, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(VecGhostUpdateEnd(flags, INSERT_VALUES, SCATTER_FORWARD));
-  std::vector<char> local_constrained((std::size_t)local);
-  PetscCall(VecGhostGetLocalForm(flags, &local_flags));
-  PetscCall(VecGetArray(local_flags, &flag));
-  for (PetscInt q = 0; q < local; ++q)
-    local_constrained[(std::size_t)q] = flag[q] != 0;
-  // global index and place in the increasing order of every local coordinate
-  std::vector<PetscInt> global((std::size_t)local), order((std::size_t)local), place((std::size_t)local);
-  for (PetscInt p = 0; p < distributed.LocalCount(); ++p)
-    for (int d = 0; d < 3; ++d)
-      global[(std::size_t)(3 * p + d)] = 3 * blocks[(std::size_t)p] + d;
-  for (PetscInt q = 0; q < local; ++q)
-    order[(std::size_t)q] = q;
-  std::sort(order.begin(), order.end(), [&](PetscInt a, PetscInt b) { return global[a] < global[b]; });
-  std::vector<PetscInt> sorted((std::size_t)local);
-  for (PetscInt r = 0; r < local; ++r)
-    place[(std::size_t)order[(std::size_t)r]] = r,
-    sorted[(std::size_t)r] = global[(std::size_t)order[(std::size_t)r]];
+  PetscCall(VecScatterCreate(flags, smoother.coordinates, smoother.in, nullptr, &smoother.scatter));
+  PetscCall(VecScatterBegin(smoother.scatter, flags, smoother.in, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterEnd(smoother.scatter, flags, smoother.in, INSERT_VALUES, SCATTER_FORWARD));
+  std::vector<char> touched_constrained((std::size_t)count_touched);
+  gathered = smoother.in;
+  PetscCall(VecGetArray(gathered, &flag));
+  for (PetscInt r = 0; r < count_touched; ++r)
+    touched_constrained[(std::size_t)r] = flag[r] != 0;
+  PetscCall(VecRestoreArray(gathered, &flag));
   // cell patches; how often each coordinate is in one, summed over the ranks
   std::vector<PetscInt> offsets{0}, indices;
-  for (PetscInt q = 0; q < local; ++q)
-    flag[q] = 0;
+  PetscCall(VecSet(flags, 0.0));
+  PetscCall(VecGhostGetLocalForm(flags, &local_flags));
+  PetscCall(VecGetArray(local_flags, &flag));
   const std::vector<PetscInt> &corners = distributed.Corners();
   for (PetscInt c = 0; c < distributed.LocalCellCount(); ++c) {
     const std::size_t start = indices.size();
     for (int a = 0; a < 8; ++a)
       for (int d = 0; d < 3; ++d) {
         const PetscInt q = 3 * corners[(std::size_t)(8 * c + a)] + d;
-        if (local_constrained[(std::size_t)q]) continue;
-        indices.push_back(place[(std::size_t)q]);
+        const PetscInt r = place(global[(std::size_t)q]);
+        if (touched_constrained[(std::size_t)r]) continue;
+        indices.push_back(r);
         flag[q] += 1;
       }
     if (indices.size() == start) continue;
@@ -203,14 +292,118 @@ PetscErrorCode BuildSmoother(const DistributedLattice &distributed, const std::v
   const PetscScalar *count;
   PetscCall(VecGetArrayRead(flags, &count));
   for (PetscInt q = 0; q < owned; ++q)
-    if (count[q] == 0) indices.push_back(place[(std::size_t)q]), offsets.push_back((PetscInt)indices.size());
+    if (count[q] == 0)
+      indices.push_back(place(global[(std::size_t)q])), offsets.push_back((PetscInt)indices.size());
   PetscCall(VecRestoreArrayRead(flags, &count));
-  smoother.patches.SetPatches(std::move(offsets), std::move(indices));
-  PetscCall(ISCreateGeneral(PETSC_COMM_SELF, local, sorted.data(), PETSC_COPY_VALUES, &smoother.coordinates));
-  PetscCall(VecCreateSeq(PETSC_COMM_SELF, local, &smoother.in));
-  PetscCall(VecDuplicate(smoother.in, &smoother.out));
-  PetscCall(VecScatterCreate(flags, smoother.coordinates, smoother.in, nullptr, &smoother.scatter));
   PetscCall(VecDestroy(&flags));
+  smoother.patches.SetPatches(std::move(offsets), std::move(indices));
+  // line patches, in order along each line
+  std::vector<PetscInt> line_rows, line_row_offsets{0};
+  for (std::size_t l = 0; l + 1 < line_offsets.size(); ++l) {
+    const std::size_t start = line_rows.size();
+    for (PetscInt i = line_offsets[l]; i < line_offsets[l + 1]; ++i)
+      for (int d = 0; d < 3; ++d) {
+        const PetscInt r = place(3 * line_particles[(std::size_t)i] + d);
+        if (!touched_constrained[(std::size_t)r]) line_rows.push_back(r);
+      }
+    if (line_rows.size() - start < 2) {
+      line_rows.resize(start);
+      continue;
+    }
+    line_row_offsets.push_back((PetscInt)line_rows.size());
+  }
+  smoother.lines.SetLines(std::move(line_row_offsets), std::move(line_rows));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Makes P's cell-centre rows J-harmonic: P_c = -J_cc^-1 sum_{j != c} J_cj P_j over the free
+/// coordinates of each centre, from J P (the centres couple to no other centre, and their
+/// neighbours interpolate from the 8 coarse particles around them only: same pattern as the
+/// trilinear rows). Then the coarse operator P^T J P is recomputed. What it buys: the trilinear
+/// P of a volume-preserving coarse field changes the volumes of the 8 fine cells of a coarse cell
+/// by patterns (+ on one half, - on the other) that the centre particle can undo; with them the
+/// coarse level locks smooth volume-preserving fields (docs/performance.md).
+PetscErrorCode UpdateHarmonicRows(Mat operator_matrix, Smoother &smoother) {
+  Mat P = smoother.interpolation;
+  PetscFunctionBeginUser;
+  // the centre rows' pattern, then zero them: J P at a centre is then sum_{j != c} J_cj P_j exactly,
+  // whatever those rows held before (bitwise the same after a restart)
+  std::vector<std::array<std::vector<PetscInt>, 3>> patterns(smoother.centres.size());
+  for (std::size_t i = 0; i < smoother.centres.size(); ++i)
+    for (int d = 0; d < 3; ++d) {
+      if (!smoother.centres[i].free[d]) continue;
+      PetscInt entries;
+      const PetscInt *column;
+      PetscCall(MatGetRow(P, smoother.centres[i].rows[d], &entries, &column, nullptr));
+      patterns[i][(std::size_t)d].assign(column, column + entries);
+      PetscCall(MatRestoreRow(P, smoother.centres[i].rows[d], &entries, &column, nullptr));
+    }
+  for (std::size_t i = 0; i < smoother.centres.size(); ++i)
+    for (int d = 0; d < 3; ++d) {
+      const std::vector<PetscInt> &columns = patterns[i][(std::size_t)d];
+      const std::vector<PetscScalar> zeros(columns.size(), 0.0);
+      PetscCall(MatSetValues(P, 1, &smoother.centres[i].rows[d], (PetscInt)columns.size(), columns.data(),
+                             zeros.data(), INSERT_VALUES));
+    }
+  PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatMatMult(operator_matrix, P, smoother.product ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX,
+                       PETSC_DEFAULT, &smoother.product));
+  std::vector<std::array<std::vector<PetscScalar>, 3>> rows(smoother.centres.size());
+  for (std::size_t i = 0; i < smoother.centres.size(); ++i) {
+    const Centre &centre = smoother.centres[i];
+    Eigen::Matrix3d block;
+    PetscScalar values[9];
+    PetscCall(MatGetValues(operator_matrix, 3, centre.rows, 3, centre.rows, values));
+    for (int a = 0; a < 3; ++a)
+      for (int b = 0; b < 3; ++b)
+        block(a, b) = (centre.free[a] && centre.free[b]) ? values[3 * a + b] : (a == b ? 1.0 : 0.0);
+    const Eigen::Matrix3d inverse = block.inverse();
+    // J P at the centre's free rows, on each row's pattern of P (the union of the rows' patterns)
+    std::vector<PetscInt> columns;
+    for (int d = 0; d < 3; ++d)
+      columns.insert(columns.end(), patterns[i][(std::size_t)d].begin(), patterns[i][(std::size_t)d].end());
+    std::sort(columns.begin(), columns.end());
+    columns.erase(std::unique(columns.begin(), columns.end()), columns.end());
+    std::array<std::vector<PetscScalar>, 3> product;
+    for (int d = 0; d < 3; ++d) {
+      product[(std::size_t)d].assign(columns.size(), 0.0);
+      if (!centre.free[d]) continue;
+      PetscInt entries;
+      const PetscInt *column;
+      const PetscScalar *value;
+      PetscCall(MatGetRow(smoother.product, centre.rows[d], &entries, &column, &value));
+      for (PetscInt e = 0; e < entries; ++e) {
+        const auto at = std::lower_bound(columns.begin(), columns.end(), column[e]);
+        if (at != columns.end() && *at == column[e])
+          product[(std::size_t)d][(std::size_t)(at - columns.begin())] = value[e];
+      }
+      PetscCall(MatRestoreRow(smoother.product, centre.rows[d], &entries, &column, &value));
+    }
+    for (int d = 0; d < 3; ++d) {
+      if (!centre.free[d]) continue;
+      for (const PetscInt column : patterns[i][(std::size_t)d]) {
+        const std::size_t c =
+            (std::size_t)(std::lower_bound(columns.begin(), columns.end(), column) - columns.begin());
+        double value = 0;
+        for (int e = 0; e < 3; ++e)
+          if (centre.free[e]) value -= inverse(d, e) * product[(std::size_t)e][c];
+        rows[i][(std::size_t)d].push_back(value);
+      }
+    }
+  }
+  for (std::size_t i = 0; i < smoother.centres.size(); ++i)
+    for (int d = 0; d < 3; ++d) {
+      const std::vector<PetscInt> &columns = patterns[i][(std::size_t)d];
+      if (columns.empty()) continue;
+      PetscCall(MatSetValues(P, 1, &smoother.centres[i].rows[d], (PetscInt)columns.size(), columns.data(),
+                             rows[i][(std::size_t)d].data(), INSERT_VALUES));
+    }
+  PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
+  Mat coarse_matrix;
+  PetscCall(KSPGetOperators(smoother.coarse, &coarse_matrix, nullptr));
+  PetscCall(MatPtAP(operator_matrix, P, MAT_REUSE_MATRIX, PETSC_DEFAULT, &coarse_matrix));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -223,7 +416,8 @@ PetscErrorCode SmootherSetUp(PC pc) {
   const PetscScalar *values;
   PetscFunctionBeginUser;
   PetscCall(PCShellGetContext(pc, &smoother));
-  // PCMG sets up the fine smoother before the coarse solver: this decides for both
+  // PCMG sets up the fine smoother after the Galerkin product and before the coarse solver: this
+  // decides for both
   const bool keep = smoother->reuse && !smoother->rebuild;
   PetscCall(KSPSetReusePreconditioner(smoother->coarse, keep ? PETSC_TRUE : PETSC_FALSE));
   if (keep) PetscFunctionReturn(PETSC_SUCCESS);
@@ -236,11 +430,17 @@ PetscErrorCode SmootherSetUp(PC pc) {
   PetscCheck(done, PETSC_COMM_SELF, PETSC_ERR_SUP, "MatGetRowIJ failed on the cell multigrid's matrix");
   PetscCall(MatSeqAIJGetArrayRead(block, &values));
   const PetscInt singular = smoother->patches.Factor(rows, row_start, columns, values);
+  const PetscInt singular_line = smoother->lines.Factor(rows, row_start, columns, values);
   PetscCall(MatSeqAIJRestoreArrayRead(block, &values));
   PetscCall(MatRestoreRowIJ(block, 0, PETSC_FALSE, PETSC_FALSE, &rows, &row_start, &columns, &done));
   PetscCheck(singular < 0, PETSC_COMM_SELF, PETSC_ERR_MAT_LU_ZRPVT,
              "the cell multigrid's smoother met a singular cell block (patch %d): choose -linear_solver gamg",
              (int)singular);
+  PetscCheck(singular_line < 0, PETSC_COMM_SELF, PETSC_ERR_MAT_LU_ZRPVT,
+             "the cell multigrid's smoother met a singular line block (line %d): choose -linear_solver gamg "
+             "or -cell_multigrid_lines false",
+             (int)singular_line);
+  if (smoother->interpolation) PetscCall(UpdateHarmonicRows(operator_matrix, *smoother)); // collective
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -256,6 +456,7 @@ PetscErrorCode SmootherApply(PC pc, Vec residual, Vec result) {
   PetscCall(VecGetArrayRead(smoother->in, &r));
   PetscCall(VecGetArray(smoother->out, &z));
   smoother->patches.Apply(r, z);
+  smoother->lines.Apply(r, z);
   PetscCall(VecRestoreArray(smoother->out, &z));
   PetscCall(VecRestoreArrayRead(smoother->in, &r));
   PetscCall(VecSet(result, 0.0));
@@ -273,6 +474,8 @@ PetscErrorCode SmootherDestroy(PC pc) {
   PetscCall(VecScatterDestroy(&smoother->scatter));
   PetscCall(VecDestroy(&smoother->in));
   PetscCall(VecDestroy(&smoother->out));
+  PetscCall(MatDestroy(&smoother->interpolation));
+  PetscCall(MatDestroy(&smoother->product));
   delete smoother;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -287,6 +490,16 @@ GlobalId CellMultigridCoarseCount(const Lattice &lattice) {
       for (GlobalId i = 0; i < grid.size[0]; ++i)
         count += ParticleExists(lattice, 2 * i, 2 * j, 2 * k);
   return count;
+}
+
+PetscErrorCode AssembleCellInterpolation(const Lattice &lattice, const DistributedLattice &distributed,
+                                         const std::vector<PetscInt> &constrained_rows, Mat *interpolation) {
+  std::vector<char> constrained(3 * (std::size_t)distributed.OwnedCount(), 0);
+  PetscFunctionBeginUser;
+  for (const PetscInt row : constrained_rows)
+    constrained[(std::size_t)(row - 3 * distributed.OwnedOffset())] = 1;
+  PetscCall(AssembleInterpolation(lattice, distributed, constrained, false, interpolation));
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const DistributedLattice &distributed,
@@ -316,9 +529,12 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   PetscCall(PCMGSetLevels(pc, 2, nullptr));
   PetscCall(PCMGSetType(pc, PC_MG_MULTIPLICATIVE));
   PetscCall(PCMGSetGalerkin(pc, PC_MG_GALERKIN_BOTH));
-  PetscCall(AssembleInterpolation(lattice, distributed, constrained, &interpolation));
+  PetscBool reuse = PETSC_TRUE, lines = PETSC_TRUE, harmonic = PETSC_TRUE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_reuse", &reuse, nullptr));
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_lines", &lines, nullptr));
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_harmonic", &harmonic, nullptr));
+  PetscCall(AssembleInterpolation(lattice, distributed, constrained, harmonic, &interpolation));
   PetscCall(PCMGSetInterpolation(pc, 1, interpolation));
-  PetscCall(MatDestroy(&interpolation));
 
   PetscCall(PCMGGetSmoother(pc, 1, &smoother));
   PetscCall(KSPSetType(smoother, KSPCHEBYSHEV));
@@ -327,7 +543,22 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   PetscCall(KSPGetPC(smoother, &smoother_pc));
   PetscCall(PCSetType(smoother_pc, PCSHELL));
   auto *state = new Smoother;
-  PetscCall(BuildSmoother(distributed, constrained, *state));
+  PetscCall(BuildSmoother(lattice, distributed, constrained, lines, *state));
+  if (harmonic) {
+    state->interpolation = interpolation; // the reference this function held
+    const std::vector<PetscInt> blocks = distributed.LocalToGlobalBlocks();
+    for (PetscInt p = 0; p < distributed.OwnedCount(); ++p) {
+      const std::array<GlobalId, 3> index = lattice.ParticleIndex(distributed.ParticleIds()[p]);
+      if (index[0] % 2 == 0 || index[1] % 2 == 0 || index[2] % 2 == 0) continue;
+      Centre centre;
+      for (int d = 0; d < 3; ++d) {
+        centre.rows[d] = 3 * blocks[(std::size_t)p] + d;
+        centre.free[d] = !constrained[(std::size_t)(3 * p + d)];
+      }
+      state->centres.push_back(centre);
+    }
+  } else
+    PetscCall(MatDestroy(&interpolation));
   PetscCall(PCShellSetContext(smoother_pc, state));
   PetscCall(PCShellSetSetUp(smoother_pc, SmootherSetUp));
   PetscCall(PCShellSetApply(smoother_pc, SmootherApply));
@@ -337,8 +568,6 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   PetscCall(PCMGGetCoarseSolve(pc, &coarse));
   PetscCall(SetDirectSolver(coarse, true));
   state->coarse = coarse;
-  PetscBool reuse = PETSC_TRUE;
-  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_reuse", &reuse, nullptr));
   state->reuse = reuse;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -25,6 +25,10 @@ namespace mss {
 /// Number of coarse particles of the cell multigrid of lattice.
 GlobalId CellMultigridCoarseCount(const Lattice &lattice);
 
+/// The cell multigrid's interpolation P (fine coordinates x coarse coordinates, trilinear).
+PetscErrorCode AssembleCellInterpolation(const Lattice &lattice, const DistributedLattice &distributed,
+                                         const std::vector<PetscInt> &constrained_rows, Mat *interpolation);
+
 /// Makes ksp CG preconditioned by the cell multigrid on the given lattice; constrained_rows are the
 /// global rows of the constrained owned coordinates (increasing). Call before KSPSetFromOptions
 /// (its options: -mg_levels_ksp_max_it, -mg_coarse_..., or -pc_type to replace it).
