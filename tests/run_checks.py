@@ -539,12 +539,19 @@ def cell_multigrid(mpiexec, mss, workdir, scene, options):
                                                      "bitwise equal" if bitwise else "differ"))
     failures += not bitwise
     per_newton = {}
+    # cells_only: the smoother without its line patches and the interpolation without its harmonic
+    # cell centres (the cell multigrid of before), which the 16^3 count must halve at least
+    variants = {"cell_multigrid": [], "gamg": [],
+                "cells_only": ["-cell_multigrid_lines", "false", "-cell_multigrid_harmonic", "false"]}
     for n in (8, 16):
-        for solver in ("cell_multigrid", "gamg"):
+        for solver, extra in variants.items():
+            if solver == "cells_only" and n == 8:
+                continue
             directory = os.path.join(workdir, "refine-%s-%d" % (solver, n))
             run(mpiexec, mss, 2, scene, directory, list(options) + [
                 "-lattice_cells", "%d,%d,%d" % (n, n, n), "-lattice_spacing", repr(5.0 / n), "-load_steps", "1",
-                "-bc_z1_displacement", "0,0,-0.05", "-linear_solver", solver, "-ksp_max_it", "5000"])
+                "-bc_z1_displacement", "0,0,-0.05", "-linear_solver", "gamg" if solver == "gamg" else "cell_multigrid",
+                "-ksp_max_it", "5000"] + extra)
             with open(os.path.join(directory, "summary.json")) as f:
                 solver_summary = json.load(f)["solver"]
             per_newton[solver, n] = solver_summary["linear_iterations"] / solver_summary["nonlinear_iterations"]
@@ -557,6 +564,9 @@ def cell_multigrid(mpiexec, mss, workdir, scene, options):
         failures += 1
     if not per_newton["cell_multigrid", 16] < 0.25 * per_newton["gamg", 16]:
         print("FAIL: the cell multigrid should need under a quarter of GAMG's iterations at 16^3")
+        failures += 1
+    if not per_newton["cell_multigrid", 16] <= 0.5 * per_newton["cells_only", 16]:
+        print("FAIL: line patches and harmonic cell centres should at least halve the iterations at 16^3")
         failures += 1
     return failures
 

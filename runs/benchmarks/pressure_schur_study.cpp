@@ -18,6 +18,15 @@
 // cell-patch Schwarz smoother, trilinear interpolation, exact coarse solve; its options with the
 // prefix plain_, e.g. -plain_mg_levels_ksp_max_it 4); with -patch_smoother as well its smoother is
 // replaced by the multiplicative PCASM one (GMRES outside).
+// -dump_dense FILE (one rank, small n) writes, as raw doubles, J (column j = J e_j), the solver-1
+// preconditioner applied to every unit vector, B^T (column j = B e_j) and per particle its global
+// block and lattice indices, for runs/benchmarks/preconditioned_modes.py (the eigenmodes of the
+// preconditioned operator: how the line patches and harmonic centres of the cell multigrid were
+// found).
+// -vanka (one rank, n even) also solves [A B^T; B -I/k] [u; p] = [r; 0] with a monolithic two-level
+// method (Vanka smoother: each cell's corners and its pressure; interpolation diag(P, P_p); prefix
+// vanka_), the standard robust approach for saddle points: measured 27 / 87 FGMRES iterations at
+// n = 8 / 16 (dt = 0.01), not robust here.
 // -macro_cells (n even) replaces the per-cell constraint rows by their sums over 2x2x2 macro-cells
 // (B_m = P B, the volume of each macro-cell; J_m = A + k B_m^T B_m): the Q1 displacement with a
 // pressure constant per macro-cell, the inf-sup-stable variant a change of the model would give.
@@ -41,7 +50,6 @@
 
 #include <algorithm>
 #include <cstdio>
-#include <map>
 #include <vector>
 
 using namespace mss;
@@ -442,148 +450,6 @@ PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// -harmonic_interpolation K (one rank, with -two_level): replaces the rows of the cell multigrid's
-// interpolation at the fine particles with K = 1 (cell centres: three odd coordinates), 2 (face
-// centres and cell centres) or 3 (edge midpoints too) odd coordinates by their J-harmonic
-// extension, in the order edges, faces, centres: P_i <- -J_ii^-1 sum_{j != i} J_ij P_j.
-PetscErrorCode HarmonicInterpolation(Mat jacobian, const Lattice &box, const DistributedLattice &lattice,
-                                     PetscInt classes, Mat *interpolation) {
-  PetscFunctionBeginUser;
-  PetscInt rows_count, columns_count;
-  PetscCall(MatGetSize(*interpolation, &rows_count, &columns_count));
-  std::vector<std::map<PetscInt, double>> rows((std::size_t)rows_count);
-  for (PetscInt r = 0; r < rows_count; ++r) {
-    PetscInt count;
-    const PetscInt *columns;
-    const PetscScalar *values;
-    PetscCall(MatGetRow(*interpolation, r, &count, &columns, &values));
-    for (PetscInt e = 0; e < count; ++e)
-      rows[(std::size_t)r][columns[e]] = values[e];
-    PetscCall(MatRestoreRow(*interpolation, r, &count, &columns, &values));
-  }
-  const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
-  for (int odd = 4 - (int)classes; odd <= 3; ++odd) {
-    for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
-      const auto index = box.ParticleIndex(lattice.ParticleIds()[p]);
-      if ((int)(index[0] % 2 + index[1] % 2 + index[2] % 2) != odd) continue;
-      Eigen::Matrix3d block = Eigen::Matrix3d::Zero();
-      std::array<std::map<PetscInt, double>, 3> sums;
-      bool free[3];
-      for (int d = 0; d < 3; ++d) {
-        const PetscInt row = 3 * blocks[p] + d;
-        PetscInt count;
-        const PetscInt *columns;
-        const PetscScalar *values;
-        PetscCall(MatGetRow(jacobian, row, &count, &columns, &values));
-        free[d] = count > 1;
-        for (PetscInt e = 0; e < count; ++e) {
-          if (columns[e] / 3 == blocks[p]) {
-            block(d, columns[e] % 3) = values[e];
-            continue;
-          }
-          for (const auto &[column, weight] : rows[(std::size_t)columns[e]])
-            sums[(std::size_t)d][column] += values[e] * weight;
-        }
-        PetscCall(MatRestoreRow(jacobian, row, &count, &columns, &values));
-      }
-      if (!free[0] || !free[1] || !free[2]) continue; // constrained: keep
-      const Eigen::Matrix3d inverse = block.inverse();
-      for (int d = 0; d < 3; ++d) {
-        std::map<PetscInt, double> updated;
-        for (int e = 0; e < 3; ++e)
-          for (const auto &[column, value] : sums[(std::size_t)e])
-            updated[column] -= inverse(d, e) * value;
-        rows[(std::size_t)(3 * blocks[p] + d)] = updated;
-      }
-    }
-  }
-  Mat result;
-  PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, rows_count, columns_count, rows_count, columns_count, 200, nullptr,
-                         0, nullptr, &result));
-  PetscCall(MatSetOption(result, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_FALSE));
-  for (PetscInt r = 0; r < rows_count; ++r)
-    for (const auto &[column, value] : rows[(std::size_t)r])
-      if (value != 0) PetscCall(MatSetValue(result, r, column, value, INSERT_VALUES));
-  PetscCall(MatAssemblyBegin(result, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(result, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatDestroy(interpolation));
-  *interpolation = result;
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-// -line_patches L (with -two_level): the cell multigrid's smoother becomes additive Schwarz
-// (PCASM, exact LU patch solves, inside the same Chebyshev) over the free coordinates of each
-// cell's corners (L >= 0) and, for L >= 1, of every lattice line of particles in x, y and z as
-// well: the lines carry the volume-preserving alternating modes u_d = (-1)^i g(j, k) (d != x),
-// whose every restriction to a cell patch violates a neighbouring cell's volume.
-PetscErrorCode UseLinePatchSmoother(const Lattice &box, const DistributedLattice &lattice,
-                                    const std::vector<char> &constrained, PetscInt lines, KSP solver) {
-  const std::vector<PetscInt> blocks = lattice.LocalToGlobalBlocks();
-  PetscFunctionBeginUser;
-  PC mg, smoother_pc;
-  KSP smoother;
-  PetscCall(KSPGetPC(solver, &mg));
-  PetscCall(PCMGGetSmoother(mg, 1, &smoother));
-  PetscCall(KSPGetPC(smoother, &smoother_pc));
-  PetscCall(PCSetType(smoother_pc, PCASM));
-  PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
-  PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_ADDITIVE));
-  std::vector<std::vector<PetscInt>> patches;
-  const std::vector<PetscInt> &corners = lattice.Corners();
-  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
-    std::vector<PetscInt> indices;
-    for (int a = 0; a < corner_count; ++a) {
-      const PetscInt p = corners[8 * c + a];
-      if (constrained[p]) continue;
-      for (int d = 0; d < 3; ++d)
-        indices.push_back(3 * blocks[p] + d);
-    }
-    if (!indices.empty()) patches.push_back(indices);
-  }
-  if (lines > 0) {
-    const std::array<GlobalId, 3> cells = box.Cells();
-    std::map<std::array<GlobalId, 4>, std::vector<PetscInt>> by_line; // direction, the other two indices
-    for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
-      if (constrained[p]) continue;
-      const auto index = box.ParticleIndex(lattice.ParticleIds()[p]);
-      for (int e = 0; e < 3; ++e) {
-        std::array<GlobalId, 4> key = {e, index[(e + 1) % 3], index[(e + 2) % 3], 0};
-        for (int d = 0; d < 3; ++d)
-          by_line[key].push_back(3 * blocks[p] + d);
-      }
-    }
-    (void)cells;
-    for (auto &[key, indices] : by_line) {
-      std::sort(indices.begin(), indices.end());
-      if (lines == 1) {
-        patches.push_back(indices);
-        continue;
-      }
-      // segments of `lines` consecutive particles (3 coordinates each), every start; stride
-      // -line_stride
-      PetscInt stride = 1;
-      PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-line_stride", &stride, nullptr));
-      const PetscInt particles = (PetscInt)indices.size() / 3;
-      for (PetscInt start = 0; start + lines <= particles || start == 0; start += stride)
-        patches.push_back(std::vector<PetscInt>(indices.begin() + 3 * start,
-                                                indices.begin() + 3 * std::min(particles, start + lines)));
-    }
-  }
-  std::vector<IS> sets;
-  for (std::vector<PetscInt> &indices : patches) {
-    std::sort(indices.begin(), indices.end());
-    IS set;
-    PetscCall(
-        ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES, &set));
-    sets.push_back(set);
-  }
-  PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
-  PetscCall(PetscOptionsSetValue(nullptr, "-plain_mg_levels_sub_pc_type", "lu"));
-  for (IS &set : sets)
-    PetscCall(ISDestroy(&set));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
 PetscErrorCode Run() {
   PetscInt n = 8;
   PetscReal nu = 0.4999;
@@ -687,32 +553,23 @@ PetscErrorCode Run() {
   KSP plain;
   PetscCall(CreateSolver(jacobian, KSPCG, two_level ? PCMG : PCGAMG, "plain_", &plain));
   if (two_level) PetscCall(SetCellMultigrid(plain, lattice, distributed, rows));
-  PetscInt harmonic = 0;
-  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-harmonic_interpolation", &harmonic, nullptr));
-  if (two_level && harmonic > 0) {
-    Mat interpolation;
-    PC pc;
-    PetscCall(AssembleCellInterpolation(lattice, distributed, rows, &interpolation));
-    PetscCall(HarmonicInterpolation(jacobian, lattice, distributed, harmonic, &interpolation));
-    PetscCall(KSPGetPC(plain, &pc));
-    PetscCall(PCMGSetInterpolation(pc, 1, interpolation));
-    PetscCall(MatDestroy(&interpolation));
-  }
   PetscCall(KSPSetFromOptions(plain));
   if (patches) PetscCall(UseCellPatchSmoother(distributed, constrained, plain));
-  PetscInt line_patches = -1;
-  PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-line_patches", &line_patches, nullptr));
-  if (two_level && line_patches >= 0)
-    PetscCall(UseLinePatchSmoother(lattice, distributed, constrained, line_patches, plain));
+  char dump_path[PETSC_MAX_PATH_LEN];
   PetscBool dump = PETSC_FALSE;
-  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-dump_dense", &dump, nullptr));
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, "-dump_dense", dump_path, sizeof(dump_path), &dump));
   if (dump) { // one rank: J, the preconditioner applied to unit vectors, B, particle indices
     PetscCall(KSPSetUp(plain));
     PC pc;
     PetscCall(KSPGetPC(plain, &pc));
     PetscInt size;
     PetscCall(VecGetSize(right, &size));
-    FILE *file = std::fopen("/tmp/dump_dense.bin", "wb");
+    PetscMPIInt ranks;
+    PetscCallMPI(MPI_Comm_size(PETSC_COMM_WORLD, &ranks));
+    PetscCheck(ranks == 1, PETSC_COMM_WORLD, PETSC_ERR_SUP, "-dump_dense runs on one rank");
+    FILE *file = std::fopen(dump_path, "wb");
+    PetscCheck(file, PETSC_COMM_SELF, PETSC_ERR_FILE_OPEN, "-dump_dense %s: cannot write this file",
+               dump_path);
     Vec unit, image;
     PetscCall(VecDuplicate(right, &unit));
     PetscCall(VecDuplicate(right, &image));

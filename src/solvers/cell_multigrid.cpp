@@ -162,9 +162,11 @@ struct Smoother {
   KSP coarse = nullptr;        ///< the coarse solver, whose factorization is kept as long as the patches
   bool rebuild = true;         ///< factor patches and coarse matrix at the next set-up
   bool reuse = true;           ///< keep them until RefreshCellMultigrid (else rebuild at every set-up)
-  Mat interpolation = nullptr; ///< P (a reference), whose centre rows UpdateHarmonicRows sets
+  Mat interpolation = nullptr; ///< P (a reference)
+  Mat coarse_matrix = nullptr; ///< P^T J P, computed at every rebuild (the coarse level's operator)
   Mat product = nullptr;       ///< J P
-  std::vector<Centre> centres; ///< empty: trilinear interpolation throughout
+  bool harmonic = true;        ///< J-harmonic cell-centre rows in P (UpdateHarmonicRows)
+  std::vector<Centre> centres; ///< the cell centres owned here
 };
 
 /// Whether the lattice edge from particle (i, j, k) to its neighbour along axis belongs to a cell.
@@ -401,9 +403,21 @@ PetscErrorCode UpdateHarmonicRows(Mat operator_matrix, Smoother &smoother) {
     }
   PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
-  Mat coarse_matrix;
-  PetscCall(KSPGetOperators(smoother.coarse, &coarse_matrix, nullptr));
-  PetscCall(MatPtAP(operator_matrix, P, MAT_REUSE_MATRIX, PETSC_DEFAULT, &coarse_matrix));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The coarse operator P^T J P, at every rebuild only: between rebuilds the coarse solver keeps its
+/// factorization, so PCMG's own Galerkin product (at every set-up) would be wasted.
+PetscErrorCode UpdateCoarseOperator(Mat operator_matrix, Smoother &smoother) {
+  PetscFunctionBeginUser;
+  if (smoother.coarse_matrix) {
+    PetscCall(MatPtAP(operator_matrix, smoother.interpolation, MAT_REUSE_MATRIX, PETSC_DEFAULT,
+                      &smoother.coarse_matrix));
+  } else {
+    PetscCall(MatPtAP(operator_matrix, smoother.interpolation, MAT_INITIAL_MATRIX, PETSC_DEFAULT,
+                      &smoother.coarse_matrix));
+    PetscCall(KSPSetOperators(smoother.coarse, smoother.coarse_matrix, smoother.coarse_matrix));
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -440,7 +454,8 @@ PetscErrorCode SmootherSetUp(PC pc) {
              "the cell multigrid's smoother met a singular line block (line %d): choose -linear_solver gamg "
              "or -cell_multigrid_lines false",
              (int)singular_line);
-  if (smoother->interpolation) PetscCall(UpdateHarmonicRows(operator_matrix, *smoother)); // collective
+  if (smoother->harmonic) PetscCall(UpdateHarmonicRows(operator_matrix, *smoother)); // collective
+  PetscCall(UpdateCoarseOperator(operator_matrix, *smoother));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -475,6 +490,7 @@ PetscErrorCode SmootherDestroy(PC pc) {
   PetscCall(VecDestroy(&smoother->in));
   PetscCall(VecDestroy(&smoother->out));
   PetscCall(MatDestroy(&smoother->interpolation));
+  PetscCall(MatDestroy(&smoother->coarse_matrix));
   PetscCall(MatDestroy(&smoother->product));
   delete smoother;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -528,7 +544,9 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   PetscCall(PCSetType(pc, PCMG));
   PetscCall(PCMGSetLevels(pc, 2, nullptr));
   PetscCall(PCMGSetType(pc, PC_MG_MULTIPLICATIVE));
-  PetscCall(PCMGSetGalerkin(pc, PC_MG_GALERKIN_BOTH));
+  // P^T J P by the smoother's set-up; EXTERNAL, not NONE: NONE makes PCMG restrict through the DM
+  // that SNES attaches (a DMShell without vectors)
+  PetscCall(PCMGSetGalerkin(pc, PC_MG_GALERKIN_EXTERNAL));
   PetscBool reuse = PETSC_TRUE, lines = PETSC_TRUE, harmonic = PETSC_TRUE;
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_reuse", &reuse, nullptr));
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_lines", &lines, nullptr));
@@ -544,8 +562,9 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   PetscCall(PCSetType(smoother_pc, PCSHELL));
   auto *state = new Smoother;
   PetscCall(BuildSmoother(lattice, distributed, constrained, lines, *state));
+  state->interpolation = interpolation; // the reference this function held
+  state->harmonic = harmonic;
   if (harmonic) {
-    state->interpolation = interpolation; // the reference this function held
     const std::vector<PetscInt> blocks = distributed.LocalToGlobalBlocks();
     for (PetscInt p = 0; p < distributed.OwnedCount(); ++p) {
       const std::array<GlobalId, 3> index = lattice.ParticleIndex(distributed.ParticleIds()[p]);
@@ -557,8 +576,7 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
       }
       state->centres.push_back(centre);
     }
-  } else
-    PetscCall(MatDestroy(&interpolation));
+  }
   PetscCall(PCShellSetContext(smoother_pc, state));
   PetscCall(PCShellSetSetUp(smoother_pc, SmootherSetUp));
   PetscCall(PCShellSetApply(smoother_pc, SmootherApply));
@@ -568,6 +586,19 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   PetscCall(PCMGGetCoarseSolve(pc, &coarse));
   PetscCall(SetDirectSolver(coarse, true));
   state->coarse = coarse;
+  { // an empty operator of the coarse size until the first set-up computes P^T J P (PCMG sizes its
+    // coarse vectors from it before the smoothers are set up)
+    Mat placeholder;
+    PetscInt rows, global_rows;
+    PetscCall(MatGetLocalSize(interpolation, nullptr, &rows));
+    PetscCall(MatGetSize(interpolation, nullptr, &global_rows));
+    PetscCall(MatCreateAIJ(distributed.Comm(), rows, rows, global_rows, global_rows, 0, nullptr, 0, nullptr,
+                           &placeholder));
+    PetscCall(MatAssemblyBegin(placeholder, MAT_FINAL_ASSEMBLY));
+    PetscCall(MatAssemblyEnd(placeholder, MAT_FINAL_ASSEMBLY));
+    PetscCall(KSPSetOperators(coarse, placeholder, placeholder));
+    PetscCall(MatDestroy(&placeholder));
+  }
   state->reuse = reuse;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -1,16 +1,23 @@
 // The cell multigrid: a two-level preconditioner for the implicit Newton systems
 //   J = A + k B^T B   (A: spring Hessian and mass term, B: per-cell volume gradients)
-// that keeps its iteration count as the lattice is refined at nu -> 1/2, where smoothed
-// aggregation (GAMG) does not (docs/performance.md). PCMG with two levels:
-//   - fine smoother: Chebyshev on additive Schwarz over the free coordinates of each cell's 8
-//     corners (CellPatchSmoother, exact patch inverses), ghost corners included, so that it is
-//     the same operator at every rank count; a patch of its own for every coordinate in no cell's
-//     patch (constrained ones);
+// whose iteration count stays nearly flat as the lattice is refined and as nu -> 1/2, where
+// smoothed aggregation (GAMG) grows with both (docs/performance.md). PCMG with two levels:
+//   - fine smoother: Chebyshev on additive Schwarz over (a) the free coordinates of each cell's 8
+//     corners (CellPatchSmoother, exact patch inverses), ghost corners included, and (b) the free
+//     coordinates of every lattice line of particles in x, y and z (LinePatchSmoother, banded
+//     LDL^T; each line factored whole by the rank owning its middle particle), which carry the
+//     volume-preserving modes alternating along a line that no cell patch can represent; the same
+//     operator at every rank count; a patch of its own for every coordinate in no cell's patch
+//     (constrained ones);
 //   - interpolation: trilinear from the lattice with twice the spacing (the particles with even
 //     lattice coordinates), renormalized where a coarse particle does not exist (masked lattices,
-//     odd cell counts), zero towards constrained coarse coordinates;
+//     odd cell counts), zero towards constrained coarse coordinates; the rows of the cell centres
+//     (three odd coordinates) are replaced by their J-harmonic extension at every rebuild, which
+//     keeps the coarse level from locking smooth volume-preserving fields;
 //   - coarse level: Galerkin (P^T J P), solved exactly (MUMPS LDL^T, redundantly on several ranks).
-// It is a symmetric preconditioner (pre- and post-smoothing alike), for CG.
+// It is a symmetric preconditioner (pre- and post-smoothing alike), for CG. Options:
+// -cell_multigrid_lines false and -cell_multigrid_harmonic false switch (b) and the harmonic rows
+// off (the method of before, for comparison).
 #pragma once
 
 #include "lattice/lattice.hpp"
