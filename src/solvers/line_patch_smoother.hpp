@@ -8,7 +8,9 @@
 // them to a cell patch violates a neighbouring cell's volume, so cell patches alone leave them to
 // converge at the rate of the penalty (docs/performance.md). A line couples only consecutive
 // particles, so its block is banded (half bandwidth 5 with 3 free coordinates per particle) and
-// factored as banded LDL^T in O(length). Pure: no MPI, no PETSc objects.
+// factored as banded LDL^T in O(length). The substitutions are sequential along a line, so lines of
+// equal length are processed in groups of `lanes`, interleaved, one line per SIMD lane. Pure: no
+// MPI, no PETSc objects.
 #pragma once
 
 #include <petscsys.h>
@@ -19,13 +21,16 @@ namespace mss {
 
 class LinePatchSmoother {
 public:
+  static constexpr int half_bandwidth = 5;
+  static constexpr int lanes = 8;
+
   /// Line l holds the local rows indices[offsets[l]] .. indices[offsets[l + 1] - 1], in order.
-  void SetLines(std::vector<PetscInt> offsets, std::vector<PetscInt> indices);
-  PetscInt LineCount() const { return (PetscInt)offsets_.size() - 1; }
+  void SetLines(const std::vector<PetscInt> &offsets, const std::vector<PetscInt> &indices);
+  PetscInt LineCount() const { return line_count_; }
 
   /// Factors the block of every line of the square CSR matrix (rows, row_start, columns, values).
   /// Entries further apart on a line than the half bandwidth are ignored (none exist for lattice
-  /// lines). Returns the first line whose block is singular, or -1.
+  /// lines). Returns the first line (in the order given to SetLines) whose block is singular, or -1.
   PetscInt Factor(PetscInt rows, const PetscInt *row_start, const PetscInt *columns,
                   const PetscScalar *values);
 
@@ -35,12 +40,19 @@ public:
   /// Bytes held by the factors.
   std::size_t FactorBytes() const { return factors_.size() * sizeof(double); }
 
-  static constexpr int half_bandwidth = 5;
-
 private:
-  std::vector<PetscInt> offsets_{0}, indices_;
-  /// Per row of every line: D and the band of L to its left, (half_bandwidth + 1) doubles:
-  /// [D_i, L(i, i-1), ..., L(i, i-w)].
+  struct Group {
+    PetscInt size;       ///< rows per line
+    std::size_t start;   ///< first entry in rows_ (size * lanes of them, row-major by position)
+    PetscInt first_line; ///< index of its lane-0 line in the order given to SetLines
+    int count;           ///< lines in it (the other lanes are padding: identity, no rows)
+  };
+  PetscInt line_count_ = 0;
+  std::vector<Group> groups_;
+  std::vector<PetscInt> rows_;    ///< rows_[start + i * lanes + lane], -1 for padding
+  std::vector<PetscInt> line_of_; ///< line (SetLines order) of each group's lane
+  /// Per group row and lane, D and the band of L to its left: factors_[(start + i * lanes) *
+  /// (half_bandwidth + 1) + k * lanes + lane] = D_i (k = 0) or L(i, i - k).
   std::vector<double> factors_;
 };
 
