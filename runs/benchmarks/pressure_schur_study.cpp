@@ -209,6 +209,37 @@ PetscErrorCode Report(KSP ksp, const char *name, double seconds) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// PCASM subdomains from index lists (sorted here); PCASM keeps its own references.
+PetscErrorCode SetSubdomains(PC asm_pc, std::vector<std::vector<PetscInt>> &patches) {
+  std::vector<IS> sets;
+  PetscFunctionBeginUser;
+  for (std::vector<PetscInt> &indices : patches) {
+    std::sort(indices.begin(), indices.end());
+    IS set;
+    PetscCall(
+        ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES, &set));
+    sets.push_back(set);
+  }
+  PetscCall(PCASMSetLocalSubdomains(asm_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+  for (IS &set : sets)
+    PetscCall(ISDestroy(&set));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Exact (LU) subdomain solves for a PCASM that is set up.
+PetscErrorCode UseSubdomainLU(PC asm_pc) {
+  PetscInt local_count;
+  KSP *sub;
+  PetscFunctionBeginUser;
+  PetscCall(PCASMGetSubKSP(asm_pc, &local_count, nullptr, &sub));
+  for (PetscInt b = 0; b < local_count; ++b) {
+    PC sub_pc;
+    PetscCall(KSPGetPC(sub[b], &sub_pc));
+    PetscCall(PCSetType(sub_pc, PCLU));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // Solver 1 with -patch_smoother: GMRES, and on GAMG's finest level multiplicative Schwarz over the
 // free owned coordinates of each cell's 8 corners, exact (LU) patch solves.
 PetscErrorCode UseCellPatchSmoother(const DistributedLattice &lattice, const std::vector<char> &constrained,
@@ -228,7 +259,7 @@ PetscErrorCode UseCellPatchSmoother(const DistributedLattice &lattice, const std
   PetscCall(PCSetType(smoother_pc, PCASM));
   PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
   PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_MULTIPLICATIVE));
-  std::vector<IS> sets;
+  std::vector<std::vector<PetscInt>> patches;
   const std::vector<PetscInt> &corners = lattice.Corners();
   for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
     std::vector<PetscInt> indices;
@@ -238,26 +269,12 @@ PetscErrorCode UseCellPatchSmoother(const DistributedLattice &lattice, const std
       for (int d = 0; d < 3; ++d)
         indices.push_back(3 * blocks[p] + d);
     }
-    if (indices.empty()) continue;
-    std::sort(indices.begin(), indices.end());
-    IS set;
-    PetscCall(
-        ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES, &set));
-    sets.push_back(set);
+    if (!indices.empty()) patches.push_back(indices);
   }
-  PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+  PetscCall(SetSubdomains(smoother_pc, patches));
   PetscCall(KSPSetFromOptions(smoother));
   PetscCall(PCSetUp(smoother_pc));
-  PetscInt local_count;
-  KSP *sub;
-  PetscCall(PCASMGetSubKSP(smoother_pc, &local_count, nullptr, &sub));
-  for (PetscInt b = 0; b < local_count; ++b) {
-    PC sub_pc;
-    PetscCall(KSPGetPC(sub[b], &sub_pc));
-    PetscCall(PCSetType(sub_pc, PCLU));
-  }
-  for (IS &set : sets)
-    PetscCall(ISDestroy(&set));
+  PetscCall(UseSubdomainLU(smoother_pc));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -380,7 +397,7 @@ PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double
   PetscCall(PCSetType(smoother_pc, PCASM));
   PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
   PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_MULTIPLICATIVE));
-  std::vector<IS> sets;
+  std::vector<std::vector<PetscInt>> patches;
   const std::vector<PetscInt> &corners = lattice.Corners();
   const std::vector<PetscInt> particle_blocks = lattice.LocalToGlobalBlocks();
   const PetscInt displacement_count = 3 * lattice.OwnedCount();
@@ -393,28 +410,13 @@ PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double
         indices.push_back(3 * particle_blocks[p] + d);
     }
     indices.push_back(displacement_count + c);
-    std::sort(indices.begin(), indices.end());
-    IS set;
-    PetscCall(
-        ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES, &set));
-    sets.push_back(set);
+    patches.push_back(indices);
   }
-  PetscCall(PCASMSetLocalSubdomains(smoother_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+  PetscCall(SetSubdomains(smoother_pc, patches));
   PetscCall(KSPSetOptionsPrefix(solver, "vanka_"));
   PetscCall(KSPSetFromOptions(solver));
   PetscCall(KSPSetUp(solver));
-  {
-    PetscInt local_count;
-    KSP *sub;
-    PetscCall(PCASMGetSubKSP(smoother_pc, &local_count, nullptr, &sub));
-    for (PetscInt b = 0; b < local_count; ++b) {
-      PC sub_pc;
-      PetscCall(KSPGetPC(sub[b], &sub_pc));
-      PetscCall(PCSetType(sub_pc, PCLU));
-    }
-  }
-  for (IS &set : sets)
-    PetscCall(ISDestroy(&set));
+  PetscCall(UseSubdomainLU(smoother_pc));
   Vec saddle_right, saddle_solution, part, check;
   IS fields[2];
   PetscCall(MatCreateVecs(nest, &saddle_solution, &saddle_right));

@@ -164,7 +164,9 @@ struct Smoother {
   bool reuse = true;           ///< keep them until RefreshCellMultigrid (else rebuild at every set-up)
   Mat interpolation = nullptr; ///< P (a reference)
   Mat coarse_matrix = nullptr; ///< P^T J P, computed at every rebuild (the coarse level's operator)
-  Mat product = nullptr;       ///< J P
+  Mat product = nullptr;       ///< (J P) on the centres' rows
+  Mat centre_matrix = nullptr; ///< the centres' rows of J
+  IS centre_rows = nullptr, all_columns = nullptr;
   bool harmonic = true;        ///< J-harmonic cell-centre rows in P (UpdateHarmonicRows)
   std::vector<Centre> centres; ///< the cell centres owned here
 };
@@ -349,8 +351,23 @@ PetscErrorCode UpdateHarmonicRows(Mat operator_matrix, Smoother &smoother) {
     }
   PetscCall(MatAssemblyBegin(P, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(P, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatMatMult(operator_matrix, P, smoother.product ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX,
-                       PETSC_DEFAULT, &smoother.product));
+  // (J P) on the centres' rows only: their rows of J (3 per centre, in order), times P
+  if (!smoother.centre_rows) {
+    std::vector<PetscInt> rows;
+    for (const Centre &centre : smoother.centres)
+      rows.insert(rows.end(), centre.rows, centre.rows + 3);
+    PetscCall(ISCreateGeneral(PetscObjectComm((PetscObject)P), (PetscInt)rows.size(), rows.data(),
+                              PETSC_COPY_VALUES, &smoother.centre_rows));
+    PetscInt first, end;
+    PetscCall(MatGetOwnershipRangeColumn(operator_matrix, &first, &end));
+    PetscCall(ISCreateStride(PetscObjectComm((PetscObject)P), end - first, first, 1, &smoother.all_columns));
+  }
+  const MatReuse reuse = smoother.product ? MAT_REUSE_MATRIX : MAT_INITIAL_MATRIX;
+  PetscCall(MatCreateSubMatrix(operator_matrix, smoother.centre_rows, smoother.all_columns, reuse,
+                               &smoother.centre_matrix));
+  PetscCall(MatMatMult(smoother.centre_matrix, P, reuse, PETSC_DEFAULT, &smoother.product));
+  PetscInt product_start;
+  PetscCall(MatGetOwnershipRange(smoother.product, &product_start, nullptr));
   std::vector<std::array<std::vector<PetscScalar>, 3>> rows(smoother.centres.size());
   for (std::size_t i = 0; i < smoother.centres.size(); ++i) {
     const Centre &centre = smoother.centres[i];
@@ -374,13 +391,14 @@ PetscErrorCode UpdateHarmonicRows(Mat operator_matrix, Smoother &smoother) {
       PetscInt entries;
       const PetscInt *column;
       const PetscScalar *value;
-      PetscCall(MatGetRow(smoother.product, centre.rows[d], &entries, &column, &value));
+      const PetscInt product_row = product_start + 3 * (PetscInt)i + d;
+      PetscCall(MatGetRow(smoother.product, product_row, &entries, &column, &value));
       for (PetscInt e = 0; e < entries; ++e) {
         const auto at = std::lower_bound(columns.begin(), columns.end(), column[e]);
         if (at != columns.end() && *at == column[e])
           product[(std::size_t)d][(std::size_t)(at - columns.begin())] = value[e];
       }
-      PetscCall(MatRestoreRow(smoother.product, centre.rows[d], &entries, &column, &value));
+      PetscCall(MatRestoreRow(smoother.product, product_row, &entries, &column, &value));
     }
     for (int d = 0; d < 3; ++d) {
       if (!centre.free[d]) continue;
@@ -492,6 +510,9 @@ PetscErrorCode SmootherDestroy(PC pc) {
   PetscCall(MatDestroy(&smoother->interpolation));
   PetscCall(MatDestroy(&smoother->coarse_matrix));
   PetscCall(MatDestroy(&smoother->product));
+  PetscCall(MatDestroy(&smoother->centre_matrix));
+  PetscCall(ISDestroy(&smoother->centre_rows));
+  PetscCall(ISDestroy(&smoother->all_columns));
   delete smoother;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
