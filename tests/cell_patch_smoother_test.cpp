@@ -47,6 +47,14 @@ Eigen::VectorXd DenseSchwarz(const Eigen::MatrixXd &matrix, const std::vector<st
   return result;
 }
 
+// count rows first, first + step, ...
+std::vector<PetscInt> Range(PetscInt first, PetscInt count, PetscInt step) {
+  std::vector<PetscInt> rows;
+  for (PetscInt i = 0; i < count; ++i)
+    rows.push_back(first + step * i);
+  return rows;
+}
+
 void Flatten(const std::vector<std::vector<PetscInt>> &patches, std::vector<PetscInt> &offsets,
              std::vector<PetscInt> &indices) {
   offsets.assign(1, 0);
@@ -79,21 +87,8 @@ TEST(CellPatchSmoother, EqualsDenseAdditiveSchwarz) {
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j < rows; ++j)
       if (std::abs(i - j) <= 4 || (i + j) % 17 == 0) sparse(i, j) = uniform(generator);
-  const std::vector<std::vector<PetscInt>> patches = {[] {
-                                                        std::vector<PetscInt> p;
-                                                        for (PetscInt i = 0; i < 24; ++i)
-                                                          p.push_back(2 * i);
-                                                        return p;
-                                                      }(),
-                                                      [] {
-                                                        std::vector<PetscInt> p;
-                                                        for (PetscInt i = 20; i < 44; ++i)
-                                                          p.push_back(i);
-                                                        return p;
-                                                      }(),
-                                                      {1, 3, 5, 59},
-                                                      {58},
-                                                      {7, 30, 31, 32, 33, 50, 51, 52, 53, 54, 55}};
+  const std::vector<std::vector<PetscInt>> patches = {
+      Range(0, 24, 2), Range(20, 24, 1), {1, 3, 5, 59}, {58}, {7, 30, 31, 32, 33, 50, 51, 52, 53, 54, 55}};
   Eigen::VectorXd residual(rows);
   for (int i = 0; i < rows; ++i)
     residual[i] = uniform(generator);
@@ -130,24 +125,7 @@ TEST(LinePatchSmoother, EqualsDenseAdditiveSchwarz) {
   std::mt19937 generator(5);
   std::uniform_real_distribution<double> uniform(-1.0, 1.0);
   // two interleaved lines of 24 rows (even and odd rows, in order), and a third on rows 10..30
-  const std::vector<std::vector<PetscInt>> lines = {[] {
-                                                      std::vector<PetscInt> p;
-                                                      for (PetscInt i = 0; i < 24; ++i)
-                                                        p.push_back(2 * i);
-                                                      return p;
-                                                    }(),
-                                                    [] {
-                                                      std::vector<PetscInt> p;
-                                                      for (PetscInt i = 0; i < 24; ++i)
-                                                        p.push_back(2 * i + 1);
-                                                      return p;
-                                                    }(),
-                                                    [] {
-                                                      std::vector<PetscInt> p;
-                                                      for (PetscInt i = 10; i <= 30; ++i)
-                                                        p.push_back(i);
-                                                      return p;
-                                                    }()};
+  const std::vector<std::vector<PetscInt>> lines = {Range(0, 24, 2), Range(1, 24, 2), Range(10, 21, 1)};
   Eigen::MatrixXd sparse = Eigen::MatrixXd::Zero(rows, rows);
   for (int i = 0; i < rows; ++i)
     for (int j = 0; j <= i; ++j)

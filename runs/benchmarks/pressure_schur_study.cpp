@@ -278,30 +278,56 @@ PetscErrorCode UseCellPatchSmoother(const DistributedLattice &lattice, const std
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// [A B^T; B -I/k] as a MATNEST, and the right side [r; 0] and a solution vector for it.
+struct SaddleSystem {
+  Mat transpose = nullptr, penalty = nullptr, nest = nullptr;
+  Vec right = nullptr, solution = nullptr;
+  IS fields[2] = {nullptr, nullptr}; ///< displacement, pressure (owned by nest)
+};
+
+PetscErrorCode CreateSaddleSystem(Mat springs_matrix, Mat gradient, double k, Vec right,
+                                  SaddleSystem &saddle) {
+  Mat blocks[4];
+  Vec part;
+  PetscInt local_cells;
+  PetscFunctionBeginUser;
+  PetscCall(MatTranspose(gradient, MAT_INITIAL_MATRIX, &saddle.transpose));
+  PetscCall(MatGetLocalSize(gradient, &local_cells, nullptr));
+  PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, local_cells, local_cells, PETSC_DETERMINE, PETSC_DETERMINE, 1,
+                         nullptr, 0, nullptr, &saddle.penalty));
+  PetscCall(MatAssemblyBegin(saddle.penalty, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(saddle.penalty, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatShift(saddle.penalty, -1.0 / k));
+  blocks[0] = springs_matrix, blocks[1] = saddle.transpose, blocks[2] = gradient, blocks[3] = saddle.penalty;
+  PetscCall(MatCreateNest(PETSC_COMM_WORLD, 2, nullptr, 2, nullptr, blocks, &saddle.nest));
+  PetscCall(MatCreateVecs(saddle.nest, &saddle.solution, &saddle.right));
+  PetscCall(MatNestGetISs(saddle.nest, saddle.fields, nullptr));
+  PetscCall(VecSet(saddle.right, 0.0));
+  PetscCall(VecGetSubVector(saddle.right, saddle.fields[0], &part));
+  PetscCall(VecCopy(right, part));
+  PetscCall(VecRestoreSubVector(saddle.right, saddle.fields[0], &part));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DestroySaddleSystem(SaddleSystem &saddle) {
+  PetscFunctionBeginUser;
+  PetscCall(VecDestroy(&saddle.right));
+  PetscCall(VecDestroy(&saddle.solution));
+  PetscCall(MatDestroy(&saddle.nest));
+  PetscCall(MatDestroy(&saddle.penalty));
+  PetscCall(MatDestroy(&saddle.transpose));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // -saddle: [A B^T; B -I/k] [u; p] = [r; 0] with FGMRES + PCFIELDSPLIT (prefix saddle_), then J u = r
 // with FGMRES preconditioned by the displacement part of that PC (prefix condensed_).
 PetscErrorCode SolveSaddlePoint(Mat springs_matrix, Mat gradient, Mat jacobian, double k, Vec right,
                                 Vec solution) {
   PetscFunctionBeginUser;
-  Mat transpose, penalty, blocks[4], system;
-  PetscCall(MatTranspose(gradient, MAT_INITIAL_MATRIX, &transpose));
-  PetscInt local_cells;
-  PetscCall(MatGetLocalSize(gradient, &local_cells, nullptr));
-  PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, local_cells, local_cells, PETSC_DETERMINE, PETSC_DETERMINE, 1,
-                         nullptr, 0, nullptr, &penalty));
-  PetscCall(MatAssemblyBegin(penalty, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(penalty, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatShift(penalty, -1.0 / k));
-  blocks[0] = springs_matrix, blocks[1] = transpose, blocks[2] = gradient, blocks[3] = penalty;
-  PetscCall(MatCreateNest(PETSC_COMM_WORLD, 2, nullptr, 2, nullptr, blocks, &system));
-  Vec saddle_right, saddle_solution, part;
-  IS fields[2];
-  PetscCall(MatCreateVecs(system, &saddle_solution, &saddle_right));
-  PetscCall(MatNestGetISs(system, fields, nullptr));
-  PetscCall(VecSet(saddle_right, 0.0));
-  PetscCall(VecGetSubVector(saddle_right, fields[0], &part));
-  PetscCall(VecCopy(right, part));
-  PetscCall(VecRestoreSubVector(saddle_right, fields[0], &part));
+  SaddleSystem saddle;
+  PetscCall(CreateSaddleSystem(springs_matrix, gradient, k, right, saddle));
+  Mat system = saddle.nest;
+  Vec saddle_right = saddle.right, saddle_solution = saddle.solution;
   KSP saddle_solver;
   PetscCall(CreateSolver(system, KSPFGMRES, PCFIELDSPLIT, "saddle_", &saddle_solver));
   PetscCall(KSPGMRESSetRestart(saddle_solver, 300));
@@ -312,7 +338,7 @@ PetscErrorCode SolveSaddlePoint(Mat springs_matrix, Mat gradient, Mat jacobian, 
   // The same preconditioner for J itself (what mss would use): FGMRES on J u = r.
   CondensedPreconditioner condensed;
   PetscCall(KSPGetPC(saddle_solver, &condensed.saddle));
-  condensed.displacement = fields[0];
+  condensed.displacement = saddle.fields[0];
   condensed.in = saddle_right, condensed.out = saddle_solution;
   KSP condensed_solver;
   PetscCall(CreateShellSolver(jacobian, KSPFGMRES, "condensed_", &condensed, ApplyCondensedPreconditioner,
@@ -322,11 +348,7 @@ PetscErrorCode SolveSaddlePoint(Mat springs_matrix, Mat gradient, Mat jacobian, 
   PetscCall(Report(condensed_solver, "FGMRES on J, the fieldsplit as preconditioner", MPI_Wtime() - start));
   PetscCall(KSPDestroy(&condensed_solver));
   PetscCall(KSPDestroy(&saddle_solver));
-  PetscCall(VecDestroy(&saddle_right));
-  PetscCall(VecDestroy(&saddle_solution));
-  PetscCall(MatDestroy(&system));
-  PetscCall(MatDestroy(&penalty));
-  PetscCall(MatDestroy(&transpose));
+  PetscCall(DestroySaddleSystem(saddle));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -342,18 +364,11 @@ PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double
   PetscMPIInt size;
   PetscCallMPI(MPI_Comm_size(lattice.Comm(), &size));
   PetscCheck(size == 1, lattice.Comm(), PETSC_ERR_SUP, "-vanka runs on one rank");
-  Mat transpose, penalty, blocks[4], nest, system, displacement_interpolation, pressure_interpolation,
-      interpolation;
-  PetscCall(MatTranspose(gradient, MAT_INITIAL_MATRIX, &transpose));
+  Mat system, displacement_interpolation, pressure_interpolation, interpolation;
   const PetscInt cells = lattice.LocalCellCount();
-  PetscCall(MatCreateAIJ(PETSC_COMM_WORLD, cells, cells, PETSC_DETERMINE, PETSC_DETERMINE, 1, nullptr, 0,
-                         nullptr, &penalty));
-  PetscCall(MatAssemblyBegin(penalty, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(penalty, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatShift(penalty, -1.0 / k));
-  blocks[0] = springs_matrix, blocks[1] = transpose, blocks[2] = gradient, blocks[3] = penalty;
-  PetscCall(MatCreateNest(PETSC_COMM_WORLD, 2, nullptr, 2, nullptr, blocks, &nest));
-  PetscCall(MatConvert(nest, MATAIJ, MAT_INITIAL_MATRIX, &system));
+  SaddleSystem saddle;
+  PetscCall(CreateSaddleSystem(springs_matrix, gradient, k, right, saddle));
+  PetscCall(MatConvert(saddle.nest, MATAIJ, MAT_INITIAL_MATRIX, &system));
   PetscCall(AssembleCellInterpolation(box, lattice, rows, &displacement_interpolation));
   const std::array<GlobalId, 3> size_cells = box.Cells();
   const PetscInt coarse_cells = (PetscInt)(size_cells[0] * size_cells[1] * size_cells[2] / 8);
@@ -417,24 +432,16 @@ PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double
   PetscCall(KSPSetFromOptions(solver));
   PetscCall(KSPSetUp(solver));
   PetscCall(UseSubdomainLU(smoother_pc));
-  Vec saddle_right, saddle_solution, part, check;
-  IS fields[2];
-  PetscCall(MatCreateVecs(nest, &saddle_solution, &saddle_right));
-  PetscCall(MatNestGetISs(nest, fields, nullptr));
-  PetscCall(VecSet(saddle_right, 0.0));
-  PetscCall(VecGetSubVector(saddle_right, fields[0], &part));
-  PetscCall(VecCopy(right, part));
-  PetscCall(VecRestoreSubVector(saddle_right, fields[0], &part));
-  Vec flat_right, flat_solution;
+  Vec part, check, flat_right, flat_solution;
   PetscCall(MatCreateVecs(system, &flat_solution, &flat_right));
-  PetscCall(VecCopy(saddle_right, flat_right)); // one rank: the same layout
+  PetscCall(VecCopy(saddle.right, flat_right)); // one rank: the same layout
   const double start = MPI_Wtime();
   PetscCall(KSPSolve(solver, flat_right, flat_solution));
   PetscCall(Report(solver, "FGMRES + Vanka multigrid on [A B^T; B -I/k]", MPI_Wtime() - start));
-  PetscCall(VecCopy(flat_solution, saddle_solution));
-  PetscCall(VecGetSubVector(saddle_solution, fields[0], &part));
+  PetscCall(VecCopy(flat_solution, saddle.solution));
+  PetscCall(VecGetSubVector(saddle.solution, saddle.fields[0], &part));
   PetscCall(VecCopy(part, solution));
-  PetscCall(VecRestoreSubVector(saddle_solution, fields[0], &part));
+  PetscCall(VecRestoreSubVector(saddle.solution, saddle.fields[0], &part));
   PetscCall(VecDuplicate(right, &check));
   PetscCall(MatMult(jacobian, solution, check));
   PetscCall(VecAYPX(check, -1.0, right));
@@ -443,12 +450,12 @@ PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double
   PetscCall(VecNorm(right, NORM_2, &norm));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD, "  |r - J u| / |r| of its displacement: %.2e\n",
                         (double)(residual / norm)));
-  for (Vec *v : {&saddle_right, &saddle_solution, &flat_right, &flat_solution, &check})
+  for (Vec *v : {&flat_right, &flat_solution, &check})
     PetscCall(VecDestroy(v));
   PetscCall(KSPDestroy(&solver));
-  for (Mat *m : {&transpose, &penalty, &nest, &system, &displacement_interpolation, &pressure_interpolation,
-                 &interpolation})
+  for (Mat *m : {&system, &displacement_interpolation, &pressure_interpolation, &interpolation})
     PetscCall(MatDestroy(m));
+  PetscCall(DestroySaddleSystem(saddle));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -13,6 +13,7 @@
 #include <array>
 #include <cstring>
 #include <limits>
+#include <map>
 
 namespace mss {
 
@@ -196,22 +197,35 @@ PetscErrorCode FindLines(const Lattice &lattice, const DistributedLattice &distr
              "the cell multigrid's line smoother needs 32-bit particle ids");
   offsets.assign(1, 0);
   particles.clear();
+  // the runs (first, last particle) of each lattice line met, keyed by axis and the other two
+  // indices: every line is scanned once
+  std::map<std::array<GlobalId, 3>, std::vector<std::array<GlobalId, 2>>> runs;
+  const auto runs_of = [&](int axis,
+                           std::array<GlobalId, 3> at) -> const std::vector<std::array<GlobalId, 2>> & {
+    const std::array<GlobalId, 3> key = {axis, at[(axis + 1) % 3], at[(axis + 2) % 3]};
+    const auto found = runs.find(key);
+    if (found != runs.end()) return found->second;
+    std::vector<std::array<GlobalId, 2>> &line = runs[key];
+    for (at[axis] = 0; at[axis] < cells[axis]; ++at[axis]) {
+      if (!EdgeExists(lattice, at, axis)) continue;
+      if (line.empty() || line.back()[1] != at[axis]) line.push_back({at[axis], at[axis]});
+      line.back()[1] = at[axis] + 1;
+    }
+    return line;
+  };
   std::vector<PetscInt> application, petsc;
   for (PetscInt p = 0; p < distributed.OwnedCount(); ++p) {
     application.push_back((PetscInt)distributed.ParticleIds()[p]);
     petsc.push_back(blocks[(std::size_t)p]);
     const std::array<GlobalId, 3> index = lattice.ParticleIndex(distributed.ParticleIds()[p]);
     for (int axis = 0; axis < 3; ++axis) {
-      std::array<GlobalId, 3> at = index;
-      GlobalId first = index[axis], last = index[axis];
-      for (at[axis] = index[axis] - 1; at[axis] >= 0 && EdgeExists(lattice, at, axis); --at[axis])
-        first = at[axis];
-      for (at[axis] = index[axis]; at[axis] < cells[axis] && EdgeExists(lattice, at, axis); ++at[axis])
-        last = at[axis] + 1;
-      if (last - first < 2 || index[axis] != (first + last) / 2) continue;
-      for (at[axis] = first; at[axis] <= last; ++at[axis])
-        particles.push_back((PetscInt)lattice.ParticleId(at[0], at[1], at[2]));
-      offsets.push_back((PetscInt)particles.size());
+      for (const auto &[first, last] : runs_of(axis, index)) {
+        if (last - first < 2 || index[axis] != (first + last) / 2) continue;
+        std::array<GlobalId, 3> at = index;
+        for (at[axis] = first; at[axis] <= last; ++at[axis])
+          particles.push_back((PetscInt)lattice.ParticleId(at[0], at[1], at[2]));
+        offsets.push_back((PetscInt)particles.size());
+      }
     }
   }
   AO ordering;
@@ -230,7 +244,7 @@ PetscErrorCode BuildSmoother(const Lattice &lattice, const DistributedLattice &d
                              const std::vector<char> &constrained, bool with_lines, Smoother &smoother) {
   const PetscInt owned = 3 * distributed.OwnedCount(), local = 3 * distributed.LocalCount();
   const std::vector<PetscInt> blocks = distributed.LocalToGlobalBlocks();
-  Vec flags, local_flags, gathered;
+  Vec flags, local_flags;
   PetscScalar *flag;
   PetscFunctionBeginUser;
   std::vector<PetscInt> line_offsets{0}, line_particles;
@@ -264,11 +278,10 @@ PetscErrorCode BuildSmoother(const Lattice &lattice, const DistributedLattice &d
   PetscCall(VecScatterBegin(smoother.scatter, flags, smoother.in, INSERT_VALUES, SCATTER_FORWARD));
   PetscCall(VecScatterEnd(smoother.scatter, flags, smoother.in, INSERT_VALUES, SCATTER_FORWARD));
   std::vector<char> touched_constrained((std::size_t)count_touched);
-  gathered = smoother.in;
-  PetscCall(VecGetArray(gathered, &flag));
+  PetscCall(VecGetArray(smoother.in, &flag));
   for (PetscInt r = 0; r < count_touched; ++r)
     touched_constrained[(std::size_t)r] = flag[r] != 0;
-  PetscCall(VecRestoreArray(gathered, &flag));
+  PetscCall(VecRestoreArray(smoother.in, &flag));
   // cell patches; how often each coordinate is in one, summed over the ranks
   std::vector<PetscInt> offsets{0}, indices;
   PetscCall(VecSet(flags, 0.0));
