@@ -209,10 +209,17 @@ PetscErrorCode Report(KSP ksp, const char *name, double seconds) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// PCASM subdomains from index lists (sorted here); PCASM keeps its own references.
-PetscErrorCode SetSubdomains(PC asm_pc, std::vector<std::vector<PetscInt>> &patches) {
+// Makes smoother Richardson on multiplicative Schwarz (PCASM, basic) over the index lists (sorted
+// here; PCASM keeps its own references to the index sets).
+PetscErrorCode UseMultiplicativeSchwarz(KSP smoother, std::vector<std::vector<PetscInt>> &patches,
+                                        PC *asm_pc) {
   std::vector<IS> sets;
   PetscFunctionBeginUser;
+  PetscCall(KSPSetType(smoother, KSPRICHARDSON));
+  PetscCall(KSPGetPC(smoother, asm_pc));
+  PetscCall(PCSetType(*asm_pc, PCASM));
+  PetscCall(PCASMSetType(*asm_pc, PC_ASM_BASIC));
+  PetscCall(PCASMSetLocalType(*asm_pc, PC_COMPOSITE_MULTIPLICATIVE));
   for (std::vector<PetscInt> &indices : patches) {
     std::sort(indices.begin(), indices.end());
     IS set;
@@ -220,7 +227,7 @@ PetscErrorCode SetSubdomains(PC asm_pc, std::vector<std::vector<PetscInt>> &patc
         ISCreateGeneral(PETSC_COMM_SELF, (PetscInt)indices.size(), indices.data(), PETSC_COPY_VALUES, &set));
     sets.push_back(set);
   }
-  PetscCall(PCASMSetLocalSubdomains(asm_pc, (PetscInt)sets.size(), sets.data(), nullptr));
+  PetscCall(PCASMSetLocalSubdomains(*asm_pc, (PetscInt)sets.size(), sets.data(), nullptr));
   for (IS &set : sets)
     PetscCall(ISDestroy(&set));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -254,11 +261,6 @@ PetscErrorCode UseCellPatchSmoother(const DistributedLattice &lattice, const std
   PetscCall(KSPGetPC(solver, &mg));
   PetscCall(PCMGGetLevels(mg, &levels));
   PetscCall(PCMGGetSmoother(mg, levels - 1, &smoother));
-  PetscCall(KSPSetType(smoother, KSPRICHARDSON));
-  PetscCall(KSPGetPC(smoother, &smoother_pc));
-  PetscCall(PCSetType(smoother_pc, PCASM));
-  PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
-  PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_MULTIPLICATIVE));
   std::vector<std::vector<PetscInt>> patches;
   const std::vector<PetscInt> &corners = lattice.Corners();
   for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
@@ -271,7 +273,7 @@ PetscErrorCode UseCellPatchSmoother(const DistributedLattice &lattice, const std
     }
     if (!indices.empty()) patches.push_back(indices);
   }
-  PetscCall(SetSubdomains(smoother_pc, patches));
+  PetscCall(UseMultiplicativeSchwarz(smoother, patches, &smoother_pc));
   PetscCall(KSPSetFromOptions(smoother));
   PetscCall(PCSetUp(smoother_pc));
   PetscCall(UseSubdomainLU(smoother_pc));
@@ -406,12 +408,7 @@ PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double
   PetscCall(PCSetType(coarse_pc, PCLU));
   PetscCall(PCFactorSetMatSolverType(coarse_pc, MATSOLVERMUMPS));
   PetscCall(PCMGGetSmoother(pc, 1, &smoother));
-  PetscCall(KSPSetType(smoother, KSPRICHARDSON));
   PetscCall(KSPSetTolerances(smoother, PETSC_DEFAULT, PETSC_DEFAULT, PETSC_DEFAULT, 1));
-  PetscCall(KSPGetPC(smoother, &smoother_pc));
-  PetscCall(PCSetType(smoother_pc, PCASM));
-  PetscCall(PCASMSetType(smoother_pc, PC_ASM_BASIC));
-  PetscCall(PCASMSetLocalType(smoother_pc, PC_COMPOSITE_MULTIPLICATIVE));
   std::vector<std::vector<PetscInt>> patches;
   const std::vector<PetscInt> &corners = lattice.Corners();
   const std::vector<PetscInt> particle_blocks = lattice.LocalToGlobalBlocks();
@@ -427,7 +424,7 @@ PetscErrorCode SolveVanka(Mat springs_matrix, Mat gradient, Mat jacobian, double
     indices.push_back(displacement_count + c);
     patches.push_back(indices);
   }
-  PetscCall(SetSubdomains(smoother_pc, patches));
+  PetscCall(UseMultiplicativeSchwarz(smoother, patches, &smoother_pc));
   PetscCall(KSPSetOptionsPrefix(solver, "vanka_"));
   PetscCall(KSPSetFromOptions(solver));
   PetscCall(KSPSetUp(solver));
