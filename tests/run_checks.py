@@ -155,6 +155,7 @@ def bad_input(mpiexec, mss, workdir, scene):
         (["-problem", "dynamic", "-ts_type", "nosuchmethod"], "nosuchmethod"),
         (["-linear_solver", "amg"], "linear_solver"),
         (["-linear_solver", "cell_multigrid", "-stiffness_mat_type", "baij"], "stiffness_mat_type"),
+        (["-linear_solver", "cell_multigrid", "-cell_multigrid_lines", "maybe"], "cell_multigrid_lines"),
         (["-output_dir", os.path.join(not_a_directory, "out")], "output_dir"),
         (["-output_dir", results_dir, "-output_overwrite", "false"], "earlier run"),
     ]

@@ -530,6 +530,24 @@ PetscErrorCode SmootherDestroy(PC pc) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// A true/false option, left as it is when absent; any other value is one error naming the option.
+PetscErrorCode ReadSwitch(MPI_Comm comm, const char *name, PetscBool *value) {
+  char text[64];
+  PetscBool given;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, name, text, sizeof(text), &given));
+  if (!given) PetscFunctionReturn(PETSC_SUCCESS);
+  if (!text[0]) { // a bare flag
+    *value = PETSC_TRUE;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+  const bool yes = !std::strcmp(text, "true") || !std::strcmp(text, "1") || !std::strcmp(text, "yes");
+  const bool no = !std::strcmp(text, "false") || !std::strcmp(text, "0") || !std::strcmp(text, "no");
+  PetscCheck(yes || no, comm, PETSC_ERR_USER_INPUT, "%s %s: give true or false", name, text);
+  *value = yes ? PETSC_TRUE : PETSC_FALSE;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 } // namespace
 
 GlobalId CellMultigridCoarseCount(const Lattice &lattice) {
@@ -582,9 +600,9 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   // that SNES attaches (a DMShell without vectors)
   PetscCall(PCMGSetGalerkin(pc, PC_MG_GALERKIN_EXTERNAL));
   PetscBool reuse = PETSC_TRUE, lines = PETSC_TRUE, harmonic = PETSC_TRUE;
-  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_reuse", &reuse, nullptr));
-  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_lines", &lines, nullptr));
-  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-cell_multigrid_harmonic", &harmonic, nullptr));
+  PetscCall(ReadSwitch(distributed.Comm(), "-cell_multigrid_reuse", &reuse));
+  PetscCall(ReadSwitch(distributed.Comm(), "-cell_multigrid_lines", &lines));
+  PetscCall(ReadSwitch(distributed.Comm(), "-cell_multigrid_harmonic", &harmonic));
   PetscCall(AssembleInterpolation(lattice, distributed, constrained, harmonic, &interpolation));
   PetscCall(PCMGSetInterpolation(pc, 1, interpolation));
 
