@@ -10,6 +10,7 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 option(MSS_NATIVE "Compile with -O3 -march=native" OFF)
 option(MSS_TESTS "Build the tests" ON)
+option(MSS_BENCHMARKS "Build the research and benchmark programs of runs/benchmarks" OFF)
 if(MSS_NATIVE)
   add_compile_options(-O3 -march=native)
 endif()
@@ -24,48 +25,56 @@ pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-openmpi)
 find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
 find_library(METIS_LIBRARY metis REQUIRED)
 
-add_library(mss_core
-  src/model/material.cpp
-  src/lattice/lattice.cpp
-  partition/block_partition.cpp
-  partition/distributed_lattice.cpp
-  src/common/errors.cpp
-  src/simulation/force_model.cpp
-  src/simulation/boundary_conditions.cpp
-  src/simulation/stable_time_step.cpp
-  src/simulation/simulation.cpp
-  src/simulation/static_solver.cpp
-  src/simulation/dynamic_solver.cpp
-  src/simulation/verlet_ts.cpp
-  src/simulation/first_order_implicit.cpp
-  src/simulation/integrator_state.cpp
-  src/simulation/linear_solver.cpp
-  src/solvers/cell_patch_smoother.cpp
-  src/solvers/line_patch_smoother.cpp
-  src/solvers/cell_multigrid.cpp
-  src/common/signals.cpp
-  io/scene.cpp
-  io/mask_file.cpp
-  io/output_directory.cpp
-  io/state_file.cpp
-  io/summary.cpp
-  io/frames.cpp
-  io/checkpoint.cpp
-)
-target_include_directories(mss_core PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src ${CMAKE_CURRENT_SOURCE_DIR}
-                                           ${METIS_INCLUDE_DIR})
-target_link_libraries(mss_core PUBLIC MPI::MPI_CXX PkgConfig::PETSC PkgConfig::HDF5 Eigen3::Eigen ${METIS_LIBRARY})
+# The layers, each a library that links only the layers below it:
+#   model (Eigen only), common (PETSc helpers) -> lattice -> partition -> io -> solvers -> simulation -> mss
+# A layer sees the headers of its own folder and of the layers it links, nothing else: each
+# folder is reached through an include root of its own (build/layers/NAME/FOLDER -> the
+# sources), so that an include of a higher layer's header does not compile.
+function(mss_layer name folder)
+  cmake_parse_arguments(LAYER "" "" "SOURCES;LINKS" ${ARGN})
+  get_filename_component(leaf ${folder} NAME)
+  set(root ${CMAKE_BINARY_DIR}/layers/${name})
+  file(MAKE_DIRECTORY ${root})
+  if(NOT EXISTS ${root}/${leaf})
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/${folder} ${root}/${leaf} SYMBOLIC)
+  endif()
+  list(TRANSFORM LAYER_SOURCES PREPEND ${folder}/)
+  add_library(mss_${name} ${LAYER_SOURCES})
+  target_include_directories(mss_${name} PUBLIC ${root})
+  target_link_libraries(mss_${name} PUBLIC ${LAYER_LINKS})
+endfunction()
+
+mss_layer(model src/model SOURCES material.cpp LINKS Eigen3::Eigen)
+mss_layer(common src/common SOURCES errors.cpp signals.cpp options.cpp problem_kinds.cpp
+          LINKS Eigen3::Eigen MPI::MPI_CXX PkgConfig::PETSC)
+mss_layer(lattice src/lattice SOURCES lattice.cpp faces.cpp LINKS mss_model mss_common)
+mss_layer(partition partition SOURCES block_partition.cpp distributed_lattice.cpp LINKS mss_lattice ${METIS_LIBRARY})
+target_include_directories(mss_partition PRIVATE ${METIS_INCLUDE_DIR})
+mss_layer(io io SOURCES scene.cpp mask_file.cpp output_directory.cpp state_file.cpp summary.cpp frames.cpp
+          history_file.cpp checkpoint.cpp LINKS mss_partition PkgConfig::HDF5)
+mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp line_patch_smoother.cpp
+          cell_multigrid.cpp LINKS mss_io)
+mss_layer(simulation src/simulation
+          SOURCES force_model.cpp boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp
+                  linear_solver.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp
+                  formulation.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
+                  formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp
+                  formulations/first_order_implicit.cpp formulations/integrator_state.cpp
+          LINKS mss_solvers)
 
 add_executable(mss src/main.cpp)
-target_link_libraries(mss PRIVATE mss_core)
-# Force-evaluation micro-benchmark (runs/benchmarks/force_kernel.cpp); prints, asserts nothing.
-add_executable(mss-force-benchmark runs/benchmarks/force_kernel.cpp)
-target_link_libraries(mss-force-benchmark PRIVATE mss_core)
-# Linear solvers at nu -> 1/2: why the iterations grow (runs/benchmarks/pressure_schur_study.cpp).
-add_executable(mss-pressure-schur-study runs/benchmarks/pressure_schur_study.cpp)
-target_link_libraries(mss-pressure-schur-study PRIVATE mss_core)
-# How much two processes slow each other on this machine (no MPI): runs/benchmarks/machine_contention.sh.
-add_executable(mss-contention-probe runs/benchmarks/contention_probe.cpp)
+target_link_libraries(mss PRIVATE mss_simulation)
+
+if(MSS_BENCHMARKS)
+  # Force-evaluation micro-benchmark; prints, asserts nothing.
+  add_executable(mss-force-benchmark runs/benchmarks/force_kernel.cpp)
+  target_link_libraries(mss-force-benchmark PRIVATE mss_simulation)
+  # Linear solvers at nu -> 1/2: why the iterations grow (a research program).
+  add_executable(mss-pressure-schur-study runs/benchmarks/pressure_schur_study.cpp)
+  target_link_libraries(mss-pressure-schur-study PRIVATE mss_simulation)
+  # How much two processes slow each other on this machine (no MPI): runs/benchmarks/machine_contention.sh.
+  add_executable(mss-contention-probe runs/benchmarks/contention_probe.cpp)
+endif()
 
 if(MSS_TESTS)
   enable_testing()

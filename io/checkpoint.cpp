@@ -10,6 +10,7 @@
 
 #include <algorithm>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace mss {
@@ -195,8 +196,10 @@ PetscErrorCode BroadcastString(MPI_Comm comm, std::string &text) {
 PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::string &directory,
                                const CheckpointHeader &header,
                                const std::vector<std::pair<std::string, Vec>> &vectors, PetscInt keep,
-                               double test_pause, std::string &path) {
+                               std::string &path) {
   PetscFunctionBeginUser;
+  const char *pause = std::getenv("MSS_TEST_CHECKPOINT_PAUSE");
+  const double test_pause = pause ? std::atof(pause) : 0.0;
   MPI_Comm comm = lattice.Comm();
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));

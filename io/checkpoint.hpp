@@ -29,12 +29,13 @@ struct CheckpointHeader {
 };
 
 /// Writes a checkpoint of the named particle vectors (bs 3, PETSc particle layout). Collective.
-/// Returns the file name through path. test_pause > 0 (fault-injection tests only) sleeps that
-/// long after the first dataset is written, so that a test can kill the run mid-write.
+/// Returns the file name through path. Fault injection for tests, not a user option: the
+/// environment variable MSS_TEST_CHECKPOINT_PAUSE=S makes each write sleep S seconds after the
+/// first dataset, so that a test can kill the run mid-write.
 PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::string &directory,
                                const CheckpointHeader &header,
                                const std::vector<std::pair<std::string, Vec>> &vectors, PetscInt keep,
-                               double test_pause, std::string &path);
+                               std::string &path);
 
 /// Reads and checks the header of a checkpoint (rank 0 reads, all ranks get it). A missing,
 /// truncated, foreign or version-mismatched file is an input error naming the file.

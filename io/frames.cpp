@@ -37,11 +37,11 @@ static PetscErrorCode WriteHdf5Atomically(MPI_Comm comm, const std::string &file
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode FrameWriter::Setup(const ForceModel &model, const std::string &directory) {
+PetscErrorCode FrameWriter::Setup(const DistributedLattice &lattice, Vec reference,
+                                  const std::string &directory) {
   PetscFunctionBeginUser;
-  model_ = &model;
+  lattice_ = &lattice;
   directory_ = directory;
-  const DistributedLattice &lattice = model.Lattice();
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
   if (rank == 0) mkdir((directory + "/frames").c_str(), 0755);
@@ -49,7 +49,7 @@ PetscErrorCode FrameWriter::Setup(const ForceModel &model, const std::string &di
   PetscCall(lattice.PrepareCellOutput());
   PetscCall(lattice.CreateNaturalVector(&natural_positions_));
   PetscCall(lattice.CreateNaturalVector(&natural_reference_));
-  PetscCall(lattice.ToNatural(model.ReferencePositions(), natural_reference_));
+  PetscCall(lattice.ToNatural(reference, natural_reference_));
   PetscCall(lattice.CreateCellVector(1, &cell_values_));
   PetscCall(lattice.CreateNaturalCellVector(1, &natural_cell_values_));
 
@@ -98,41 +98,21 @@ PetscErrorCode FrameWriter::Setup(const ForceModel &model, const std::string &di
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode FrameWriter::ContinueSeries(const std::vector<double> &times) {
-  PetscFunctionBeginUser;
-  times_ = times;
-  PetscMPIInt rank;
-  PetscCallMPI(MPI_Comm_rank(model_->Lattice().Comm(), &rank));
-  if (rank == 0) { // keep the header and one row per frame already written
-    const std::string path = directory_ + "/history.csv";
-    std::FILE *file = std::fopen(path.c_str(), "r");
-    std::string kept;
-    if (file) {
-      char line[1 << 14];
-      size_t rows = 0;
-      while (rows <= times.size() && std::fgets(line, sizeof(line), file))
-        kept += line, ++rows;
-      std::fclose(file);
-    }
-    if (!kept.empty()) WriteFileAtomically(directory_, "history.csv", kept);
-  }
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
 static std::string DataItem(const std::string &dimensions, const char *type, const std::string &path) {
   return "<DataItem Dimensions=\"" + dimensions + "\" NumberType=\"" + type +
          "\" Precision=\"8\" Format=\"HDF\">" + path + "</DataItem>";
 }
 
-PetscErrorCode FrameWriter::Write(double time, Vec positions) {
+PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<CellField> &cell_fields) {
   PetscFunctionBeginUser;
-  const DistributedLattice &lattice = model_->Lattice();
+  const DistributedLattice &lattice = *lattice_;
   const PetscInt frame = (PetscInt)times_.size();
   char name[64];
   std::snprintf(name, sizeof(name), "frames/frame-%06d.h5", (int)frame);
   PetscCall(lattice.ToNatural(positions, natural_positions_));
-  std::vector<double> volume_ratio, spring_strain;
-  PetscCall(model_->ComputeCellFields(positions, volume_ratio, spring_strain));
+  field_names_.clear();
+  for (const CellField &field : cell_fields)
+    field_names_.push_back(field.name);
   const GlobalId particles = lattice.GlobalParticleCount(), local = (GlobalId)lattice.NaturalIds().size();
   const GlobalId cells = lattice.GlobalCellCount(), local_cells = (GlobalId)lattice.NaturalCellIds().size();
   PetscCall(WriteHdf5Atomically(lattice.Comm(), directory_ + "/" + name, [&](hid_t file) -> PetscErrorCode {
@@ -148,8 +128,8 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions) {
                                  displacement.data()));
     PetscCall(VecRestoreArrayRead(natural_reference_, &x0));
     PetscCall(VecRestoreArrayRead(natural_positions_, &x));
-    for (int field = 0; field < 2; ++field) {
-      const std::vector<double> &values = field == 0 ? volume_ratio : spring_strain;
+    for (const CellField &field : cell_fields) {
+      const std::vector<double> &values = field.values;
       PetscScalar *cell;
       PetscCall(VecGetArray(cell_values_, &cell));
       std::copy(values.begin(), values.end(), cell);
@@ -157,8 +137,8 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions) {
       PetscCall(lattice.CellsToNatural(cell_values_, natural_cell_values_));
       const PetscScalar *natural;
       PetscCall(VecGetArrayRead(natural_cell_values_, &natural));
-      PetscCall(WriteDoubleDataset(file, field == 0 ? "volume_ratio" : "spring_strain", cells, 1,
-                                   lattice.NaturalCellOffset(), local_cells, natural));
+      PetscCall(WriteDoubleDataset(file, field.name.c_str(), cells, 1, lattice.NaturalCellOffset(),
+                                   local_cells, natural));
       PetscCall(VecRestoreArrayRead(natural_cell_values_, &natural));
     }
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -185,12 +165,11 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions) {
            << "    <Geometry GeometryType=\"XYZ\">" << DataItem(node_vectors, "Float", path + ":/position")
            << "</Geometry>\n"
            << "    <Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">"
-           << DataItem(node_vectors, "Float", path + ":/displacement") << "</Attribute>\n"
-           << "    <Attribute Name=\"volume_ratio\" AttributeType=\"Scalar\" Center=\"Cell\">"
-           << DataItem(cell_count, "Float", path + ":/volume_ratio") << "</Attribute>\n"
-           << "    <Attribute Name=\"spring_strain\" AttributeType=\"Scalar\" Center=\"Cell\">"
-           << DataItem(cell_count, "Float", path + ":/spring_strain") << "</Attribute>\n"
-           << "   </Grid>\n";
+           << DataItem(node_vectors, "Float", path + ":/displacement") << "</Attribute>\n";
+      for (const std::string &field : field_names_)
+        xdmf << "    <Attribute Name=\"" << field << "\" AttributeType=\"Scalar\" Center=\"Cell\">"
+             << DataItem(cell_count, "Float", path + ":/" + field) << "</Attribute>\n";
+      xdmf << "   </Grid>\n";
     }
     xdmf << "  </Grid>\n </Domain>\n</Xdmf>\n";
     written = WriteFileAtomically(directory_, "frames.xdmf", xdmf.str());

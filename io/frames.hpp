@@ -6,12 +6,18 @@
 // XDMF index is rewritten after every frame, so a killed run leaves a readable series.
 #pragma once
 
-#include "simulation/force_model.hpp"
+#include "partition/distributed_lattice.hpp"
 
 #include <string>
 #include <vector>
 
 namespace mss {
+
+/// A value per local cell (in the lattice's local cell order), written under `name`.
+struct CellField {
+  std::string name;
+  std::vector<double> values;
+};
 
 class FrameWriter {
 public:
@@ -20,19 +26,21 @@ public:
   FrameWriter &operator=(const FrameWriter &) = delete;
   ~FrameWriter();
 
-  /// Writes the mesh file. Collective.
-  PetscErrorCode Setup(const ForceModel &model, const std::string &directory);
-  /// Writes one frame at `time` and updates frames.xdmf. Collective.
-  PetscErrorCode Write(double time, Vec positions);
+  /// Writes the mesh file; reference is the ghosted vector of rest positions. Collective.
+  PetscErrorCode Setup(const DistributedLattice &lattice, Vec reference, const std::string &directory);
+  /// Writes one frame at `time` (positions and displacements, and the cell fields, the same
+  /// names at every frame) and updates frames.xdmf. Collective.
+  PetscErrorCode Write(double time, Vec positions, const std::vector<CellField> &cell_fields);
   PetscInt FrameCount() const { return (PetscInt)times_.size(); }
   const std::vector<double> &Times() const { return times_; }
-  /// After a restart: the frames already written (their files stay); history.csv is cut to them.
-  PetscErrorCode ContinueSeries(const std::vector<double> &times);
+  /// After a restart: the frames already written (their files stay).
+  void ContinueSeries(const std::vector<double> &times) { times_ = times; }
 
 private:
-  const ForceModel *model_ = nullptr;
+  const DistributedLattice *lattice_ = nullptr;
   std::string directory_;
   std::vector<double> times_;
+  std::vector<std::string> field_names_; ///< the cell fields of the frames written so far
   Vec natural_positions_ = nullptr, natural_reference_ = nullptr, cell_values_ = nullptr,
       natural_cell_values_ = nullptr;
 };

@@ -1,6 +1,8 @@
 // Scene options: reading, defaults and validation.
 #include "io/scene.hpp"
 
+#include "common/options.hpp"
+
 #include <petscviewer.h>
 
 #include <cmath>
@@ -9,16 +11,6 @@
 #include <type_traits>
 
 namespace mss {
-
-const char *FaceName(int face) {
-  static const char *names[face_count] = {"x0", "x1", "y0", "y1", "z0", "z1"};
-  return names[face];
-}
-
-const char *FaceKindName(FaceKind kind) {
-  static const char *names[] = {"free", "fixed", "roller", "plate"};
-  return names[(int)kind];
-}
 
 bool Scene::HasConstraints() const {
   for (const FaceCondition &face : faces)
@@ -45,29 +37,6 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   char text[PETSC_MAX_PATH_LEN];
   PetscBool set;
   PetscOptionsBegin(comm, nullptr, "mss scene options", "mss");
-  // Three comma-separated reals x,y,z.
-  auto ReadVector = [&](const char *name, const char *help, Eigen::Vector3d &vector) -> PetscErrorCode {
-    PetscReal values[3] = {vector.x(), vector.y(), vector.z()};
-    PetscInt count = 3;
-    PetscBool given;
-    PetscFunctionBeginUser;
-    PetscCall(PetscOptionsRealArray(name, help, nullptr, values, &count, &given));
-    PetscCheck(!given || count == 3, comm, PETSC_ERR_USER_INPUT,
-               "%s needs three comma-separated numbers x,y,z (got %d)", name + 1, (int)count);
-    for (int d = 0; d < 3; ++d)
-      PetscCheck(std::isfinite(values[d]), comm, PETSC_ERR_USER_INPUT, "%s must be finite", name + 1);
-    vector = Eigen::Vector3d(values[0], values[1], values[2]);
-    PetscFunctionReturn(PETSC_SUCCESS);
-  };
-  // An enum option into an enum class value.
-  auto ReadEnum = [&](const char *name, const char *help, const char *const *values,
-                      auto &kind) -> PetscErrorCode {
-    PetscEnum value = (PetscEnum)kind;
-    PetscFunctionBeginUser;
-    PetscCall(PetscOptionsEnum(name, help, nullptr, values, value, &value, nullptr));
-    kind = (std::remove_reference_t<decltype(kind)>)value;
-    PetscFunctionReturn(PETSC_SUCCESS);
-  };
   // lattice
   PetscInt cells[3] = {(PetscInt)scene.cells[0], (PetscInt)scene.cells[1], (PetscInt)scene.cells[2]},
            count = 3;
@@ -79,7 +48,8 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing,
                              &scene.spacing, nullptr));
   const char *shapes[] = {"box", "sphere", "cylinder", "ellipsoid", "LatticeShape", "", nullptr};
-  PetscCall(ReadEnum("-lattice_shape", "which cells of the box exist", shapes, scene.shape));
+  PetscCall(ReadEnumOption(PetscOptionsObject, "-lattice_shape", "which cells of the box exist", shapes,
+                           scene.shape));
   PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)",
                                nullptr, "", text, sizeof(text), &set));
   if (set) scene.mask_file = text, scene.shape = LatticeShape::mask;
@@ -95,22 +65,20 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscCall(PetscOptionsReal("-material_A", "stiffness ratio A = kc/kf > 0", nullptr,
                              material.stiffness_ratio, &material.stiffness_ratio, nullptr));
   const char *calibrations[] = {"consistent", "paper", "Calibration", "", nullptr};
-  PetscCall(ReadEnum("-material_calibration", "consistent (MODEL.md) or paper (as printed)", calibrations,
-                     material.calibration));
-  PetscBool volume_correction = material.volume_correction ? PETSC_TRUE : PETSC_FALSE;
-  PetscCall(PetscOptionsBool("-material_volume_correction", "volume-correction forces (false: classical MSS)",
-                             nullptr, volume_correction, &volume_correction, nullptr));
-  material.volume_correction = volume_correction;
-  PetscBool face_diagonals = material.face_diagonals ? PETSC_TRUE : PETSC_FALSE;
-  PetscCall(PetscOptionsBool(
-      "-material_face_diagonals",
-      "face-diagonal springs (false: edges and inner diagonals only, the paper's classical lattice)", nullptr,
-      face_diagonals, &face_diagonals, nullptr));
-  material.face_diagonals = face_diagonals;
+  PetscCall(ReadEnumOption(PetscOptionsObject, "-material_calibration",
+                           "consistent (MODEL.md) or paper (as printed)", calibrations,
+                           material.calibration));
+  PetscCall(ReadSwitchOption(PetscOptionsObject, "-material_volume_correction",
+                             "volume-correction forces (false: classical MSS)", material.volume_correction));
+  PetscCall(ReadSwitchOption(
+      PetscOptionsObject, "-material_face_diagonals",
+      "face-diagonal springs (false: edges and inner diagonals only, the paper's classical lattice)",
+      material.face_diagonals));
   const std::string material_error = ValidateMaterial(material);
   PetscCheck(material_error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", material_error.c_str());
 
-  PetscCall(ReadVector("-gravity", "gravitational acceleration gx,gy,gz (m/s^2)", scene.gravity));
+  PetscCall(ReadVectorOption(PetscOptionsObject, "-gravity", "gravitational acceleration gx,gy,gz (m/s^2)",
+                             scene.gravity));
 
   // boundary conditions
   const char *kinds[] = {"free", "fixed", "roller", "plate", "FaceKind", "", nullptr};
@@ -118,10 +86,12 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
     FaceCondition &condition = scene.faces[face];
     char name[64];
     std::snprintf(name, sizeof(name), "-bc_%s", FaceName(face));
-    PetscCall(ReadEnum(name, "boundary condition of the face", kinds, condition.kind));
+    PetscCall(
+        ReadEnumOption(PetscOptionsObject, name, "boundary condition of the face", kinds, condition.kind));
     std::snprintf(name, sizeof(name), "-bc_%s_displacement", FaceName(face));
-    PetscCall(ReadVector(name, "prescribed displacement (m); a roller uses its normal component",
-                         condition.displacement));
+    PetscCall(ReadVectorOption(PetscOptionsObject, name,
+                               "prescribed displacement (m); a roller uses its normal component",
+                               condition.displacement));
     std::snprintf(name, sizeof(name), "-bc_%s_ramp", FaceName(face));
     PetscCall(PetscOptionsReal(name, "time (s) over which the displacement grows linearly from 0", nullptr,
                                condition.ramp, &condition.ramp, nullptr));
@@ -139,35 +109,34 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
              "damping_mass = %g and damping_stiffness = %g must both be >= 0", scene.damping_mass,
              scene.damping_stiffness);
 
-  PetscCall(ReadVector("-initial_stretch", "initial affine stretch sx,sy,sz: x = (1 + s) X at t = 0",
-                       scene.initial_stretch));
+  PetscCall(ReadVectorOption(PetscOptionsObject, "-initial_stretch",
+                             "initial affine stretch sx,sy,sz: x = (1 + s) X at t = 0",
+                             scene.initial_stretch));
   for (int d = 0; d < 3; ++d)
     PetscCheck(scene.initial_stretch[d] > -1, comm, PETSC_ERR_USER_INPUT,
                "initial_stretch must be > -1 in each direction (a stretch of -1 collapses the body)");
-  PetscCall(ReadVector("-initial_velocity", "initial velocity vx,vy,vz (m/s), dynamic problems",
-                       scene.initial_velocity));
+  PetscCall(ReadVectorOption(PetscOptionsObject, "-initial_velocity",
+                             "initial velocity vx,vy,vz (m/s), dynamic problems", scene.initial_velocity));
 
-  const char *problems[] = {"dynamic", "static", "ProblemKind", "", nullptr};
-  PetscCall(ReadEnum("-problem", "dynamic (PETSc TS) or static (PETSc SNES)", problems, scene.problem));
+  PetscCall(ReadEnumOption(PetscOptionsObject, "-problem", "dynamic (PETSc TS) or static (PETSc SNES)",
+                           problem_kind_values, scene.problem));
   PetscCall(PetscOptionsInt("-load_steps", "static: number of load increments", nullptr, scene.load_steps,
                             &scene.load_steps, nullptr));
   PetscCheck(scene.load_steps >= 1, comm, PETSC_ERR_USER_INPUT, "load_steps = %d is invalid: it must be >= 1",
              (int)scene.load_steps);
   PetscCall(PetscOptionsInt("-load_retries", "static: halvings of a failed load increment", nullptr,
                             scene.load_retries, &scene.load_retries, nullptr));
-  const char *jacobians[] = {"auto", "exact", "positive", "JacobianKind", "", nullptr};
-  PetscCall(ReadEnum("-jacobian",
-                     "implicit Newton matrix: exact Hessian, its positive semidefinite part, or auto "
-                     "(exact with LU, positive otherwise)",
-                     jacobians, scene.jacobian));
-  const char *linear_solvers[] = {"auto", "direct", "gamg", "cell_multigrid", "LinearSolverKind",
-                                  "",     nullptr};
-  PetscCall(ReadEnum("-linear_solver",
+  PetscCall(ReadEnumOption(PetscOptionsObject, "-jacobian",
+                           "implicit Newton matrix: exact Hessian, its positive semidefinite part, or auto "
+                           "(exact with LU, positive otherwise)",
+                           jacobian_kind_values, scene.jacobian));
+  PetscCall(
+      ReadEnumOption(PetscOptionsObject, "-linear_solver",
                      "implicit linear solver: MUMPS LU, CG + GAMG, CG + the cell multigrid, or auto (by size "
                      "and nu)",
-                     linear_solvers, scene.linear_solver));
-  PetscCall(PetscOptionsBool("-force_dt", "explicit: run even when dt exceeds the stable estimate", nullptr,
-                             scene.force_dt, &scene.force_dt, nullptr));
+                     linear_solver_kind_values, scene.linear_solver));
+  PetscCall(ReadSwitchOption(PetscOptionsObject, "-force_dt",
+                             "explicit: run even when dt exceeds the stable estimate", scene.force_dt));
   PetscCall(PetscOptionsInt("-partition_max_blocks", "largest graph handed to METIS (blocks of cells)",
                             nullptr, scene.partition_max_blocks, &scene.partition_max_blocks, nullptr));
   PetscCheck(scene.partition_max_blocks >= 1, comm, PETSC_ERR_USER_INPUT,
@@ -181,8 +150,8 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                              scene.output_interval, &scene.output_interval, nullptr));
   PetscCheck(scene.output_interval >= 0, comm, PETSC_ERR_USER_INPUT, "output_interval = %g must be >= 0",
              scene.output_interval);
-  PetscCall(PetscOptionsBool("-output_overwrite", "replace the results of an earlier run in output_dir",
-                             nullptr, scene.output_overwrite, &scene.output_overwrite, nullptr));
+  PetscCall(ReadSwitchOption(PetscOptionsObject, "-output_overwrite",
+                             "replace the results of an earlier run in output_dir", scene.output_overwrite));
   PetscCall(PetscOptionsReal("-checkpoint_interval", "simulated time between checkpoints (0: none)", nullptr,
                              scene.checkpoint_interval, &scene.checkpoint_interval, nullptr));
   PetscCheck(scene.checkpoint_interval >= 0, comm, PETSC_ERR_USER_INPUT,
@@ -191,9 +160,6 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                             scene.checkpoint_keep, &scene.checkpoint_keep, nullptr));
   PetscCheck(scene.checkpoint_keep >= 1, comm, PETSC_ERR_USER_INPUT, "checkpoint_keep = %d must be >= 1",
              (int)scene.checkpoint_keep);
-  PetscCall(PetscOptionsReal("-checkpoint_test_pause",
-                             "testing: seconds to sleep half-way through each checkpoint", nullptr,
-                             scene.checkpoint_test_pause, &scene.checkpoint_test_pause, nullptr));
   PetscCheck(scene.checkpoint_interval == 0 || scene.problem == ProblemKind::dynamic, comm,
              PETSC_ERR_USER_INPUT,
              "checkpoint_interval applies to dynamic problems: set problem dynamic or checkpoint_interval 0");

@@ -3,6 +3,8 @@
 // the interface that scripts and users rely on; see README.md for the list.
 #pragma once
 
+#include "common/problem_kinds.hpp"
+#include "lattice/faces.hpp"
 #include "lattice/lattice.hpp"
 #include "model/material.hpp"
 
@@ -14,37 +16,6 @@
 #include <string>
 
 namespace mss {
-
-/// The six faces of the bounding box, in this order.
-enum Face { face_x0 = 0, face_x1, face_y0, face_y1, face_z0, face_z1, face_count };
-const char *FaceName(int face);
-/// Axis normal to a face (0, 1, 2) and whether it is the high side.
-inline int FaceAxis(int face) {
-  return face / 2;
-}
-inline bool FaceIsHigh(int face) {
-  return face % 2 == 1;
-}
-
-/// What a face does. free: nothing; fixed: u = 0; roller: normal displacement prescribed,
-/// tangential motion free; plate: the whole displacement vector prescribed.
-enum class FaceKind { free, fixed, roller, plate };
-const char *FaceKindName(FaceKind kind);
-
-struct FaceCondition {
-  FaceKind kind = FaceKind::free;
-  Eigen::Vector3d displacement = Eigen::Vector3d::Zero(); ///< prescribed displacement (metres)
-  double ramp = 0; ///< seconds (dynamic) over which the displacement grows from 0; 0: at once
-};
-
-enum class ProblemKind { dynamic, statics };
-/// Newton matrix of the implicit solvers: the exact Hessian, its positive semidefinite part, or
-/// auto (exact with a direct factorization, positive semidefinite with iterative solvers).
-enum class JacobianKind { automatic, exact, positive };
-
-/// Linear solver of the implicit solvers (before -ksp_type/-pc_type): auto (MUMPS LU on small
-/// lattices, else the cell multigrid at nu above cell_multigrid_poisson_ratio or GAMG), or one of them.
-enum class LinearSolverKind { automatic, direct, gamg, cell_multigrid };
 
 struct Scene {
   std::string file; ///< the scene file, or empty
@@ -63,20 +34,19 @@ struct Scene {
   Eigen::Vector3d initial_velocity = Eigen::Vector3d::Zero();
   // problem and solvers
   ProblemKind problem = ProblemKind::dynamic;
-  PetscInt load_steps = 1;          ///< static: number of load increments
-  PetscInt load_retries = 6;        ///< static: halvings of a load increment that does not converge
-  PetscBool force_dt = PETSC_FALSE; ///< explicit: accept a dt above the estimated stable limit
+  PetscInt load_steps = 1;   ///< static: number of load increments
+  PetscInt load_retries = 6; ///< static: halvings of a load increment that does not converge
+  bool force_dt = false;     ///< explicit: accept a dt above the estimated stable limit
   JacobianKind jacobian = JacobianKind::automatic;
   LinearSolverKind linear_solver = LinearSolverKind::automatic;
   PetscInt partition_max_blocks = 100000;
   // output
   std::string output_dir = "output";
   double output_interval = 0;
-  PetscBool output_overwrite = PETSC_FALSE;
-  double progress_interval = 5;     ///< seconds of wall time between progress lines; 0: none
-  double checkpoint_interval = 0;   ///< simulated seconds between checkpoints; 0: none
-  PetscInt checkpoint_keep = 2;     ///< newest checkpoints kept
-  double checkpoint_test_pause = 0; ///< testing only: seconds to sleep in the middle of each write
+  bool output_overwrite = false;
+  double progress_interval = 5;   ///< seconds of wall time between progress lines; 0: none
+  double checkpoint_interval = 0; ///< simulated seconds between checkpoints; 0: none
+  PetscInt checkpoint_keep = 2;   ///< newest checkpoints kept
 
   bool HasDamping() const { return damping_mass != 0 || damping_stiffness != 0; }
   bool HasConstraints() const;

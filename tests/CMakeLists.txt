@@ -2,7 +2,7 @@
 find_package(GTest REQUIRED)
 
 add_executable(kernel_tests kernel_test.cpp material_test.cpp lattice_test.cpp cell_patch_smoother_test.cpp)
-target_link_libraries(kernel_tests PRIVATE mss_core GTest::gtest_main)
+target_link_libraries(kernel_tests PRIVATE mss_solvers GTest::gtest_main)
 add_test(NAME kernels COMMAND kernel_tests)
 
 set(MSS_MPIEXEC ${MPIEXEC_EXECUTABLE} --quiet --oversubscribe)
@@ -28,17 +28,17 @@ function(add_mpi_test name program)
 endfunction()
 
 add_executable(parallel_force_test parallel_force_test.cpp)
-target_link_libraries(parallel_force_test PRIVATE mss_core)
+target_link_libraries(parallel_force_test PRIVATE mss_simulation)
 add_mpi_test(parallel_forces_box parallel_force_test RANKS 1 2 3 4 ARGS -shape box -cells 7,5,6)
 add_mpi_test(parallel_forces_rows parallel_force_test RANKS 1 2 3 4 ARGS -shape box -cells 21,12,10 -row_batches)
 add_mpi_test(parallel_forces_sphere parallel_force_test RANKS 1 2 3 4 ARGS -shape sphere -cells 9,9,9 -max_blocks 20)
 
 add_executable(homogenization_test homogenization_test.cpp)
-target_link_libraries(homogenization_test PRIVATE mss_core)
+target_link_libraries(homogenization_test PRIVATE mss_simulation)
 add_mpi_test(homogenization homogenization_test RANKS 1 2 4 OUTPUT)
 
 add_executable(integrator_test integrator_test.cpp)
-target_link_libraries(integrator_test PRIVATE mss_core)
+target_link_libraries(integrator_test PRIVATE mss_simulation)
 add_mpi_test(integrators integrator_test RANKS 1 2 4 OUTPUT)
 
 # Checks that drive the mss program (Debian's python3 with numpy and h5py).

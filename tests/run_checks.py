@@ -332,9 +332,9 @@ def checkpoint(mpiexec, mss, workdir, scene):
 
     # 3. kill -9 while a checkpoint is being written: the previous one stays readable
     killed = os.path.join(workdir, "killed")
-    command = shlex.split(mpiexec) + ["-n", "2", mss, "run", scene, "-output_dir", killed, "-output_overwrite", "true",
-                                      "-checkpoint_test_pause", "2"]
-    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    command = shlex.split(mpiexec) + ["-n", "2", mss, "run", scene, "-output_dir", killed, "-output_overwrite", "true"]
+    process = subprocess.Popen(command, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True,
+                               env=dict(os.environ, MSS_TEST_CHECKPOINT_PAUSE="2"))
     deadline = time.time() + 120
     while time.time() < deadline:
         names = os.listdir(killed) if os.path.isdir(killed) else []
@@ -350,8 +350,7 @@ def checkpoint(mpiexec, mss, workdir, scene):
     report("SIGKILL mid-write leaves the previous checkpoint and a partial .tmp",
            len(complete) >= 1 and len(partial) == 1, "(%s, %s)" % (complete, partial))
     resumed = os.path.join(workdir, "killed-restart")
-    result = restart(mpiexec, mss, 2, os.path.join(killed, complete[-1]), resumed, ["-checkpoint_test_pause", "0"],
-                     check=False)
+    result = restart(mpiexec, mss, 2, os.path.join(killed, complete[-1]), resumed, check=False)
     reference = os.path.join(workdir, "velocity-continuous")
     same = result.returncode == 0 and compare_final(reference, resumed)[0]
     report("restart from it reaches the continuous run's final state", same)

@@ -13,7 +13,7 @@ repeats=${1:-3}
 peer=../shared/peers/lammps-lattice.in
 [ -f "$peer" ] || { echo "benchmark: $peer not found (the shared/ folder beside the checkout)" >&2; exit 2; }
 command -v lmp > /dev/null || { echo "benchmark: LAMMPS (lmp) not found: apt-get install lammps" >&2; exit 2; }
-cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF > /dev/null
+cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF -DMSS_BENCHMARKS=ON > /dev/null
 cmake --build build-native -j "$(nproc)" > /dev/null
 directory=$(mktemp -d /tmp/mss-explicit-benchmark.XXXXXX)
 launcher=(mpiexec --quiet -n 1)

@@ -5,7 +5,7 @@
 #   bash runs/benchmarks/benchmark_memory.sh
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF > /dev/null
+cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF -DMSS_BENCHMARKS=ON > /dev/null
 cmake --build build-native -j "$(nproc)" > /dev/null
 directory=$(mktemp -d /tmp/mss-memory-benchmark.XXXXXX)
 peak() { # cells options... -> kB

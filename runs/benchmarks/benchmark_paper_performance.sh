@@ -7,7 +7,7 @@
 #   bash runs/benchmarks/benchmark_paper_performance.sh
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF > /dev/null
+cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF -DMSS_BENCHMARKS=ON > /dev/null
 cmake --build build-native -j "$(nproc)" > /dev/null
 directory=$(mktemp -d /tmp/mss-paper-benchmark.XXXXXX)
 launcher=(mpiexec --quiet --oversubscribe)

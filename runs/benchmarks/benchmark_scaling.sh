@@ -10,7 +10,7 @@ steps=${1:-100}
 repeats=${2:-3}
 [[ "$steps" =~ ^[1-9][0-9]*$ ]] || { echo "benchmark_scaling: STEPS must be a positive integer, got '$steps'" >&2; exit 2; }
 [[ "$repeats" =~ ^[1-9][0-9]*$ ]] || { echo "benchmark_scaling: REPEATS must be a positive integer, got '$repeats'" >&2; exit 2; }
-cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF > /dev/null
+cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF -DMSS_BENCHMARKS=ON > /dev/null
 cmake --build build-native -j "$(nproc)" > /dev/null
 directory=$(mktemp -d /tmp/mss-scaling-benchmark.XXXXXX)
 launcher=(mpiexec --quiet --oversubscribe)

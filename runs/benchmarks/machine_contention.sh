@@ -10,7 +10,7 @@ cd "$(dirname "$0")/../.."
 rounds=${1:-2}
 [[ "$rounds" =~ ^[1-9][0-9]*$ ]] || { echo "machine_contention: ROUNDS must be a positive integer, got '$rounds'" >&2; exit 2; }
 [ "$(nproc)" -ge 2 ] || { echo "machine_contention: needs 2 cores, this machine has $(nproc)" >&2; exit 2; }
-cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF > /dev/null
+cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF -DMSS_BENCHMARKS=ON > /dev/null
 cmake --build build-native -j "$(nproc)" --target mss-contention-probe > /dev/null
 probe=build-native/mss-contention-probe
 directory=$(mktemp -d /tmp/mss-contention.XXXXXX)

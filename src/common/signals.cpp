@@ -28,8 +28,4 @@ PetscErrorCode StopRequested(MPI_Comm comm, bool *requested) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-int ReceivedSignal() {
-  return received_signal;
-}
-
 } // namespace mss

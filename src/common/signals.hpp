@@ -10,7 +10,5 @@ namespace mss {
 void InstallStopSignalHandlers();
 /// Whether a stop was requested on any rank. Collective.
 PetscErrorCode StopRequested(MPI_Comm comm, bool *requested);
-/// The signal received (0: none), on this rank.
-int ReceivedSignal();
 
 } // namespace mss

@@ -47,8 +47,6 @@ public:
 
   const DistributedLattice &Lattice() const { return *lattice_; }
   const ElementConstants &Constants() const { return constants_; }
-  const Material &GetMaterial() const { return material_; }
-  bool HasGravity() const { return has_gravity_; }
   /// Scales gravity (static load stepping); 1 by default.
   void SetGravityScale(double scale) { scaled_gravity_ = scale * gravity_; }
   bool HasVolumeCorrection() const { return constants_.has_volume_correction; }

@@ -26,12 +26,6 @@ constexpr double cell_multigrid_poisson_ratio = 0.45;
 /// Largest coarse lattice (particles) the cell multigrid factors exactly; beyond, GAMG.
 constexpr GlobalId cell_multigrid_coarse_limit = 50000;
 
-/// LU with MUMPS, on one rank directly and on several ranks redundantly (PCREDUNDANT: each rank
-/// factors the whole matrix with sequential MUMPS), because MUMPS's parallel factorization is not
-/// bitwise reproducible from run to run and exact restarts need reproducible solves. symmetric:
-/// MUMPS's symmetric (LDL^T) factorization instead, half the work, for symmetric matrices.
-PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric = false);
-
 /// The simulation's linear solver for matrices on its particles whose constrained rows and columns
 /// are those of its boundary conditions (scene option -linear_solver, auto by default): up to
 /// direct_limit particles the direct solver; larger, the cell multigrid when nu exceeds
@@ -40,10 +34,6 @@ PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric = false);
 /// Records the choice in the summary.
 PetscErrorCode SetDefaultLinearSolver(KSP ksp, Simulation &simulation,
                                       GlobalId direct_limit = direct_solver_particle_limit);
-
-/// Whether ksp solves by a direct factorization (LU or Cholesky, also inside PCREDUNDANT), after
-/// its options are set.
-PetscErrorCode IsDirectSolver(KSP ksp, bool *direct);
 
 /// Chooses the Newton matrix of an implicit solve whose linear solver is ksp (options set): the
 /// positive semidefinite part of the Hessian always for -jacobian positive, never for exact, and

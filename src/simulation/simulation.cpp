@@ -67,11 +67,11 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(PrepareOutputDirectory(comm, scene.output_dir, overwrite));
 
   PetscCall(distributed_.Setup(comm, lattice, scene.partition_max_blocks));
-  PetscCall(model_.Setup(distributed_, scene.material, scene.gravity));
-  PetscCall(conditions_.Setup(distributed_, scene, model_.ReferencePositions()));
+  PetscCall(system_.Setup(distributed_, scene));
+  const ForceModel &model = system_.Model();
   PetscCall(distributed_.CreateParticleVector(&positions_));
   PetscCall(distributed_.CreateParticleVector(&forces_));
-  PetscCall(VecCopy(model_.ReferencePositions(), positions_));
+  PetscCall(VecCopy(model.ReferencePositions(), positions_));
   if (scene.initial_stretch.squaredNorm() > 0) {
     PetscScalar *x;
     PetscCall(VecGetArray(positions_, &x));
@@ -79,21 +79,23 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
       x[q] *= 1.0 + scene.initial_stretch[q % 3];
     PetscCall(VecRestoreArray(positions_, &x));
   }
-  PetscCall(conditions_.SetPositions(positions_, 0.0, 0.0, scene.problem == ProblemKind::statics));
+  PetscCall(system_.Conditions().SetPositions(positions_, 0.0, 0.0, scene.problem == ProblemKind::statics));
   if (IsRestart()) {
     PetscCall(ReadCheckpointVectors(distributed_, restart_path_, restart_header_, restart_vectors_));
-    PetscCheck(RestartVector("position") && RestartVector("velocity"), comm, PETSC_ERR_USER_INPUT,
+    PetscCheck(Restart().Vector("position") && Restart().Vector("velocity"), comm, PETSC_ERR_USER_INPUT,
                "the checkpoint '%s' has no position or velocity dataset", restart_path_.c_str());
-    PetscCall(VecCopy(RestartVector("position"), positions_));
+    PetscCall(VecCopy(Restart().Vector("position"), positions_));
     summary_.time = restart_header_.time;
     summary_.steps = restart_header_.step;
   }
   if (scene.output_interval > 0) {
     frames_ = std::make_unique<FrameWriter>();
-    PetscCall(frames_->Setup(model_, scene.output_dir));
+    PetscCall(frames_->Setup(distributed_, model.ReferencePositions(), scene.output_dir));
+    PetscCall(history_.Setup(comm, scene.output_dir, HistoryColumns()));
     if (IsRestart()) {
       // continue the series: the frames written before the checkpoint stay, later ones are redone
-      PetscCall(frames_->ContinueSeries(restart_header_.frame_times));
+      frames_->ContinueSeries(restart_header_.frame_times);
+      PetscCall(history_.ContinueAfter(restart_header_.frame_times.size()));
       next_frame_time_ = restart_header_.frame_times.size() * scene.output_interval;
     }
   }
@@ -106,7 +108,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   summary_.ranks = size;
   summary_.cells = distributed_.GlobalCellCount();
   summary_.particles = distributed_.GlobalParticleCount();
-  summary_.active_terms = model_.ActiveTerms();
+  summary_.active_terms = model.ActiveTerms();
   if (scene.HasDamping() && scene.problem == ProblemKind::dynamic) summary_.active_terms.push_back("damping");
   if (scene.HasConstraints()) summary_.active_terms.push_back("boundary_conditions");
   summary_.cells_per_rank_max = quality.cells_max;
@@ -115,7 +117,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   summary_.ghosts_per_rank_mean = quality.ghosts_mean;
   summary_.partition_block = quality.block_edge;
   VolumeStatistics volume;
-  PetscCall(model_.ComputeVolumeStatistics(model_.ReferencePositions(), volume));
+  PetscCall(model.ComputeVolumeStatistics(model.ReferencePositions(), volume));
   summary_.volume_initial = volume.total;
   PetscCall(Print(
       "mss: %lld cells, %lld particles on %d ranks (cells/rank max %lld mean %.1f, ghosts/rank max %lld "
@@ -135,58 +137,43 @@ bool Simulation::FrameDue(double time) const {
   return frames_ && time >= next_frame_time_ - 1e-9 * scene_.output_interval;
 }
 
+std::vector<std::string> Simulation::HistoryColumns() {
+  std::vector<std::string> columns = {
+      "time",           "volume",         "minimum_volume_ratio", "maximum_spring_strain",
+      "energy_elastic", "energy_kinetic", "energy_gravity"};
+  for (int face = 0; face < face_count; ++face)
+    for (const char *quantity : {"reaction", "displacement"})
+      for (const char *axis : {"x", "y", "z"})
+        columns.push_back(std::string(FaceName(face)) + "_" + quantity + "_" + axis);
+  return columns;
+}
+
 PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) {
   PetscFunctionBeginUser;
   if (!frames_) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCall(PetscLogStagePush(stages_.output));
-  PetscCall(frames_->Write(time, positions));
-  // history.csv: one row per frame
-  ModelEnergy energy;
+  std::vector<CellField> fields = {{"volume_ratio", {}}, {"spring_strain", {}}};
+  PetscCall(system_.Model().ComputeCellFields(positions, fields[0].values, fields[1].values));
+  PetscCall(frames_->Write(time, positions, fields));
   Vec work_positions, work_forces;
   PetscCall(VecDuplicate(positions_, &work_positions));
   PetscCall(VecDuplicate(forces_, &work_forces));
   PetscCall(VecCopy(positions, work_positions));
-  PetscCall(model_.ComputeForces(work_positions, work_forces, &energy));
-  std::array<FaceMeasure, face_count> faces;
-  PetscCall(conditions_.Measure(work_positions, work_forces, faces));
-  VolumeStatistics volume;
-  PetscCall(model_.ComputeVolumeStatistics(work_positions, volume));
-  double kinetic = 0;
-  if (velocity) {
-    PetscCall(VecPointwiseMult(work_forces, model_.LumpedMass(), velocity));
-    PetscCall(VecDot(work_forces, velocity, &kinetic));
-    kinetic *= 0.5;
-  }
+  SystemMeasure measure;
+  PetscCall(system_.Measure(work_positions, velocity, work_forces, measure));
   PetscCall(VecDestroy(&work_positions));
   PetscCall(VecDestroy(&work_forces));
-  PetscMPIInt rank;
-  PetscCallMPI(MPI_Comm_rank(comm_, &rank));
-  if (rank == 0) {
-    const std::string path = scene_.output_dir + "/history.csv";
-    std::FILE *file = std::fopen(path.c_str(), frames_->FrameCount() == 1 ? "w" : "a");
-    if (file) {
-      if (frames_->FrameCount() == 1) {
-        std::fprintf(file,
-                     "time,volume,minimum_volume_ratio,maximum_spring_strain,energy_elastic,energy_kinetic,"
-                     "energy_gravity");
-        for (int face = 0; face < face_count; ++face)
-          std::fprintf(file,
-                       ",%s_reaction_x,%s_reaction_y,%s_reaction_z,%s_displacement_x,%s_displacement_y,"
-                       "%s_displacement_z",
-                       FaceName(face), FaceName(face), FaceName(face), FaceName(face), FaceName(face),
-                       FaceName(face));
-        std::fprintf(file, "\n");
-      }
-      std::fprintf(file, "%.17g,%.17g,%.17g,%.17g,%.17g,%.17g,%.17g", time, volume.total,
-                   volume.minimum_ratio, volume.maximum_spring_strain, energy.Elastic(), kinetic,
-                   energy.gravity);
-      for (int face = 0; face < face_count; ++face)
-        for (const Eigen::Vector3d &v : {faces[face].reaction, faces[face].mean_displacement})
-          std::fprintf(file, ",%.17g,%.17g,%.17g", v.x(), v.y(), v.z());
-      std::fprintf(file, "\n");
-      std::fclose(file);
-    }
-  }
+  std::vector<double> row = {time,
+                             measure.volume.total,
+                             measure.volume.minimum_ratio,
+                             measure.volume.maximum_spring_strain,
+                             measure.energy.Elastic(),
+                             measure.kinetic,
+                             measure.energy.gravity};
+  for (const FaceMeasure &face : measure.faces)
+    for (const Eigen::Vector3d &v : {face.reaction, face.mean_displacement})
+      row.insert(row.end(), {v.x(), v.y(), v.z()});
+  PetscCall(history_.Append(row));
   PetscCall(PetscLogStagePop());
   while (next_frame_time_ <= time + 1e-9 * scene_.output_interval)
     next_frame_time_ += scene_.output_interval;
@@ -211,8 +198,8 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   PetscCall(PetscFree(options));
   if (frames_) header.frame_times = frames_->Times();
   const double start = MPI_Wtime();
-  PetscCall(mss::WriteCheckpoint(distributed_, scene_.output_dir, header, vectors, scene_.checkpoint_keep,
-                                 scene_.checkpoint_test_pause, path));
+  PetscCall(
+      mss::WriteCheckpoint(distributed_, scene_.output_dir, header, vectors, scene_.checkpoint_keep, path));
   const double seconds = MPI_Wtime() - start;
   const double megabytes = (double)distributed_.GlobalParticleCount() * (8.0 + 24.0 * vectors.size()) / 1e6;
   PetscCall(Print("mss: checkpoint %s: step %lld, t = %.6g, %.1f MB in %.3f s (%.0f MB/s)\n", path.c_str(),
@@ -242,32 +229,20 @@ PetscErrorCode Simulation::Finish() {
   PetscReal norm;
   PetscCall(VecNorm(positions_, NORM_INFINITY, &norm));
   if (PetscIsInfOrNanReal(norm)) finite = PETSC_FALSE;
-  ModelEnergy energy;
-  std::array<FaceMeasure, face_count> faces;
   if (finite) {
-    model_.SetGravityScale(1.0);
-    PetscCall(model_.ComputeForces(positions_, forces_, &energy));
-    PetscCall(conditions_.Measure(positions_, forces_, faces));
-    VolumeStatistics volume;
-    PetscCall(model_.ComputeVolumeStatistics(positions_, volume));
-    summary_.volume_final = volume.total;
-    summary_.minimum_volume_ratio = volume.minimum_ratio;
-    summary_.energy_elastic = energy.Elastic();
-    summary_.energy_gravity = energy.gravity;
-    if (velocities_) {
-      Vec momentum;
-      PetscCall(VecDuplicate(velocities_, &momentum));
-      PetscCall(VecPointwiseMult(momentum, model_.LumpedMass(), velocities_));
-      PetscScalar twice_kinetic;
-      PetscCall(VecDot(momentum, velocities_, &twice_kinetic));
-      summary_.energy_kinetic = 0.5 * twice_kinetic;
-      PetscCall(VecDestroy(&momentum));
-    }
+    system_.Model().SetGravityScale(1.0);
+    SystemMeasure measure;
+    PetscCall(system_.Measure(positions_, velocities_, forces_, measure));
+    summary_.volume_final = measure.volume.total;
+    summary_.minimum_volume_ratio = measure.volume.minimum_ratio;
+    summary_.energy_elastic = measure.energy.Elastic();
+    summary_.energy_gravity = measure.energy.gravity;
+    if (velocities_) summary_.energy_kinetic = measure.kinetic;
     for (int face = 0; face < face_count; ++face) {
       summary_.faces[face].condition = FaceKindName(scene_.faces[face].kind);
-      summary_.faces[face].particles = faces[face].particles;
-      summary_.faces[face].mean_displacement = faces[face].mean_displacement;
-      summary_.faces[face].reaction = faces[face].reaction;
+      summary_.faces[face].particles = measure.faces[face].particles;
+      summary_.faces[face].mean_displacement = measure.faces[face].mean_displacement;
+      summary_.faces[face].reaction = measure.faces[face].reaction;
     }
     // final.h5: positions and velocities in the natural particle order.
     Vec natural_positions, natural_velocities = nullptr;

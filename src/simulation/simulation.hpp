@@ -6,10 +6,11 @@
 
 #include "io/checkpoint.hpp"
 #include "io/frames.hpp"
+#include "io/history_file.hpp"
 #include "io/scene.hpp"
 #include "io/summary.hpp"
-#include "simulation/boundary_conditions.hpp"
-#include "simulation/force_model.hpp"
+#include "simulation/formulation.hpp"
+#include "simulation/mechanical_system.hpp"
 
 #include <map>
 #include <memory>
@@ -35,10 +36,10 @@ public:
   }
   bool IsRestart() const { return !restart_path_.empty(); }
   const CheckpointHeader &RestartHeader() const { return restart_header_; }
-  /// The particle vectors read from the checkpoint (position, velocity, integrator state), or null.
-  Vec RestartVector(const std::string &name) const {
-    auto found = restart_vectors_.find(name);
-    return found == restart_vectors_.end() ? nullptr : found->second;
+  /// The checkpoint's header and particle vectors (position, velocity, integrator state); empty
+  /// when not a restart.
+  RestartData Restart() const {
+    return IsRestart() ? RestartData{&restart_header_, &restart_vectors_} : RestartData{};
   }
   /// Writes a checkpoint of the named vectors at (time, step, dt). Collective.
   PetscErrorCode WriteCheckpoint(double time, PetscInt step, double dt, double previous_time,
@@ -62,8 +63,9 @@ public:
   const DistributedLattice &Lattice() const { return distributed_; }
   /// The whole lattice (every rank holds it: box size and cell mask).
   const mss::Lattice &GlobalLattice() const { return lattice_; }
-  ForceModel &Model() { return model_; }
-  const BoundaryConditions &Conditions() const { return conditions_; }
+  MechanicalSystem &System() { return system_; }
+  ForceModel &Model() { return system_.Model(); }
+  const BoundaryConditions &Conditions() const { return system_.Conditions(); }
   Vec Positions() const { return positions_; }
   Vec Forces() const { return forces_; }
   /// Velocities exist only for dynamic problems (created by the dynamic solver).
@@ -78,16 +80,19 @@ public:
   PetscErrorCode Print(const char *format, ...) const;
 
 private:
+  /// The columns of history.csv.
+  static std::vector<std::string> HistoryColumns();
+
   MPI_Comm comm_ = MPI_COMM_NULL;
   Scene scene_;
   mss::Lattice lattice_;
   DistributedLattice distributed_;
-  ForceModel model_;
-  BoundaryConditions conditions_;
+  MechanicalSystem system_;
   Vec positions_ = nullptr, forces_ = nullptr, velocities_ = nullptr;
   RunSummary summary_;
   RunStages stages_;
   std::unique_ptr<FrameWriter> frames_; ///< only when output_interval > 0
+  HistoryFile history_;                 ///< a row per frame
   std::string restart_path_;
   CheckpointHeader restart_header_;
   std::map<std::string, Vec> restart_vectors_;

@@ -4,7 +4,7 @@
 #include "model/element_topology.hpp"
 #include "model/spring_element.hpp"
 #include "model/volume_element.hpp"
-#include "simulation/verlet_ts.hpp"
+#include "simulation/formulations/verlet_ts.hpp"
 
 #include <Eigen/Eigenvalues>
 

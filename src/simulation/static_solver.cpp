@@ -35,19 +35,11 @@ PetscErrorCode StaticResidual(SNES, Vec x, Vec residual, void *context) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode ApplyConstraintRows(const Simulation &s, double scale, Mat matrix) {
-  PetscFunctionBeginUser;
-  const std::vector<PetscInt> &rows = s.Conditions().ConstrainedRows();
-  PetscCall(MatZeroRowsColumns(matrix, (PetscInt)rows.size(), rows.data(), scale, nullptr, nullptr));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
 PetscErrorCode StaticJacobian(SNES, Vec x, Mat jacobian, Mat preconditioner, void *context) {
   StaticContext *c = (StaticContext *)context;
   PetscFunctionBeginUser;
   PetscCall(VecCopy(x, c->work));
-  PetscCall(c->simulation->Model().AssembleStiffness(c->work, preconditioner));
-  PetscCall(ApplyConstraintRows(*c->simulation, c->scale, preconditioner));
+  PetscCall(c->simulation->System().AssembleNewtonMatrix(c->work, 0.0, 0.0, preconditioner));
   if (jacobian != preconditioner) {
     PetscCall(MatAssemblyBegin(jacobian, MAT_FINAL_ASSEMBLY));
     PetscCall(MatAssemblyEnd(jacobian, MAT_FINAL_ASSEMBLY));
@@ -56,8 +48,7 @@ PetscErrorCode StaticJacobian(SNES, Vec x, Mat jacobian, Mat preconditioner, voi
 }
 
 // x = x_previous + d + dx with d the prescribed increment and K_ff dx_f = F_f(x_previous, load) - (K d)_f.
-PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous, double previous_load,
-                       Vec x) {
+PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous, Vec x) {
   Simulation &s = *c.simulation;
   Vec increment, right_hand_side, correction;
   PetscFunctionBeginUser;
@@ -74,7 +65,7 @@ PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous,
   PetscCall(s.Model().ComputeForces(c.work, s.Forces(), nullptr));
   PetscCall(VecAYPX(right_hand_side, -1.0, s.Forces())); // F - K d
   PetscCall(s.Conditions().SetConstrained(right_hand_side, 0.0));
-  PetscCall(ApplyConstraintRows(s, c.scale, stiffness));
+  PetscCall(s.System().ConstrainMatrix(stiffness));
   KSP ksp;
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(KSPSetOperators(ksp, stiffness, stiffness));
@@ -85,7 +76,6 @@ PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous,
   PetscCall(VecDestroy(&increment));
   PetscCall(VecDestroy(&right_hand_side));
   PetscCall(VecDestroy(&correction));
-  (void)previous_load;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -96,10 +86,10 @@ PetscErrorCode RunStatic(Simulation &s) {
   PetscFunctionBeginUser;
   StaticContext c;
   c.simulation = &s;
-  c.scale = 4.0 * s.Model().Constants().edge_stiffness; // ke: a typical diagonal entry
+  c.scale = s.System().ConstraintScale();
   PetscCall(VecDuplicate(s.Positions(), &c.work));
   Mat stiffness;
-  PetscCall(s.Model().CreateStiffnessMatrix(&stiffness));
+  PetscCall(s.System().CreateMatrix(&stiffness));
   Vec residual;
   PetscCall(VecDuplicate(s.Positions(), &residual));
 
@@ -111,9 +101,7 @@ PetscErrorCode RunStatic(Simulation &s) {
   const double force_scale = scene.material.young_modulus * scene.spacing * scene.spacing;
   PetscCall(SNESSetTolerances(snes, 1e-12 * force_scale, 1e-10, 1e-14, 50, 100000));
   KSP ksp;
-  PC pc;
   PetscCall(SNESGetKSP(snes, &ksp));
-  PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(SetDefaultLinearSolver(ksp, s));
   PetscCall(SNESSetFromOptions(snes));
   PetscCall(CheckUnusedOptions(s.Comm(), true));
@@ -121,6 +109,7 @@ PetscErrorCode RunStatic(Simulation &s) {
   {
     KSPType ksp_type;
     PCType pc_type;
+    PC pc;
     PetscCall(KSPGetType(ksp, &ksp_type));
     PetscCall(KSPGetPC(ksp, &pc));
     PetscCall(PCGetType(pc, &pc_type));
@@ -136,7 +125,7 @@ PetscErrorCode RunStatic(Simulation &s) {
   while (load < 1.0 - 1e-14) {
     c.load = std::min(1.0, load + increment);
     PetscCall(VecCopy(s.Positions(), previous));
-    PetscCall(Predict(c, snes, stiffness, previous, load, s.Positions()));
+    PetscCall(Predict(c, snes, stiffness, previous, s.Positions()));
     PetscCall(RefreshCellMultigrid(ksp)); // rebuilt at the first Newton iteration of each load step
     PetscCall(SNESSolve(snes, nullptr, s.Positions()));
     SNESConvergedReason reason;

@@ -2,7 +2,8 @@
 // smoother, exact Galerkin coarse solve (cell_multigrid.hpp).
 #include "solvers/cell_multigrid.hpp"
 
-#include "simulation/linear_solver.hpp"
+#include "common/options.hpp"
+#include "solvers/direct_solver.hpp"
 #include "solvers/cell_patch_smoother.hpp"
 #include "solvers/line_patch_smoother.hpp"
 
@@ -530,25 +531,30 @@ PetscErrorCode SmootherDestroy(PC pc) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// A true/false option, left as it is when absent; any other value is one error naming the option.
-PetscErrorCode ReadSwitch(MPI_Comm comm, const char *name, PetscBool *value) {
-  char text[64];
-  PetscBool given;
-  PetscFunctionBeginUser;
-  PetscCall(PetscOptionsGetString(nullptr, nullptr, name, text, sizeof(text), &given));
-  if (!given) PetscFunctionReturn(PETSC_SUCCESS);
-  if (!text[0]) { // a bare flag
-    *value = PETSC_TRUE;
-    PetscFunctionReturn(PETSC_SUCCESS);
-  }
-  const bool yes = !std::strcmp(text, "true") || !std::strcmp(text, "1") || !std::strcmp(text, "yes");
-  const bool no = !std::strcmp(text, "false") || !std::strcmp(text, "0") || !std::strcmp(text, "no");
-  PetscCheck(yes || no, comm, PETSC_ERR_USER_INPUT, "%s %s: give true or false", name, text);
-  *value = yes ? PETSC_TRUE : PETSC_FALSE;
-  PetscFunctionReturn(PETSC_SUCCESS);
+/// Per owned coordinate: 1 where it is constrained (constrained_rows: global rows, increasing).
+std::vector<char> ConstrainedFlags(const DistributedLattice &distributed,
+                                   const std::vector<PetscInt> &constrained_rows) {
+  std::vector<char> constrained(3 * (std::size_t)distributed.OwnedCount(), 0);
+  for (const PetscInt row : constrained_rows)
+    constrained[(std::size_t)(row - 3 * distributed.OwnedOffset())] = 1;
+  return constrained;
 }
 
 } // namespace
+
+PetscErrorCode ReadCellMultigridOptions(MPI_Comm comm, CellMultigridOptions &options) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "cell multigrid options (linear_solver cell_multigrid)", "mss");
+  PetscCall(ReadSwitchOption(PetscOptionsObject, "-cell_multigrid_reuse",
+                             "keep patches and coarse factorization for one time or load step",
+                             options.reuse));
+  PetscCall(ReadSwitchOption(PetscOptionsObject, "-cell_multigrid_lines", "line patches in the smoother",
+                             options.lines));
+  PetscCall(ReadSwitchOption(PetscOptionsObject, "-cell_multigrid_harmonic",
+                             "J-harmonic cell-centre rows in the interpolation", options.harmonic));
+  PetscOptionsEnd();
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
 GlobalId CellMultigridCoarseCount(const Lattice &lattice) {
   const CoarseGrid grid(lattice);
@@ -562,17 +568,15 @@ GlobalId CellMultigridCoarseCount(const Lattice &lattice) {
 
 PetscErrorCode AssembleCellInterpolation(const Lattice &lattice, const DistributedLattice &distributed,
                                          const std::vector<PetscInt> &constrained_rows, Mat *interpolation) {
-  std::vector<char> constrained(3 * (std::size_t)distributed.OwnedCount(), 0);
+  const std::vector<char> constrained = ConstrainedFlags(distributed, constrained_rows);
   PetscFunctionBeginUser;
-  for (const PetscInt row : constrained_rows)
-    constrained[(std::size_t)(row - 3 * distributed.OwnedOffset())] = 1;
   PetscCall(AssembleInterpolation(lattice, distributed, constrained, false, interpolation));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const DistributedLattice &distributed,
                                 const std::vector<PetscInt> &constrained_rows) {
-  std::vector<char> constrained(3 * (std::size_t)distributed.OwnedCount(), 0);
+  const std::vector<char> constrained = ConstrainedFlags(distributed, constrained_rows);
   PC pc, smoother_pc;
   KSP smoother, coarse;
   Mat interpolation;
@@ -588,8 +592,8 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
       "stiffness_mat_type %s: the cell multigrid needs an AIJ matrix; drop stiffness_mat_type or choose "
       "linear_solver direct",
       matrix_type);
-  for (const PetscInt row : constrained_rows)
-    constrained[(std::size_t)(row - 3 * distributed.OwnedOffset())] = 1;
+  CellMultigridOptions options;
+  PetscCall(ReadCellMultigridOptions(distributed.Comm(), options));
   PetscCall(KSPSetType(ksp, KSPCG));
   PetscCall(KSPSetTolerances(ksp, 1e-8, PETSC_DEFAULT, PETSC_DEFAULT, 2000));
   PetscCall(KSPGetPC(ksp, &pc));
@@ -599,10 +603,7 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
   // P^T J P by the smoother's set-up; EXTERNAL, not NONE: NONE makes PCMG restrict through the DM
   // that SNES attaches (a DMShell without vectors)
   PetscCall(PCMGSetGalerkin(pc, PC_MG_GALERKIN_EXTERNAL));
-  PetscBool reuse = PETSC_TRUE, lines = PETSC_TRUE, harmonic = PETSC_TRUE;
-  PetscCall(ReadSwitch(distributed.Comm(), "-cell_multigrid_reuse", &reuse));
-  PetscCall(ReadSwitch(distributed.Comm(), "-cell_multigrid_lines", &lines));
-  PetscCall(ReadSwitch(distributed.Comm(), "-cell_multigrid_harmonic", &harmonic));
+  const bool lines = options.lines, harmonic = options.harmonic;
   PetscCall(AssembleInterpolation(lattice, distributed, constrained, harmonic, &interpolation));
   PetscCall(PCMGSetInterpolation(pc, 1, interpolation));
 
@@ -651,7 +652,7 @@ PetscErrorCode SetCellMultigrid(KSP ksp, const Lattice &lattice, const Distribut
     PetscCall(KSPSetOperators(coarse, placeholder, placeholder));
     PetscCall(MatDestroy(&placeholder));
   }
-  state->reuse = reuse;
+  state->reuse = options.reuse;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -29,6 +29,13 @@
 
 namespace mss {
 
+/// The options of the cell multigrid (-cell_multigrid_reuse, _lines, _harmonic: true by default).
+struct CellMultigridOptions {
+  bool reuse = true, lines = true, harmonic = true;
+};
+/// Reads (and registers, for -help) the cell multigrid's options. Collective.
+PetscErrorCode ReadCellMultigridOptions(MPI_Comm comm, CellMultigridOptions &options);
+
 /// Number of coarse particles of the cell multigrid of lattice.
 GlobalId CellMultigridCoarseCount(const Lattice &lattice);
 

@@ -1,6 +1,6 @@
 // Mirrors of TS_Alpha (src/ts/impls/implicit/alpha/alpha2.c) and TS_BDF (src/ts/impls/bdf/bdf.c)
 // of PETSc 3.18, validated before use.
-#include "simulation/integrator_state.hpp"
+#include "simulation/formulations/integrator_state.hpp"
 
 #include <petsc/private/tsimpl.h>
 

@@ -1,6 +1,6 @@
 // The "verlet" TS type (see verlet_ts.hpp). It uses PETSc's implementation interface
 // (petsc/private/tsimpl.h), the documented way to add a TS type with TSRegister.
-#include "simulation/verlet_ts.hpp"
+#include "simulation/formulations/verlet_ts.hpp"
 
 #include "common/petsc_compat.hpp"
 

@@ -1,0 +1,50 @@
+// The option readers shared by every component.
+#include "common/options.hpp"
+
+#include <cmath>
+#include <cstring>
+
+namespace mss {
+
+PetscErrorCode ReadSwitchOption(PetscOptionItems *PetscOptionsObject, const char *name, const char *help,
+                                bool &value) {
+  char text[64] = "";
+  PetscBool given, result = value ? PETSC_TRUE : PETSC_FALSE;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsGetString(PetscOptionsObject->options, PetscOptionsObject->prefix, name, text,
+                                  sizeof(text), &given));
+  if (given && text[0]) {
+    const bool yes = !strcasecmp(text, "true") || !std::strcmp(text, "1") || !strcasecmp(text, "yes");
+    const bool no = !strcasecmp(text, "false") || !std::strcmp(text, "0") || !strcasecmp(text, "no");
+    PetscCheck(yes || no, PetscOptionsObject->comm, PETSC_ERR_USER_INPUT, "%s %s: give true or false",
+               name + 1, text);
+  }
+  PetscCall(PetscOptionsBool(name, help, nullptr, result, &result, nullptr));
+  value = result;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ReadVectorOption(PetscOptionItems *PetscOptionsObject, const char *name, const char *help,
+                                Eigen::Vector3d &vector) {
+  PetscReal values[3] = {vector.x(), vector.y(), vector.z()};
+  PetscInt count = 3;
+  PetscBool given;
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsRealArray(name, help, nullptr, values, &count, &given));
+  PetscCheck(!given || count == 3, PetscOptionsObject->comm, PETSC_ERR_USER_INPUT,
+             "%s needs three comma-separated numbers x,y,z (got %d)", name + 1, (int)count);
+  for (int d = 0; d < 3; ++d)
+    PetscCheck(std::isfinite(values[d]), PetscOptionsObject->comm, PETSC_ERR_USER_INPUT, "%s must be finite",
+               name + 1);
+  vector = Eigen::Vector3d(values[0], values[1], values[2]);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ReadEnumOption(PetscOptionItems *PetscOptionsObject, const char *name, const char *help,
+                              const char *const *values, PetscEnum &value) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscOptionsEnum(name, help, nullptr, values, value, &value, nullptr));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

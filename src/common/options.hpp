@@ -1,0 +1,39 @@
+// Readers of mss's own options inside a PetscOptionsBegin/PetscOptionsEnd block, so that every
+// option is registered with PETSc (listed by -help with its default, marked as used) and a bad
+// value gets one error naming the option. Each component reads its options in one function with
+// these (io/scene.cpp for the scene, solvers/cell_multigrid.cpp for the cell multigrid).
+#pragma once
+
+#include "common/petsc_compat.hpp"
+
+#include <Eigen/Dense>
+
+#include <type_traits>
+
+namespace mss {
+
+/// A true/false option (also yes/no, 1/0, or a bare flag for true); another value is one error
+/// naming the option. Left as it is when absent.
+PetscErrorCode ReadSwitchOption(PetscOptionItems *PetscOptionsObject, const char *name, const char *help,
+                                bool &value);
+
+/// Three comma-separated finite reals x,y,z.
+PetscErrorCode ReadVectorOption(PetscOptionItems *PetscOptionsObject, const char *name, const char *help,
+                                Eigen::Vector3d &vector);
+
+PetscErrorCode ReadEnumOption(PetscOptionItems *PetscOptionsObject, const char *name, const char *help,
+                              const char *const *values, PetscEnum &value);
+
+/// An enum option into an enum class value; values as PetscOptionsEnum wants them.
+template <typename Kind>
+PetscErrorCode ReadEnumOption(PetscOptionItems *PetscOptionsObject, const char *name, const char *help,
+                              const char *const *values, Kind &kind) {
+  static_assert(std::is_enum_v<Kind>);
+  PetscEnum value = (PetscEnum)kind;
+  PetscFunctionBeginUser;
+  PetscCall(ReadEnumOption(PetscOptionsObject, name, help, values, value));
+  kind = (Kind)value;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

@@ -1,0 +1,109 @@
+// The default explicit formulation: mss's velocity Verlet TS type (verlet_ts.hpp) on U = [x; v],
+// drift-kick-drift with one fused step function:
+//   x_h = x + dt/2 v (constrained coordinates: prescribed at t + dt/2),
+//   v  += dt M^-1 (F(x_h) - C v),   x = x_h + dt/2 v,
+// in one pass over the particles after the force evaluation, which also writes the next step's
+// midpoint x + dt/2 v into the ghosted position vector (the same arithmetic as computing it at
+// the start of the next step, so results do not depend on whether it was kept). LoadState
+// overwrites that vector, which makes the next step compute the midpoint afresh. Damping uses the
+// velocity at the start of the step (as the basicsymplectic split does); the constrained
+// coordinates of x and v are set to the prescribed motion after the step.
+#include "simulation/formulation.hpp"
+#include "simulation/formulations/explicit_constraints.hpp"
+#include "simulation/formulations/verlet_ts.hpp"
+
+namespace mss {
+
+namespace {
+
+class VerletFormulation : public Formulation {
+public:
+  using Formulation::Formulation;
+  ~VerletFormulation() override { VecDestroy(&state_); }
+  bool IsExplicit() const override { return true; }
+
+  PetscErrorCode Setup(TS ts, const RestartData &, const LinearSolverSetup &) override {
+    PetscFunctionBeginUser;
+    PetscCall(CreatePackedState(&state_));
+    PetscCall(VerletSetStepFunction(ts, Step, this));
+    PetscCall(TSSetSolution(ts, state_));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
+  PetscErrorCode LoadState(TS ts) override {
+    midpoint_valid_ = false; // positions_ held the midpoint
+    return Formulation::LoadState(ts);
+  }
+
+  PetscErrorCode AfterStep(TS ts, double time) override { return SetPrescribedMotion(system_, ts, time); }
+
+private:
+  static PetscErrorCode Step(TS, PetscReal time, PetscReal step, Vec state, void *context) {
+    return FormulationOf<VerletFormulation>(context).TakeStep(time, step, state);
+  }
+
+  // x_h = x + dt/2 v unless the previous step left it in positions_; with damping also v_0.
+  PetscErrorCode Midpoint(double time, double step, Vec state, bool damped) {
+    const PetscReal half = 0.5 * step;
+    PetscScalar *u, *midpoint, *start_velocity = nullptr;
+    PetscFunctionBeginUser;
+    // With damping the start velocity is read afresh (the prescribed motion set after a step
+    // changes the constrained velocities, which stiffness damping couples to the free ones).
+    if (damped || !(midpoint_valid_ && midpoint_time_ == time && midpoint_step_ == step)) {
+      PetscCall(VecGetArray(state, &u));
+      PetscCall(VecGetArray(positions_, &midpoint));
+      if (damped) PetscCall(VecGetArray(velocity_, &start_velocity));
+      for (PetscInt q = 0; q < coordinates_; ++q) {
+        midpoint[q] = u[q] + half * u[coordinates_ + q];
+        if (damped) start_velocity[q] = u[coordinates_ + q];
+      }
+      if (damped) PetscCall(VecRestoreArray(velocity_, &start_velocity));
+      PetscCall(VecRestoreArray(positions_, &midpoint));
+      PetscCall(VecRestoreArray(state, &u));
+    }
+    midpoint_valid_ = false;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
+  PetscErrorCode TakeStep(double time, double step, Vec state) {
+    const PetscReal half = 0.5 * step;
+    const PetscInt n = coordinates_;
+    const bool damped = system_.HasDamping();
+    PetscFunctionBeginUser;
+    PetscCall(Midpoint(time, step, state, damped));
+    PetscCall(system_.Conditions().SetPositions(positions_, time + half, 0.0, false));
+    PetscCall(system_.ComputeForces(positions_, damped ? velocity_ : nullptr, forces_));
+    const PetscScalar *force, *mass;
+    PetscScalar *u, *midpoint;
+    PetscCall(VecGetArray(state, &u));
+    PetscCall(VecGetArrayRead(forces_, &force));
+    PetscCall(VecGetArrayRead(system_.LumpedMass(), &mass));
+    PetscCall(VecGetArray(positions_, &midpoint));
+    PetscScalar *position = u, *velocity = u + n;
+    for (PetscInt q = 0; q < n; ++q) {
+      velocity[q] += step * force[q] / mass[q];
+      position[q] = midpoint[q] + half * velocity[q];
+      midpoint[q] = position[q] + half * velocity[q]; // the next step's midpoint
+    }
+    PetscCall(VecRestoreArray(positions_, &midpoint));
+    PetscCall(VecRestoreArrayRead(system_.LumpedMass(), &mass));
+    PetscCall(VecRestoreArrayRead(forces_, &force));
+    PetscCall(VecRestoreArray(state, &u));
+    midpoint_valid_ = true;
+    midpoint_time_ = time + step; // the next step starts where TSStep_Verlet puts ts->ptime
+    midpoint_step_ = step;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
+  Vec state_ = nullptr;
+  bool midpoint_valid_ = false; ///< positions_ holds the midpoint of the step at midpoint_time_
+  double midpoint_time_ = 0, midpoint_step_ = 0;
+};
+
+} // namespace
+
+std::unique_ptr<Formulation> CreateVerletFormulation(MechanicalSystem &system, const Vec (&vectors)[3]) {
+  return std::make_unique<VerletFormulation>(system, vectors);
+}
+
+} // namespace mss

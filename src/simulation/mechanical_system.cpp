@@ -1,0 +1,131 @@
+// The mechanical system: forces, Newton matrices and measures shared by every solver.
+#include "simulation/mechanical_system.hpp"
+
+namespace mss {
+
+MechanicalSystem::~MechanicalSystem() {
+  MatDestroy(&reference_stiffness_);
+}
+
+PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const Scene &scene) {
+  PetscFunctionBeginUser;
+  PetscCall(model_.Setup(lattice, scene.material, scene.gravity));
+  PetscCall(conditions_.Setup(lattice, scene, model_.ReferencePositions()));
+  constraint_scale_ = 4.0 * model_.Constants().edge_stiffness;
+  if (scene.problem == ProblemKind::dynamic) {
+    damping_mass_ = scene.damping_mass;
+    damping_stiffness_ = scene.damping_stiffness;
+  }
+  if (damping_stiffness_ > 0) {
+    PetscCall(model_.CreateStiffnessMatrix(&reference_stiffness_));
+    PetscCall(model_.AssembleStiffness(model_.ReferencePositions(), reference_stiffness_));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::ComputeForces(Vec positions, Vec velocity, Vec forces,
+                                               ModelEnergy *energy) const {
+  PetscFunctionBeginUser;
+  PetscCall(model_.ComputeForces(positions, forces, energy));
+  if (velocity) PetscCall(AddDampingForces(velocity, forces));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::AddDampingForces(Vec velocity, Vec forces) const {
+  PetscFunctionBeginUser;
+  if (damping_mass_ > 0) {
+    Vec momentum;
+    PetscCall(VecDuplicate(velocity, &momentum));
+    PetscCall(VecPointwiseMult(momentum, model_.LumpedMass(), velocity));
+    PetscCall(VecAXPY(forces, -damping_mass_, momentum));
+    PetscCall(VecDestroy(&momentum));
+  }
+  if (reference_stiffness_) {
+    Vec product;
+    PetscCall(VecDuplicate(velocity, &product));
+    PetscCall(MatMult(reference_stiffness_, velocity, product));
+    PetscCall(VecAXPY(forces, -damping_stiffness_, product));
+    PetscCall(VecDestroy(&product));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::ComputeAcceleration(Vec positions, Vec velocity, Vec forces,
+                                                     Vec acceleration) const {
+  PetscFunctionBeginUser;
+  PetscCall(ComputeForces(positions, velocity, forces));
+  PetscCall(VecPointwiseDivide(acceleration, forces, model_.LumpedMass()));
+  PetscCall(conditions_.SetConstrained(acceleration, 0.0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::ApplyMassAndDamping(double mass_shift, Vec v, Vec y, Vec work) const {
+  PetscFunctionBeginUser;
+  PetscCall(VecPointwiseMult(y, model_.LumpedMass(), v));
+  PetscCall(VecScale(y, mass_shift + damping_mass_));
+  if (reference_stiffness_) {
+    PetscCall(MatMult(reference_stiffness_, v, work));
+    PetscCall(VecAXPY(y, damping_stiffness_, work));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::AssembleNewtonMatrix(Vec positions, double mass_shift, double damping_shift,
+                                                      Mat matrix) const {
+  PetscFunctionBeginUser;
+  PetscCall(model_.AssembleStiffness(positions, matrix));
+  PetscCall(AddMassAndDamping(mass_shift, damping_shift, matrix));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::AddMassAndDamping(double mass_shift, double damping_shift,
+                                                   Mat matrix) const {
+  PetscFunctionBeginUser;
+  if (reference_stiffness_ && damping_shift != 0)
+    PetscCall(
+        MatAXPY(matrix, damping_shift * damping_stiffness_, reference_stiffness_, SAME_NONZERO_PATTERN));
+  const double diagonal_scale = mass_shift + damping_shift * damping_mass_;
+  if (diagonal_scale != 0) {
+    Vec diagonal;
+    PetscCall(VecDuplicate(model_.LumpedMass(), &diagonal));
+    PetscCall(VecCopy(model_.LumpedMass(), diagonal));
+    PetscCall(VecScale(diagonal, diagonal_scale));
+    PetscCall(MatDiagonalSet(matrix, diagonal, ADD_VALUES));
+    PetscCall(VecDestroy(&diagonal));
+  }
+  PetscCall(ConstrainMatrix(matrix));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::ConstrainMatrix(Mat matrix) const {
+  PetscFunctionBeginUser;
+  const std::vector<PetscInt> &rows = conditions_.ConstrainedRows();
+  PetscCall(
+      MatZeroRowsColumns(matrix, (PetscInt)rows.size(), rows.data(), constraint_scale_, nullptr, nullptr));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::KineticEnergy(Vec velocity, double *kinetic) const {
+  PetscFunctionBeginUser;
+  Vec momentum;
+  PetscCall(VecDuplicate(velocity, &momentum));
+  PetscCall(VecPointwiseMult(momentum, model_.LumpedMass(), velocity));
+  PetscScalar twice_kinetic;
+  PetscCall(VecDot(momentum, velocity, &twice_kinetic));
+  PetscCall(VecDestroy(&momentum));
+  *kinetic = 0.5 * twice_kinetic;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::Measure(Vec positions, Vec velocity, Vec forces,
+                                         SystemMeasure &measure) const {
+  PetscFunctionBeginUser;
+  PetscCall(model_.ComputeForces(positions, forces, &measure.energy));
+  PetscCall(conditions_.Measure(positions, forces, measure.faces));
+  PetscCall(model_.ComputeVolumeStatistics(positions, measure.volume));
+  measure.kinetic = 0;
+  if (velocity) PetscCall(KineticEnergy(velocity, &measure.kinetic));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

@@ -1,0 +1,81 @@
+// The mechanical system every solver works on: the force model (springs, volume correction,
+// gravity), the boundary conditions, the lumped mass and the Rayleigh damping C = a M + b K0. It
+// offers what the static and dynamic solvers need, each formula once:
+//   - forces F(x) - C v, and the acceleration M^-1 (F - C v) with constrained rows zero;
+//   - the Newton matrix K(x) + mass_shift M + damping_shift C, constrained rows and columns
+//     replaced by the constraint scale on the diagonal (symmetric, as CG needs);
+//   - energies and the measured quantities (volume, faces' reactions and displacements).
+// A new force term (a tool's contact, say) is one more term here, seen by every solver.
+#pragma once
+
+#include "io/scene.hpp"
+#include "simulation/boundary_conditions.hpp"
+#include "simulation/force_model.hpp"
+
+#include <array>
+
+namespace mss {
+
+/// What is measured of a state: volumes, energies, faces.
+struct SystemMeasure {
+  VolumeStatistics volume;
+  ModelEnergy energy;
+  double kinetic = 0; ///< 0 without a velocity
+  std::array<FaceMeasure, face_count> faces;
+};
+
+class MechanicalSystem {
+public:
+  MechanicalSystem() = default;
+  MechanicalSystem(const MechanicalSystem &) = delete;
+  MechanicalSystem &operator=(const MechanicalSystem &) = delete;
+  ~MechanicalSystem();
+
+  /// Builds the model and the boundary conditions of the scene on the lattice (which must outlive
+  /// the system); the reference stiffness K0 only when the scene has stiffness damping.
+  PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene);
+
+  ForceModel &Model() { return model_; }
+  const ForceModel &Model() const { return model_; }
+  const BoundaryConditions &Conditions() const { return conditions_; }
+  const DistributedLattice &Lattice() const { return model_.Lattice(); }
+  Vec LumpedMass() const { return model_.LumpedMass(); }
+  /// The diagonal value of constrained rows: 4 ke, a typical stiffness.
+  double ConstraintScale() const { return constraint_scale_; }
+  bool HasDamping() const { return damping_mass_ != 0 || damping_stiffness_ != 0; }
+
+  /// forces = F(positions) - C velocity (velocity null: no damping term). positions ghosted.
+  PetscErrorCode ComputeForces(Vec positions, Vec velocity, Vec forces, ModelEnergy *energy = nullptr) const;
+  /// forces -= C velocity (a no-op without damping).
+  PetscErrorCode AddDampingForces(Vec velocity, Vec forces) const;
+  /// acceleration = M^-1 (F(positions) - C velocity), zero on constrained coordinates; forces is work.
+  PetscErrorCode ComputeAcceleration(Vec positions, Vec velocity, Vec forces, Vec acceleration) const;
+  /// y = mass_shift M v + C v.
+  PetscErrorCode ApplyMassAndDamping(double mass_shift, Vec v, Vec y, Vec work) const;
+
+  /// A matrix with the stiffness's layout (bs 3, near-null space). Caller destroys.
+  PetscErrorCode CreateMatrix(Mat *matrix) const { return model_.CreateStiffnessMatrix(matrix); }
+  /// matrix = K(positions) + mass_shift M + damping_shift C, constrained rows and columns set to
+  /// the constraint scale on the diagonal.
+  PetscErrorCode AssembleNewtonMatrix(Vec positions, double mass_shift, double damping_shift,
+                                      Mat matrix) const;
+  /// matrix (holding K) += mass_shift M + damping_shift C, then ConstrainMatrix.
+  PetscErrorCode AddMassAndDamping(double mass_shift, double damping_shift, Mat matrix) const;
+  /// Constrained rows and columns of matrix set to the constraint scale on the diagonal.
+  PetscErrorCode ConstrainMatrix(Mat matrix) const;
+
+  /// 1/2 v^T M v. Collective.
+  PetscErrorCode KineticEnergy(Vec velocity, double *kinetic) const;
+  /// Volumes, energies (forces evaluated at positions into forces, a work vector) and faces;
+  /// velocity may be null. positions ghosted.
+  PetscErrorCode Measure(Vec positions, Vec velocity, Vec forces, SystemMeasure &measure) const;
+
+private:
+  ForceModel model_;
+  BoundaryConditions conditions_;
+  double damping_mass_ = 0, damping_stiffness_ = 0;
+  Mat reference_stiffness_ = nullptr; ///< K0, only with stiffness damping
+  double constraint_scale_ = 1;
+};
+
+} // namespace mss

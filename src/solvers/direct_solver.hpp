@@ -1,0 +1,21 @@
+// Direct factorizations with MUMPS, reproducible at every rank count, and the test of whether a
+// KSP solves directly.
+#pragma once
+
+#include "common/petsc_compat.hpp"
+
+#include <petscksp.h>
+
+namespace mss {
+
+/// LU with MUMPS, on one rank directly and on several ranks redundantly (PCREDUNDANT: each rank
+/// factors the whole matrix with sequential MUMPS), because MUMPS's parallel factorization is not
+/// bitwise reproducible from run to run and exact restarts need reproducible solves. symmetric:
+/// MUMPS's symmetric (LDL^T) factorization instead, half the work, for symmetric matrices.
+PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric = false);
+
+/// Whether ksp solves by a direct factorization (LU or Cholesky, also inside PCREDUNDANT), after
+/// its options are set.
+PetscErrorCode IsDirectSolver(KSP ksp, bool *direct);
+
+} // namespace mss
