@@ -56,7 +56,7 @@ mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp 
           cell_multigrid.cpp LINKS mss_io)
 mss_layer(simulation src/simulation
           SOURCES force_model.cpp boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp
-                  linear_solver.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp
+                  linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp
                   formulation.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
                   formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp
                   formulations/first_order_implicit.cpp formulations/integrator_state.cpp

@@ -22,9 +22,9 @@ import json
 import os
 import sys
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "validation"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
 
-import cases  # noqa: E402
+from mss_tools import cases  # noqa: E402
 
 BLOCK = ["-lattice_cells", "4,4,4", "-lattice_spacing", "0.01", "-material_density", "1000"]
 FIELDS = ["family", "case", "integrator", "dt_factor", "status", "exit_code", "energy_drift", "minimum_volume_ratio",

@@ -2,7 +2,7 @@
 """Error against run time: work-precision sweeps of mss (and CalculiX) on the compression and beam scenes.
 
 Static (model error): bonded 1 % compression at nu = 0.4999 and the cantilever under gravity at
-nu = 0.3 (runs/validation/cases.py). mss at lattice resolutions --lattice on 1 and 2 ranks, and
+nu = 0.3 (python/mss_tools/cases.py). mss at lattice resolutions --lattice on 1 and 2 ranks, and
 CalculiX (C3D20R, NLGEOM) at FEM resolutions 1 .. --fem-levels; the error is the relative L2 of the
 displacement field at the particles against the finest CalculiX solution, which is itself timed in
 the same run (CalculiX's coarser levels give its cost at a given error).
@@ -28,10 +28,10 @@ import sys
 import h5py
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "validation"))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python"))
 
-import calculix  # noqa: E402
-import cases  # noqa: E402
+from mss_tools import calculix  # noqa: E402
+from mss_tools import cases  # noqa: E402
 
 MPIEXEC = "mpiexec --quiet --oversubscribe" + (" --allow-run-as-root" if os.geteuid() == 0 else "")
 FIELDS = ["study", "scene", "method", "solver", "resolution", "ranks", "parameter", "steps", "wall_seconds",

@@ -9,6 +9,7 @@
 #include "common/signals.hpp"
 #include "io/checkpoint.hpp"
 #include "io/scene.hpp"
+#include "simulation/option_help.hpp"
 #include "simulation/simulation.hpp"
 
 #include <cstring>
@@ -87,7 +88,10 @@ static PetscErrorCode RunSimulation(const char *scene_file, const char *checkpoi
   PetscCall(mss::ReadScene(PETSC_COMM_WORLD, scene));
   PetscBool help_requested;
   PetscCall(PetscOptionsHasHelp(nullptr, &help_requested));
-  if (help_requested) PetscFunctionReturn(PETSC_SUCCESS);
+  if (help_requested) {
+    PetscCall(mss::PrintSolverOptionHelp(PETSC_COMM_WORLD));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   mss::Simulation simulation;
   if (checkpoint) simulation.SetRestart(checkpoint, header);
   PetscCall(simulation.Setup(PETSC_COMM_WORLD, scene));

@@ -102,7 +102,7 @@ else()
   message(WARNING "slurmctld not found (Debian packages slurm-wlm, munge): the Slurm test is left out")
 endif()
 add_test(NAME stable_dt_estimate
-         COMMAND ${MSS_PYTHON} ${PROJECT_SOURCE_DIR}/runs/stability_dt_limit.py $<TARGET_FILE:mss> ""
+         COMMAND ${MSS_PYTHON} ${PROJECT_SOURCE_DIR}/python/mss_tools/stable_step.py $<TARGET_FILE:mss> ""
                  --steps 1000 --iterations 8 --work ${CMAKE_CURRENT_BINARY_DIR}/stable-dt)
 set_tests_properties(stable_dt_estimate PROPERTIES TIMEOUT 900)
 # Reduced validation set against stored CalculiX results (tolerances in validation_check.py).
@@ -138,3 +138,14 @@ if(CLANG_FORMAT)
        ${PROJECT_SOURCE_DIR}/io/*.[ch]pp ${PROJECT_SOURCE_DIR}/tests/*.[ch]pp ${PROJECT_SOURCE_DIR}/runs/*.[ch]pp)
   add_test(NAME format COMMAND ${CLANG_FORMAT} --dry-run -Werror ${MSS_SOURCES})
 endif()
+
+# The layers link only downward: with the io layer's include roots (its own and those below), a
+# header of the simulation layer is not found.
+set(MSS_IO_ROOTS)
+foreach(layer io partition lattice common model)
+  list(APPEND MSS_IO_ROOTS -I${CMAKE_BINARY_DIR}/layers/${layer})
+endforeach()
+add_test(NAME layering.upward_include
+         COMMAND ${CMAKE_CXX_COMPILER} -E ${MSS_IO_ROOTS} ${CMAKE_CURRENT_SOURCE_DIR}/layering/upward_include.cpp)
+set_tests_properties(layering.upward_include PROPERTIES
+                     PASS_REGULAR_EXPRESSION "simulation/force_model.hpp: No such file or directory")

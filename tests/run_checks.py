@@ -186,6 +186,15 @@ def bad_input(mpiexec, mss, workdir, scene):
         status.startswith("blow-up") and not os.path.exists(os.path.join(directory, "final.h5"))
     failures += not ok
     print("forced unstable step: exit %d: %s [%s]" % (result.returncode, lines[0] if lines else "", "ok" if ok else "FAILED"))
+    # -help lists every option mss reads (the scene's and the solvers') and exits 0
+    result = subprocess.run(shlex.split(mpiexec) + ["-n", "1", mss, "run", scene, "-help"], capture_output=True,
+                            text=True, timeout=60)
+    listed = ["-material_E", "-bc_x0", "-output_dir", "-ts_type", "-ts_dt", "-snes_type", "-ksp_type", "-pc_type",
+              "-schur_ksp_type", "-stiffness_mat_type", "-cell_multigrid_lines", "-cell_multigrid_reuse"]
+    missing = [name for name in listed if name + " " not in result.stdout and name + ":" not in result.stdout]
+    ok = result.returncode == 0 and not missing
+    failures += not ok
+    print("-help: exit %d, missing %s [%s]" % (result.returncode, missing, "ok" if ok else "FAILED"))
     # missing scene file
     result = subprocess.run(shlex.split(mpiexec) + ["-n", "1", mss, "run", os.path.join(workdir, "none.yaml")],
                             capture_output=True, text=True, timeout=60)

@@ -4,7 +4,7 @@ runs/validation/store_reference.py: C3D20R, NLGEOM, neo-Hookean with the same E 
 
     validation_check.py MSS MPIEXEC RANKS CASE
 
-Cases and tolerances (relative errors as defined in runs/validation/cases.py metrics; measured
+Cases and tolerances (relative errors as defined in python/mss_tools/cases.py metrics; measured
 values on 2026-12-13 are in brackets, the tolerance leaves room for round-off and solver changes,
 not for a change of the model):
   compression: bonded 1 % compression at nu = 0.4999, E = 20 kPa, 10^3 cells against FEM 15^3
@@ -22,9 +22,9 @@ import sys
 import tempfile
 
 HERE = os.path.dirname(os.path.abspath(__file__))
-sys.path.insert(0, os.path.join(HERE, "..", "runs", "validation"))
+sys.path.insert(0, os.path.join(HERE, "..", "python"))
 
-import cases  # noqa: E402
+from mss_tools import cases  # noqa: E402
 
 CHECKS = {
     "compression": (cases.compression(0.01, 0.4999), 2, "compression_1pct_nu0.4999.json",

@@ -13,10 +13,10 @@ import csv
 import os
 import sys
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
 
-import calculix  # noqa: E402
-import cases  # noqa: E402
+from mss_tools import calculix  # noqa: E402
+from mss_tools import cases  # noqa: E402
 
 FIELDS = ["case", "model", "solver", "resolution", "unknowns", "wall_seconds", "reaction_error",
           "face_displacement_error", "field_l2_error", "volume_error", "reaction", "face_displacement", "volume"]

@@ -17,10 +17,10 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
 
-import calculix  # noqa: E402
-import cases  # noqa: E402
+from mss_tools import calculix  # noqa: E402
+from mss_tools import cases  # noqa: E402
 
 # (case, lattice resolution of the test, FEM resolution of the reference)
 REFERENCES = [(cases.compression(0.01, 0.4999), 2, 3), (cases.beam(0.3), 4, 3)]

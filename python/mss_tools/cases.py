@@ -14,7 +14,7 @@ import time
 import h5py
 import numpy as np
 
-import calculix
+from mss_tools import calculix
 
 # Models compared on every case: the hybrid MSS with MODEL.md's corrections (mss's default), the
 # hybrid MSS with the paper's printed calibration, and the classical MSS (springs only).
