@@ -1,9 +1,28 @@
 # Tests: pure kernel tests (GoogleTest) and MPI tests that run the same program at 1, 2, 3, 4 ranks.
 find_package(GTest REQUIRED)
 
-add_executable(kernel_tests kernel_test.cpp material_test.cpp lattice_test.cpp cell_patch_smoother_test.cpp)
+add_executable(kernel_tests kernel_test.cpp batched_forces_test.cpp material_test.cpp lattice_test.cpp
+                            cell_patch_smoother_test.cpp)
 target_link_libraries(kernel_tests PRIVATE mss_solvers GTest::gtest_main)
 add_test(NAME kernels COMMAND kernel_tests)
+
+# The element and batched kernels on every SIMD path of batched_forces.hpp: the baseline build
+# above, and builds for AVX2 and AVX-512, each run where the processor has the instructions.
+foreach(path avx2 avx512)
+  add_executable(simd_kernel_tests_${path} kernel_test.cpp batched_forces_test.cpp)
+  target_link_libraries(simd_kernel_tests_${path} PRIVATE mss_model GTest::gtest_main)
+  if(path STREQUAL "avx2")
+    target_compile_options(simd_kernel_tests_${path} PRIVATE -mavx2 -mfma)
+    set(flag avx2)
+  else()
+    target_compile_options(simd_kernel_tests_${path} PRIVATE -mavx512f -mavx512dq -mavx512vl -mavx2 -mfma
+                           -Wno-uninitialized -Wno-maybe-uninitialized) # GCC 12 warns inside its own intrinsics
+    set(flag avx512f)
+  endif()
+  add_test(NAME simd.${path} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_if_cpu_supports.sh ${flag}
+                                     $<TARGET_FILE:simd_kernel_tests_${path}>)
+  set_tests_properties(simd.${path} PROPERTIES SKIP_RETURN_CODE 77)
+endforeach()
 
 set(MSS_MPIEXEC ${MPIEXEC_EXECUTABLE} --quiet --oversubscribe)
 execute_process(COMMAND id -u OUTPUT_VARIABLE MSS_USER_ID OUTPUT_STRIP_TRAILING_WHITESPACE)
@@ -121,13 +140,13 @@ add_test(NAME bad_input
 set_tests_properties(rank_independence.explicit_masked rank_independence.static rank_independence.alpha2
                      damped_beam_settles mask_file bad_input PROPERTIES PROCESSORS 2)
 
-# Every scene in runs/ as a short smoke test at 2 ranks.
+# Every scene in runs/ at 2 ranks, with a physical quantity of its result checked (smoke_check.py).
 file(GLOB MSS_SCENES ${MSS_RUNS}/*.yaml)
 foreach(scene ${MSS_SCENES})
   get_filename_component(name ${scene} NAME_WE)
   add_test(NAME smoke.${name}
-           COMMAND ${MSS_MPIEXEC} -n 2 $<TARGET_FILE:mss> run ${scene} -output_dir ${CMAKE_CURRENT_BINARY_DIR}/smoke/${name}
-                   -output_overwrite true -progress_interval 0)
+           COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/smoke_check.py "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                   ${CMAKE_CURRENT_BINARY_DIR}/smoke/${name} ${scene})
   set_tests_properties(smoke.${name} PROPERTIES PROCESSORS 2)
 endforeach()
 

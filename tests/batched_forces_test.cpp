@@ -1,0 +1,144 @@
+// The batched hot-loop kernel (batched_forces.hpp) against the per-element kernels, on whichever
+// SIMD path this file is compiled for: CTest builds it for the baseline, AVX2 and AVX-512
+// (simd.* tests, run where the processor has the instructions).
+#include "model/batched_forces.hpp"
+#include "model/spring_element.hpp"
+#include "model/volume_element.hpp"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+namespace mss {
+namespace {
+
+const char *CompiledPath() {
+#if defined(__AVX512F__)
+  return "avx512";
+#elif defined(__AVX2__)
+  return "avx2";
+#else
+  return "baseline";
+#endif
+}
+
+ElementConstants Constants(double nu) {
+  Material material;
+  material.poisson_ratio = nu;
+  return ComputeElementConstants(material, 0.01);
+}
+
+// Positions of `particles` particles: the lattice point plus a random displacement.
+std::vector<double> Jiggle(const std::vector<double> &rest, double amplitude, unsigned seed) {
+  std::mt19937 generator(seed);
+  std::uniform_real_distribution<double> uniform(-amplitude, amplitude);
+  std::vector<double> positions = rest;
+  for (double &x : positions)
+    x += uniform(generator);
+  return positions;
+}
+
+ElementVectors CellCorners(const std::vector<double> &positions, const int *corners) {
+  ElementVectors element;
+  for (int a = 0; a < corner_count; ++a)
+    for (int d = 0; d < 3; ++d)
+      element(d, a) = positions[3 * corners[a] + d];
+  return element;
+}
+
+// Reference: every cell's own springs (one share each) and volume term, summed per particle.
+std::vector<double> ReferenceForces(const ElementConstants &constants, const std::vector<double> &positions,
+                                    const std::vector<int> &corners, int cells, double energies[2]) {
+  std::vector<double> forces(positions.size(), 0.0);
+  for (int c = 0; c < cells; ++c) {
+    const ElementVectors element = CellCorners(positions, &corners[8 * c]);
+    ElementVectors cell_forces = ElementVectors::Zero();
+    energies[0] += AddSpringElementForces(constants, element, cell_forces);
+    energies[1] += AddVolumeElementForces(constants, element, cell_forces);
+    for (int a = 0; a < corner_count; ++a)
+      for (int d = 0; d < 3; ++d)
+        forces[3 * corners[8 * c + a] + d] += cell_forces(d, a);
+  }
+  return forces;
+}
+
+double RelativeDifference(const std::vector<double> &a, const std::vector<double> &b) {
+  double difference = 0, scale = 0;
+  for (size_t i = 0; i < a.size(); ++i)
+    difference = std::max(difference, std::abs(a[i] - b[i])), scale = std::max(scale, std::abs(b[i]));
+  return difference / scale;
+}
+
+TEST(BatchedForces, InverseSquareRootsAreAccurate) {
+  alignas(64) double squared[cell_batch], inverse[cell_batch];
+  for (double base : {1e-8, 1e-4, 1.0, 3.7, 1e6})
+    for (int repeat = 0; repeat < 4; ++repeat) {
+      for (int c = 0; c < cell_batch; ++c)
+        squared[c] = base * (1.0 + 0.37 * c + 0.11 * repeat);
+      InverseSquareRoots(squared, inverse);
+      for (int c = 0; c < cell_batch; ++c)
+        EXPECT_NEAR(inverse[c] * std::sqrt(squared[c]), 1.0, 4e-15) << CompiledPath() << " at " << squared[c];
+    }
+}
+
+// Separate cells (8 corners each, gathered layout), fewer than a batch and a full batch.
+TEST(BatchedForces, GatheredBatchEqualsElementKernels) {
+  for (double nu : {0.3, 0.4999})
+    for (int count : {5, cell_batch}) {
+      const ElementConstants constants = Constants(nu);
+      std::vector<double> rest(3 * 8 * count);
+      std::vector<int> corners(8 * count), cells(count);
+      for (int c = 0; c < count; ++c) {
+        cells[c] = c;
+        for (int a = 0; a < corner_count; ++a) {
+          corners[8 * c + a] = 8 * c + a;
+          for (int d = 0; d < 3; ++d)
+            rest[3 * (8 * c + a) + d] = 0.01 * (CornerOffset(a, d) + (d == 0 ? 3 * c : 0));
+        }
+      }
+      const std::vector<double> positions = Jiggle(rest, 0.002, 7 + count);
+      double expected_energy[2] = {0, 0}, energy[2] = {0, 0};
+      const std::vector<double> expected =
+          ReferenceForces(constants, positions, corners, count, expected_energy);
+      std::vector<double> forces(positions.size(), 0.0);
+      const std::vector<unsigned char> multiplicity(element_spring_count * count, 1);
+      AddBatchForces<CellClass::boundary, true>(constants, positions.data(), corners.data(), cells.data(),
+                                                count, multiplicity.data(), forces.data(), energy);
+      EXPECT_LT(RelativeDifference(forces, expected), 1e-12) << CompiledPath() << ", nu = " << nu;
+      EXPECT_NEAR(energy[0], expected_energy[0], 1e-12 * expected_energy[0]);
+      EXPECT_NEAR(energy[1], expected_energy[1], 1e-12 * expected_energy[1] + 1e-30);
+    }
+}
+
+// A row of 8 neighbouring cells along x whose corner rows are runs of 9 consecutive particles
+// (the contiguous layout's vector loads and stores).
+TEST(BatchedForces, ContiguousRowEqualsElementKernels) {
+  const ElementConstants constants = Constants(0.45);
+  const int count = cell_batch, row = count + 1;
+  std::vector<double> rest(3 * 4 * row);
+  for (int r = 0; r < 4; ++r)
+    for (int i = 0; i < row; ++i) {
+      rest[3 * (r * row + i) + 0] = 0.01 * i;
+      rest[3 * (r * row + i) + 1] = 0.01 * (r & 1);
+      rest[3 * (r * row + i) + 2] = 0.01 * (r >> 1);
+    }
+  std::vector<int> corners(8 * count);
+  for (int c = 0; c < count; ++c)
+    for (int a = 0; a < corner_count; ++a)
+      corners[8 * c + a] = (a >> 1) * row + (a & 1) + c;
+  const std::vector<double> positions = Jiggle(rest, 0.002, 11);
+  double expected_energy[2] = {0, 0}, energy[2] = {0, 0};
+  const std::vector<double> expected = ReferenceForces(constants, positions, corners, count, expected_energy);
+  std::vector<double> forces(positions.size(), 0.0);
+  const std::vector<unsigned char> multiplicity(element_spring_count * count, 1);
+  const int first = 0;
+  AddBatchForces<CellClass::boundary, true, int, BatchLayout::contiguous>(
+      constants, positions.data(), corners.data(), &first, count, multiplicity.data(), forces.data(), energy);
+  EXPECT_LT(RelativeDifference(forces, expected), 1e-12) << CompiledPath();
+  EXPECT_NEAR(energy[0] + energy[1], expected_energy[0] + expected_energy[1],
+              1e-12 * (expected_energy[0] + expected_energy[1]));
+}
+
+} // namespace
+} // namespace mss
