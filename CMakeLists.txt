@@ -55,7 +55,8 @@ mss_layer(io io SOURCES scene.cpp mask_file.cpp output_directory.cpp state_file.
 mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp line_patch_smoother.cpp
           cell_multigrid.cpp LINKS mss_io)
 mss_layer(simulation src/simulation
-          SOURCES force_model.cpp boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp
+          SOURCES force_model.cpp force_model_stiffness.cpp force_model_measures.cpp cell_visitor.hpp
+                  boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp
                   linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp
                   formulation.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
                   formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp

@@ -32,12 +32,11 @@ PetscErrorCode InsertSceneFile(MPI_Comm comm, const std::string &file) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
-  PetscFunctionBeginUser;
+// Options of the lattice: cells, spacing, shape or mask.
+static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
   char text[PETSC_MAX_PATH_LEN];
   PetscBool set;
-  PetscOptionsBegin(comm, nullptr, "mss scene options", "mss");
-  // lattice
+  PetscFunctionBeginUser;
   PetscInt cells[3] = {(PetscInt)scene.cells[0], (PetscInt)scene.cells[1], (PetscInt)scene.cells[2]},
            count = 3;
   PetscCall(PetscOptionsIntArray("-lattice_cells", "cells of the bounding box nx,ny,nz", nullptr, cells,
@@ -53,8 +52,12 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)",
                                nullptr, "", text, sizeof(text), &set));
   if (set) scene.mask_file = text, scene.shape = LatticeShape::mask;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
-  // material
+// Options of the material.
+static PetscErrorCode ReadMaterialOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
+  PetscFunctionBeginUser;
   Material &material = scene.material;
   PetscCall(PetscOptionsReal("-material_E", "Young's modulus (Pa)", nullptr, material.young_modulus,
                              &material.young_modulus, nullptr));
@@ -79,8 +82,12 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
 
   PetscCall(ReadVectorOption(PetscOptionsObject, "-gravity", "gravitational acceleration gx,gy,gz (m/s^2)",
                              scene.gravity));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
-  // boundary conditions
+// Options of gravity, boundary conditions and damping.
+static PetscErrorCode ReadLoadingOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
+  PetscFunctionBeginUser;
   const char *kinds[] = {"free", "fixed", "roller", "plate", "FaceKind", "", nullptr};
   for (int face = 0; face < face_count; ++face) {
     FaceCondition &condition = scene.faces[face];
@@ -108,7 +115,12 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscCheck(scene.damping_mass >= 0 && scene.damping_stiffness >= 0, comm, PETSC_ERR_USER_INPUT,
              "damping_mass = %g and damping_stiffness = %g must both be >= 0", scene.damping_mass,
              scene.damping_stiffness);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
+// Options of initial state, problem kind, solvers and partition.
+static PetscErrorCode ReadProblemOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
+  PetscFunctionBeginUser;
   PetscCall(ReadVectorOption(PetscOptionsObject, "-initial_stretch",
                              "initial affine stretch sx,sy,sz: x = (1 + s) X at t = 0",
                              scene.initial_stretch));
@@ -141,7 +153,13 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
                             nullptr, scene.partition_max_blocks, &scene.partition_max_blocks, nullptr));
   PetscCheck(scene.partition_max_blocks >= 1, comm, PETSC_ERR_USER_INPUT,
              "partition_max_blocks must be >= 1");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
+// Options of output, checkpoints and progress.
+static PetscErrorCode ReadOutputOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
+  char text[PETSC_MAX_PATH_LEN];
+  PetscFunctionBeginUser;
   PetscCall(PetscOptionsString("-output_dir", "directory for summary.json, final.h5 and frames", nullptr,
                                scene.output_dir.c_str(), text, sizeof(text), nullptr));
   scene.output_dir = text;
@@ -165,6 +183,17 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
              "checkpoint_interval applies to dynamic problems: set problem dynamic or checkpoint_interval 0");
   PetscCall(PetscOptionsReal("-progress_interval", "wall seconds between progress lines (0: none)", nullptr,
                              scene.progress_interval, &scene.progress_interval, nullptr));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
+  PetscFunctionBeginUser;
+  PetscOptionsBegin(comm, nullptr, "mss scene options", "mss");
+  PetscCall(ReadLatticeOptions(PetscOptionsObject, comm, scene));
+  PetscCall(ReadMaterialOptions(PetscOptionsObject, comm, scene));
+  PetscCall(ReadLoadingOptions(PetscOptionsObject, comm, scene));
+  PetscCall(ReadProblemOptions(PetscOptionsObject, comm, scene));
+  PetscCall(ReadOutputOptions(PetscOptionsObject, comm, scene));
   PetscOptionsEnd();
   PetscFunctionReturn(PETSC_SUCCESS);
 }

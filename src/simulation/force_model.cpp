@@ -1,5 +1,9 @@
-// Cell loops over the distributed lattice calling the element kernels.
+// Cell loops over the distributed lattice calling the element kernels: set-up, forces and energy
+// (the stiffness matrix: force_model_stiffness.cpp; volume statistics and cell fields:
+// force_model_measures.cpp).
 #include "simulation/force_model.hpp"
+
+#include "simulation/cell_visitor.hpp"
 
 #include "model/batched_forces.hpp"
 #include "model/element_topology.hpp"
@@ -35,44 +39,6 @@ ForceModel::~ForceModel() {
   VecDestroy(&mass_);
   ISLocalToGlobalMappingDestroy(&local_to_global_);
 }
-
-namespace {
-// Gathers the 8 corner positions of local cell c from a local (ghosted) array.
-inline void GatherCorners(const PetscScalar *local, const PetscInt *corners, ElementVectors &element) {
-  for (int a = 0; a < corner_count; ++a)
-    element.col(a) = Eigen::Map<const Eigen::Vector3d>(local + 3 * corners[a]);
-}
-// Brings the positions of ghost particles from their owners.
-PetscErrorCode ExchangeGhostPositions(Vec positions) {
-  PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
-  PetscCall(VecGhostUpdateBegin(positions, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(VecGhostUpdateEnd(positions, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(PetscLogEventEnd(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-// Updates the ghost positions, then calls visit(c, element) with the corner positions of every
-// local cell c.
-template <typename Visitor>
-PetscErrorCode VisitCells(const DistributedLattice &lattice, Vec positions, Visitor &&visit) {
-  Vec position_local;
-  const PetscScalar *x;
-  PetscFunctionBeginUser;
-  PetscCall(ExchangeGhostPositions(positions));
-  PetscCall(VecGhostGetLocalForm(positions, &position_local));
-  PetscCall(VecGetArrayRead(position_local, &x));
-  const PetscInt *corners = lattice.Corners().data();
-  ElementVectors element;
-  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
-    GatherCorners(x, corners + 8 * c, element);
-    PetscCall(visit(c, element));
-  }
-  PetscCall(VecRestoreArrayRead(position_local, &x));
-  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-} // namespace
 
 PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Material &material,
                                  const Eigen::Vector3d &gravity) {
@@ -296,129 +262,6 @@ PetscErrorCode ForceModel::ComputeEnergy(Vec positions, ModelEnergy &energy) con
   double total[3];
   PetscCallMPI(MPI_Allreduce(energies, total, 3, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
   energy.spring = total[0], energy.volume = total[1], energy.gravity = total[2];
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode ForceModel::CreateStiffnessMatrix(Mat *stiffness) const {
-  PetscFunctionBeginUser;
-  const PetscInt local_rows = 3 * lattice_->OwnedCount();
-  Mat preallocator;
-  PetscCall(MatCreate(lattice_->Comm(), &preallocator));
-  PetscCall(MatSetType(preallocator, MATPREALLOCATOR));
-  PetscCall(MatSetSizes(preallocator, local_rows, local_rows, PETSC_DETERMINE, PETSC_DETERMINE));
-  PetscCall(MatSetBlockSize(preallocator, 3));
-  if (!local_to_global_) { // only runs that assemble matrices need it
-    const std::vector<PetscInt> blocks = lattice_->LocalToGlobalBlocks();
-    PetscCall(ISLocalToGlobalMappingCreate(lattice_->Comm(), 3, (PetscInt)blocks.size(), blocks.data(),
-                                           PETSC_COPY_VALUES, &local_to_global_));
-  }
-  PetscCall(MatSetLocalToGlobalMapping(preallocator, local_to_global_, local_to_global_));
-  PetscCall(MatSetUp(preallocator));
-  const PetscInt *corners = lattice_->Corners().data();
-  const ElementHessian zero = ElementHessian::Zero();
-  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c)
-    PetscCall(MatSetValuesBlockedLocal(preallocator, 8, corners + 8 * c, 8, corners + 8 * c, zero.data(),
-                                       ADD_VALUES));
-  PetscCall(MatAssemblyBegin(preallocator, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(preallocator, MAT_FINAL_ASSEMBLY));
-
-  PetscCall(MatCreate(lattice_->Comm(), stiffness));
-  PetscCall(MatSetSizes(*stiffness, local_rows, local_rows, PETSC_DETERMINE, PETSC_DETERMINE));
-  PetscCall(MatSetBlockSize(*stiffness, 3));
-  PetscCall(MatSetType(*stiffness, MATAIJ));
-  PetscCall(MatSetOptionsPrefix(*stiffness, "stiffness_"));
-  PetscCall(MatSetFromOptions(*stiffness));
-  PetscCall(MatSetLocalToGlobalMapping(*stiffness, local_to_global_, local_to_global_));
-  PetscCall(MatPreallocatorPreallocate(preallocator, PETSC_TRUE, *stiffness));
-  PetscCall(MatDestroy(&preallocator));
-  PetscCall(MatSetOption(*stiffness, MAT_SYMMETRIC, PETSC_TRUE));
-  PetscCall(MatSetOption(*stiffness, MAT_SYMMETRY_ETERNAL, PETSC_TRUE));
-  PetscCall(MatSetOption(*stiffness, MAT_NEW_NONZERO_ALLOCATION_ERR, PETSC_TRUE));
-
-  MatNullSpace rigid_body;
-  Vec coordinates;
-  PetscCall(VecDuplicate(reference_, &coordinates));
-  PetscCall(VecCopy(reference_, coordinates));
-  PetscCall(MatNullSpaceCreateRigidBody(coordinates, &rigid_body));
-  PetscCall(MatSetNearNullSpace(*stiffness, rigid_body));
-  PetscCall(MatNullSpaceDestroy(&rigid_body));
-  PetscCall(VecDestroy(&coordinates));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode ForceModel::AssembleStiffness(Vec positions, Mat stiffness) const {
-  PetscFunctionBeginUser;
-  PetscCall(PetscLogEventBegin(GetModelEvents().jacobian, 0, 0, 0, 0));
-  PetscCall(MatZeroEntries(stiffness));
-  const PetscInt *corners = lattice_->Corners().data();
-  ElementHessian hessian;
-  PetscCall(
-      VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) -> PetscErrorCode {
-        PetscFunctionBeginUser;
-        hessian.setZero();
-        AddSpringElementHessian(constants_, element, hessian, positive_semidefinite_);
-        if (constants_.has_volume_correction)
-          AddVolumeElementHessian(constants_, element, hessian, positive_semidefinite_);
-        // The element Hessian is symmetric, so its column-major storage is also row-major.
-        PetscCall(MatSetValuesBlockedLocal(stiffness, 8, corners + 8 * c, 8, corners + 8 * c, hessian.data(),
-                                           ADD_VALUES));
-        PetscFunctionReturn(PETSC_SUCCESS);
-      }));
-  PetscCall(MatAssemblyBegin(stiffness, MAT_FINAL_ASSEMBLY));
-  PetscCall(MatAssemblyEnd(stiffness, MAT_FINAL_ASSEMBLY));
-  PetscCall(PetscLogEventEnd(GetModelEvents().jacobian, 0, 0, 0, 0));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode ForceModel::ComputeCellFields(Vec positions, std::vector<double> &volume_ratio,
-                                             std::vector<double> &spring_strain) const {
-  PetscFunctionBeginUser;
-  volume_ratio.resize(lattice_->LocalCellCount());
-  spring_strain.resize(lattice_->LocalCellCount());
-  PetscCall(VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) {
-    volume_ratio[c] = ElementVolume(element) / constants_.rest_volume;
-    double strain = 0;
-    for (const ElementSpring &spring : element_springs) {
-      const double rest = spring.kind == SpringKind::edge            ? constants_.edge_length
-                          : spring.kind == SpringKind::face_diagonal ? constants_.face_length
-                                                                     : constants_.inner_length;
-      strain = std::max(
-          strain, std::abs((element.col(spring.second) - element.col(spring.first)).norm() / rest - 1.0));
-    }
-    spring_strain[c] = strain;
-    return PETSC_SUCCESS;
-  }));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode ForceModel::ComputeVolumeStatistics(Vec positions, VolumeStatistics &statistics) const {
-  std::vector<double> volume_ratio, spring_strain;
-  PetscFunctionBeginUser;
-  PetscCall(ComputeCellFields(positions, volume_ratio, spring_strain));
-  double local_total = 0, local_strain = 0;
-  struct {
-    double value;
-    int rank;
-  } local_minimum = {1e300, 0}, global_minimum;
-  PetscInt minimum_cell = -1;
-  for (size_t c = 0; c < volume_ratio.size(); ++c) {
-    local_total += volume_ratio[c] * constants_.rest_volume;
-    local_strain = std::max(local_strain, spring_strain[c]);
-    // NaN compares false: make it the minimum so that a blow-up is reported at its cell.
-    if (!(volume_ratio[c] >= local_minimum.value))
-      local_minimum.value = volume_ratio[c], minimum_cell = (PetscInt)c;
-  }
-  if (minimum_cell >= 0 && std::isnan(local_minimum.value)) local_minimum.value = -1e300;
-  PetscCallMPI(MPI_Comm_rank(lattice_->Comm(), &local_minimum.rank));
-  PetscCallMPI(
-      MPI_Allreduce(&local_minimum, &global_minimum, 1, MPI_DOUBLE_INT, MPI_MINLOC, lattice_->Comm()));
-  GlobalId cell = minimum_cell >= 0 ? lattice_->CellIds()[minimum_cell] : -1;
-  PetscCallMPI(MPI_Bcast(&cell, 1, MPI_INT64_T, global_minimum.rank, lattice_->Comm()));
-  PetscCallMPI(MPI_Allreduce(&local_total, &statistics.total, 1, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
-  PetscCallMPI(MPI_Allreduce(&local_strain, &statistics.maximum_spring_strain, 1, MPI_DOUBLE, MPI_MAX,
-                             lattice_->Comm()));
-  statistics.minimum_ratio = global_minimum.value;
-  statistics.minimum_cell = cell;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

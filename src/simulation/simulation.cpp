@@ -38,8 +38,23 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   start_seconds_ = MPI_Wtime();
   comm_ = comm;
   scene_ = scene;
+  PetscCall(RegisterStages());
+  PetscCall(PetscLogStagePush(stages_.setup));
+  PetscCall(BuildLattice());
+  PetscCall(PrepareOutput());
+  PetscCall(distributed_.Setup(comm, lattice_, scene.partition_max_blocks));
+  PetscCall(system_.Setup(distributed_, scene));
+  PetscCall(SetupState());
+  if (scene.output_interval > 0) PetscCall(SetupFrames());
+  PetscCall(RecordSetup());
+  PetscCall(PetscLogStagePop());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::RegisterStages() {
   static RunStages registered;
   static bool is_registered = false;
+  PetscFunctionBeginUser;
   if (!is_registered) {
     PetscCall(PetscLogStageRegister("MssSetup", &registered.setup));
     PetscCall(PetscLogStageRegister("MssSolve", &registered.solve));
@@ -47,70 +62,87 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
     is_registered = true;
   }
   stages_ = registered;
-  PetscCall(PetscLogStagePush(stages_.setup));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
-  mss::Lattice &lattice = lattice_;
-  if (scene.shape == LatticeShape::mask)
-    PetscCall(ReadMaskLattice(comm, scene.mask_file, scene.spacing, lattice));
+PetscErrorCode Simulation::BuildLattice() {
+  PetscFunctionBeginUser;
+  if (scene_.shape == LatticeShape::mask)
+    PetscCall(ReadMaskLattice(comm_, scene_.mask_file, scene_.spacing, lattice_));
   else
-    lattice = mss::Lattice::Shape(scene.shape, scene.cells, scene.spacing);
-  const std::string lattice_error = lattice.Validate();
-  PetscCheck(lattice_error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", lattice_error.c_str());
+    lattice_ = mss::Lattice::Shape(scene_.shape, scene_.cells, scene_.spacing);
+  const std::string lattice_error = lattice_.Validate();
+  PetscCheck(lattice_error.empty(), comm_, PETSC_ERR_USER_INPUT, "%s", lattice_error.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::PrepareOutput() {
+  PetscFunctionBeginUser;
   // A restart continues its run: it may replace the results in the checkpoint's own directory.
-  bool overwrite = scene.output_overwrite;
+  bool overwrite = scene_.output_overwrite;
   if (IsRestart()) {
     char here[PATH_MAX], there[PATH_MAX];
     const std::string checkpoint_directory = restart_path_.substr(0, restart_path_.find_last_of('/') + 1);
-    if (realpath(scene.output_dir.c_str(), here) && realpath((checkpoint_directory + ".").c_str(), there))
+    if (realpath(scene_.output_dir.c_str(), here) && realpath((checkpoint_directory + ".").c_str(), there))
       overwrite = overwrite || std::string(here) == std::string(there);
   }
-  PetscCall(PrepareOutputDirectory(comm, scene.output_dir, overwrite));
+  PetscCall(PrepareOutputDirectory(comm_, scene_.output_dir, overwrite));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
-  PetscCall(distributed_.Setup(comm, lattice, scene.partition_max_blocks));
-  PetscCall(system_.Setup(distributed_, scene));
-  const ForceModel &model = system_.Model();
+// Positions: the reference, stretched, constrained coordinates prescribed; or the checkpoint's.
+PetscErrorCode Simulation::SetupState() {
+  PetscFunctionBeginUser;
   PetscCall(distributed_.CreateParticleVector(&positions_));
   PetscCall(distributed_.CreateParticleVector(&forces_));
-  PetscCall(VecCopy(model.ReferencePositions(), positions_));
-  if (scene.initial_stretch.squaredNorm() > 0) {
+  PetscCall(VecCopy(system_.Model().ReferencePositions(), positions_));
+  if (scene_.initial_stretch.squaredNorm() > 0) {
     PetscScalar *x;
     PetscCall(VecGetArray(positions_, &x));
     for (PetscInt q = 0; q < 3 * distributed_.OwnedCount(); ++q)
-      x[q] *= 1.0 + scene.initial_stretch[q % 3];
+      x[q] *= 1.0 + scene_.initial_stretch[q % 3];
     PetscCall(VecRestoreArray(positions_, &x));
   }
-  PetscCall(system_.Conditions().SetPositions(positions_, 0.0, 0.0, scene.problem == ProblemKind::statics));
-  if (IsRestart()) {
-    PetscCall(ReadCheckpointVectors(distributed_, restart_path_, restart_header_, restart_vectors_));
-    PetscCheck(Restart().Vector("position") && Restart().Vector("velocity"), comm, PETSC_ERR_USER_INPUT,
-               "the checkpoint '%s' has no position or velocity dataset", restart_path_.c_str());
-    PetscCall(VecCopy(Restart().Vector("position"), positions_));
-    summary_.time = restart_header_.time;
-    summary_.steps = restart_header_.step;
-  }
-  if (scene.output_interval > 0) {
-    frames_ = std::make_unique<FrameWriter>();
-    PetscCall(frames_->Setup(distributed_, model.ReferencePositions(), scene.output_dir));
-    PetscCall(history_.Setup(comm, scene.output_dir, HistoryColumns()));
-    if (IsRestart()) {
-      // continue the series: the frames written before the checkpoint stay, later ones are redone
-      frames_->ContinueSeries(restart_header_.frame_times);
-      PetscCall(history_.ContinueAfter(restart_header_.frame_times.size()));
-      next_frame_time_ = restart_header_.frame_times.size() * scene.output_interval;
-    }
-  }
+  PetscCall(system_.Conditions().SetPositions(positions_, 0.0, 0.0, scene_.problem == ProblemKind::statics));
+  if (!IsRestart()) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(ReadCheckpointVectors(distributed_, restart_path_, restart_header_, restart_vectors_));
+  PetscCheck(Restart().Vector("position") && Restart().Vector("velocity"), comm_, PETSC_ERR_USER_INPUT,
+             "the checkpoint '%s' has no position or velocity dataset", restart_path_.c_str());
+  PetscCall(VecCopy(Restart().Vector("position"), positions_));
+  summary_.time = restart_header_.time;
+  summary_.steps = restart_header_.step;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
+PetscErrorCode Simulation::SetupFrames() {
+  PetscFunctionBeginUser;
+  frames_ = std::make_unique<FrameWriter>();
+  PetscCall(frames_->Setup(distributed_, system_.Model().ReferencePositions(), scene_.output_dir));
+  PetscCall(history_.Setup(comm_, scene_.output_dir, HistoryColumns()));
+  if (IsRestart()) {
+    // continue the series: the frames written before the checkpoint stay, later ones are redone
+    frames_->ContinueSeries(restart_header_.frame_times);
+    PetscCall(history_.ContinueAfter(restart_header_.frame_times.size()));
+    next_frame_time_ = restart_header_.frame_times.size() * scene_.output_interval;
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The set-up's part of the summary, and its lines on stdout.
+PetscErrorCode Simulation::RecordSetup() {
   PetscMPIInt size;
-  PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_size(comm_, &size));
   const PartitionQuality &quality = distributed_.Quality();
-  summary_.problem = scene.problem == ProblemKind::statics ? "static" : "dynamic";
-  summary_.calibration = CalibrationName(scene.material.calibration);
+  const ForceModel &model = system_.Model();
+  summary_.problem = scene_.problem == ProblemKind::statics ? "static" : "dynamic";
+  summary_.calibration = CalibrationName(scene_.material.calibration);
   summary_.ranks = size;
   summary_.cells = distributed_.GlobalCellCount();
   summary_.particles = distributed_.GlobalParticleCount();
   summary_.active_terms = model.ActiveTerms();
-  if (scene.HasDamping() && scene.problem == ProblemKind::dynamic) summary_.active_terms.push_back("damping");
-  if (scene.HasConstraints()) summary_.active_terms.push_back("boundary_conditions");
+  if (system_.HasDamping()) summary_.active_terms.push_back("damping");
+  if (scene_.HasConstraints()) summary_.active_terms.push_back("boundary_conditions");
   summary_.cells_per_rank_max = quality.cells_max;
   summary_.cells_per_rank_mean = quality.cells_mean;
   summary_.ghosts_per_rank_max = quality.ghosts_max;
@@ -129,7 +161,6 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   for (const std::string &term : summary_.active_terms)
     terms += (terms.empty() ? "" : ", ") + term;
   PetscCall(Print("mss: active terms: %s\n", terms.c_str()));
-  PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -80,6 +80,13 @@ public:
   PetscErrorCode Print(const char *format, ...) const;
 
 private:
+  // The steps of Setup, in order.
+  PetscErrorCode RegisterStages();
+  PetscErrorCode BuildLattice();
+  PetscErrorCode PrepareOutput();
+  PetscErrorCode SetupState();
+  PetscErrorCode SetupFrames();
+  PetscErrorCode RecordSetup();
   /// The columns of history.csv.
   static std::vector<std::string> HistoryColumns();
 

@@ -79,49 +79,45 @@ PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous,
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace
-
-PetscErrorCode RunStatic(Simulation &s) {
+// SNES Newton with line search on the static residual, with the simulation's linear solver.
+PetscErrorCode CreateStaticSolver(StaticContext &c, Mat stiffness, Vec residual, SNES *snes) {
+  Simulation &s = *c.simulation;
   const Scene &scene = s.GetScene();
-  PetscFunctionBeginUser;
-  StaticContext c;
-  c.simulation = &s;
-  c.scale = s.System().ConstraintScale();
-  PetscCall(VecDuplicate(s.Positions(), &c.work));
-  Mat stiffness;
-  PetscCall(s.System().CreateMatrix(&stiffness));
-  Vec residual;
-  PetscCall(VecDuplicate(s.Positions(), &residual));
-
-  SNES snes;
-  PetscCall(SNESCreate(s.Comm(), &snes));
-  PetscCall(SNESSetType(snes, SNESNEWTONLS));
-  PetscCall(SNESSetFunction(snes, residual, StaticResidual, &c));
-  PetscCall(SNESSetJacobian(snes, stiffness, stiffness, StaticJacobian, &c));
-  const double force_scale = scene.material.young_modulus * scene.spacing * scene.spacing;
-  PetscCall(SNESSetTolerances(snes, 1e-12 * force_scale, 1e-10, 1e-14, 50, 100000));
   KSP ksp;
-  PetscCall(SNESGetKSP(snes, &ksp));
+  PC pc;
+  KSPType ksp_type;
+  PCType pc_type;
+  PetscFunctionBeginUser;
+  PetscCall(SNESCreate(s.Comm(), snes));
+  PetscCall(SNESSetType(*snes, SNESNEWTONLS));
+  PetscCall(SNESSetFunction(*snes, residual, StaticResidual, &c));
+  PetscCall(SNESSetJacobian(*snes, stiffness, stiffness, StaticJacobian, &c));
+  const double force_scale = scene.material.young_modulus * scene.spacing * scene.spacing;
+  PetscCall(SNESSetTolerances(*snes, 1e-12 * force_scale, 1e-10, 1e-14, 50, 100000));
+  PetscCall(SNESGetKSP(*snes, &ksp));
   PetscCall(SetDefaultLinearSolver(ksp, s));
-  PetscCall(SNESSetFromOptions(snes));
+  PetscCall(SNESSetFromOptions(*snes));
   PetscCall(CheckUnusedOptions(s.Comm(), true));
   PetscCall(ChooseNewtonMatrix(s, ksp));
-  {
-    KSPType ksp_type;
-    PCType pc_type;
-    PC pc;
-    PetscCall(KSPGetType(ksp, &ksp_type));
-    PetscCall(KSPGetPC(ksp, &pc));
-    PetscCall(PCGetType(pc, &pc_type));
-    s.MutableSummary().integrator = std::string("snes newtonls, ksp ") + ksp_type + ", pc " + pc_type;
-  }
+  PetscCall(KSPGetType(ksp, &ksp_type));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PCGetType(pc, &pc_type));
+  s.MutableSummary().integrator = std::string("snes newtonls, ksp ") + ksp_type + ", pc " + pc_type;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
 
-  PetscCall(s.WriteFrame(0.0, s.Positions(), nullptr));
+// Load increments up to the full load; a failed one is retried at half the size.
+PetscErrorCode StepLoads(StaticContext &c, SNES snes, Mat stiffness) {
+  Simulation &s = *c.simulation;
+  const Scene &scene = s.GetScene();
+  RunSummary &summary = s.MutableSummary();
+  KSP ksp;
   Vec previous;
+  PetscFunctionBeginUser;
+  PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(VecDuplicate(s.Positions(), &previous));
   double load = 0, increment = 1.0 / scene.load_steps;
   PetscInt retries = 0, steps = 0;
-  RunSummary &summary = s.MutableSummary();
   while (load < 1.0 - 1e-14) {
     c.load = std::min(1.0, load + increment);
     PetscCall(VecCopy(s.Positions(), previous));
@@ -163,6 +159,25 @@ PetscErrorCode RunStatic(Simulation &s) {
   summary.steps = steps;
   summary.time = load;
   PetscCall(VecDestroy(&previous));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode RunStatic(Simulation &s) {
+  PetscFunctionBeginUser;
+  StaticContext c;
+  c.simulation = &s;
+  c.scale = s.System().ConstraintScale();
+  PetscCall(VecDuplicate(s.Positions(), &c.work));
+  Mat stiffness;
+  Vec residual;
+  SNES snes;
+  PetscCall(s.System().CreateMatrix(&stiffness));
+  PetscCall(VecDuplicate(s.Positions(), &residual));
+  PetscCall(CreateStaticSolver(c, stiffness, residual, &snes));
+  PetscCall(s.WriteFrame(0.0, s.Positions(), nullptr));
+  PetscCall(StepLoads(c, snes, stiffness));
   PetscCall(VecDestroy(&residual));
   PetscCall(VecDestroy(&c.work));
   PetscCall(MatDestroy(&stiffness));
