@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""Validation of mss against CalculiX on the cases of cases.py.
+"""Validation of mss against CalculiX on the cases of python/mss_tools/cases.py.
 
 For every case: CalculiX (C3D20R, NLGEOM) at FEM resolutions --fem (the finest is the reference,
 the others show FEM's own convergence), and mss at lattice resolutions --lattice for the hybrid model,
