@@ -549,7 +549,7 @@ def cell_multigrid(mpiexec, mss, workdir, scene, options):
     failures += not bitwise
     per_newton = {}
     # cells_only: the smoother without its line patches and the interpolation without its harmonic
-    # cell centres (the cell multigrid of before), which the 16^3 count must halve at least
+    # cell centres (cell patches and trilinear interpolation alone), which the 16^3 count must halve at least
     variants = {"cell_multigrid": [], "gamg": [],
                 "cells_only": ["-cell_multigrid_lines", "false", "-cell_multigrid_harmonic", "false"]}
     for n in (8, 16):

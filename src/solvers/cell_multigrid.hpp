@@ -17,7 +17,7 @@
 //   - coarse level: Galerkin (P^T J P), solved exactly (MUMPS LDL^T, redundantly on several ranks).
 // It is a symmetric preconditioner (pre- and post-smoothing alike), for CG. Options:
 // -cell_multigrid_lines false and -cell_multigrid_harmonic false switch (b) and the harmonic rows
-// off (the method of before, for comparison).
+// off (cell patches and a trilinear coarse level alone, for comparison).
 #pragma once
 
 #include "lattice/lattice.hpp"
