@@ -227,6 +227,7 @@ static PetscErrorCode FirstUnusedOption(bool skip_lazy, std::string &unused) {
                                "pc_mg_",
                                "stiffness_",
                                "redundant_",
+                               "matptap_via",
                                "ksp_converged_reason",
                                "snes_converged_reason",
                                "ts_adapt_monitor"};

@@ -168,3 +168,10 @@ add_test(NAME layering.upward_include
          COMMAND ${CMAKE_CXX_COMPILER} -E ${MSS_IO_ROOTS} ${CMAKE_CURRENT_SOURCE_DIR}/layering/upward_include.cpp)
 set_tests_properties(layering.upward_include PROPERTIES
                      PASS_REGULAR_EXPRESSION "simulation/force_model.hpp: No such file or directory")
+
+# Repeated runs bitwise at 1-4 ranks for every integrator and solver, restarts bitwise at 2-4 ranks.
+add_test(NAME reproducibility
+         COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/reproducibility_check.py "${MSS_MPIEXEC_STRING}"
+                 $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/reproducibility
+                 ${CMAKE_CURRENT_SOURCE_DIR}/scenes/checkpoint_block.yaml ${MSS_RUNS}/beam.yaml)
+set_tests_properties(reproducibility PROPERTIES PROCESSORS 2 TIMEOUT 1200)

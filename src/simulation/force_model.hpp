@@ -6,6 +6,7 @@
 #pragma once
 
 #include "model/material.hpp"
+#include "partition/assembly_rounds.hpp"
 #include "partition/distributed_lattice.hpp"
 
 #include <Eigen/Dense>
@@ -84,6 +85,10 @@ public:
                                    std::vector<double> &spring_strain) const;
 
 private:
+  /// Adds the element Hessians of `cells` (x: local positions) to the rows of their corners in
+  /// assembly round `round`.
+  PetscErrorCode AddCellHessians(const PetscScalar *x, const std::vector<PetscInt> &cells, PetscInt round,
+                                 Mat stiffness) const;
   /// Fills interior_ and boundary_.
   void ClassifyCells();
 
@@ -104,6 +109,7 @@ private:
   };
   CellBatches interior_, boundary_;
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
+  mutable AssemblyRounds assembly_rounds_;                   ///< computed at the first assembly
 };
 
 /// Log events registered once by RegisterModelEvents.

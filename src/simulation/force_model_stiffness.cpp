@@ -1,6 +1,7 @@
 // The assembled stiffness (Hessian of the potential energy) of the force model.
 #include "simulation/force_model.hpp"
 
+#include "partition/assembly_rounds.hpp"
 #include "simulation/cell_visitor.hpp"
 #include "model/element_topology.hpp"
 #include "model/gravity_element.hpp"
@@ -63,26 +64,68 @@ PetscErrorCode ForceModel::CreateStiffnessMatrix(Mat *stiffness) const {
 }
 
 PetscErrorCode ForceModel::AssembleStiffness(Vec positions, Mat stiffness) const {
+  Vec position_local;
+  const PetscScalar *x;
   PetscFunctionBeginUser;
   PetscCall(PetscLogEventBegin(GetModelEvents().jacobian, 0, 0, 0, 0));
+  if (assembly_rounds_.particle_round.empty()) PetscCall(ComputeAssemblyRounds(*lattice_, assembly_rounds_));
   PetscCall(MatZeroEntries(stiffness));
-  const PetscInt *corners = lattice_->Corners().data();
-  ElementHessian hessian;
-  PetscCall(
-      VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) -> PetscErrorCode {
-        PetscFunctionBeginUser;
-        hessian.setZero();
-        AddSpringElementHessian(constants_, element, hessian, positive_semidefinite_);
-        if (constants_.has_volume_correction)
-          AddVolumeElementHessian(constants_, element, hessian, positive_semidefinite_);
-        // The element Hessian is symmetric, so its column-major storage is also row-major.
-        PetscCall(MatSetValuesBlockedLocal(stiffness, 8, corners + 8 * c, 8, corners + 8 * c, hessian.data(),
-                                           ADD_VALUES));
-        PetscFunctionReturn(PETSC_SUCCESS);
-      }));
+  PetscCall(ExchangeGhostPositions(positions));
+  PetscCall(VecGhostGetLocalForm(positions, &position_local));
+  PetscCall(VecGetArrayRead(position_local, &x));
+  // Round 0: every cell's rows of owned corners; round r: the rows of the owners this rank sends
+  // to r-th (partition/assembly_rounds.hpp), each round ended by a flush, so that off-process
+  // contributions are summed in the same order in every run.
+  std::vector<PetscInt> all_cells((size_t)lattice_->LocalCellCount());
+  std::iota(all_cells.begin(), all_cells.end(), 0);
+  for (PetscInt round = 0; round <= assembly_rounds_.rounds; ++round) {
+    PetscCall(AddCellHessians(x, round == 0 ? all_cells : assembly_rounds_.cells[round], round, stiffness));
+    if (round < assembly_rounds_.rounds) {
+      PetscCall(MatAssemblyBegin(stiffness, MAT_FLUSH_ASSEMBLY));
+      PetscCall(MatAssemblyEnd(stiffness, MAT_FLUSH_ASSEMBLY));
+    }
+  }
+  PetscCall(VecRestoreArrayRead(position_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
   PetscCall(MatAssemblyBegin(stiffness, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(stiffness, MAT_FINAL_ASSEMBLY));
   PetscCall(PetscLogEventEnd(GetModelEvents().jacobian, 0, 0, 0, 0));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ForceModel::AddCellHessians(const PetscScalar *x, const std::vector<PetscInt> &cells,
+                                           PetscInt round, Mat stiffness) const {
+  const PetscInt *corners = lattice_->Corners().data();
+  const std::vector<PetscInt> &particle_round = assembly_rounds_.particle_round;
+  ElementVectors element;
+  ElementHessian hessian;
+  std::array<PetscInt, corner_count> rows;
+  std::array<double, 24 * 24> values;
+  PetscFunctionBeginUser;
+  for (const PetscInt c : cells) {
+    const PetscInt *cell = corners + 8 * c;
+    int count = 0;
+    for (int a = 0; a < corner_count; ++a)
+      if (particle_round[cell[a]] == round) rows[count++] = a;
+    if (count == 0) continue;
+    GatherCorners(x, cell, element);
+    hessian.setZero();
+    AddSpringElementHessian(constants_, element, hessian, positive_semidefinite_);
+    if (constants_.has_volume_correction)
+      AddVolumeElementHessian(constants_, element, hessian, positive_semidefinite_);
+    // The element Hessian is symmetric, so its column-major storage is also row-major: the 3 rows
+    // of corner a are the 72 values from 72 a on.
+    const double *selected = hessian.data();
+    if (count < corner_count) {
+      for (int n = 0; n < count; ++n)
+        std::copy(hessian.data() + 72 * rows[n], hessian.data() + 72 * (rows[n] + 1), values.data() + 72 * n);
+      selected = values.data();
+    }
+    PetscInt row_particles[corner_count];
+    for (int n = 0; n < count; ++n)
+      row_particles[n] = cell[rows[n]];
+    PetscCall(MatSetValuesBlockedLocal(stiffness, count, row_particles, 8, cell, selected, ADD_VALUES));
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -6,10 +6,29 @@
 
 namespace mss {
 
+namespace {
+
+// Matrix products P^T A P (GAMG's coarse levels) on several ranks with PETSc's all-at-once
+// algorithm, which adds the remote contributions to a row in a fixed order; the default adds them
+// in message-arrival order, so that at three or more ranks the round-off, and hence the run,
+// changed from one run to the next. A -matptap_via of the user's own is kept.
+PetscErrorCode ReproducibleProducts(MPI_Comm comm) {
+  PetscMPIInt size;
+  PetscBool given;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  PetscCall(PetscOptionsHasName(nullptr, nullptr, "-matptap_via", &given));
+  if (size > 1 && !given) PetscCall(PetscOptionsSetValue(nullptr, "-matptap_via", "allatonce"));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
 PetscErrorCode SetDefaultLinearSolver(KSP ksp, Simulation &simulation, GlobalId direct_limit) {
   const Scene &scene = simulation.GetScene();
   LinearSolverKind kind = scene.linear_solver;
   PetscFunctionBeginUser;
+  PetscCall(ReproducibleProducts(simulation.Comm()));
   if (kind == LinearSolverKind::automatic) {
     if (simulation.Lattice().GlobalParticleCount() <= direct_limit)
       kind = LinearSolverKind::direct;

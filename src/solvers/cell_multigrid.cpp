@@ -442,14 +442,22 @@ PetscErrorCode UpdateHarmonicRows(Mat operator_matrix, Smoother &smoother) {
 /// factorization, so PCMG's own Galerkin product (at every set-up) would be wasted.
 PetscErrorCode UpdateCoarseOperator(Mat operator_matrix, Smoother &smoother) {
   PetscFunctionBeginUser;
-  if (smoother.coarse_matrix) {
-    PetscCall(MatPtAP(operator_matrix, smoother.interpolation, MAT_REUSE_MATRIX, PETSC_DEFAULT,
-                      &smoother.coarse_matrix));
-  } else {
-    PetscCall(MatPtAP(operator_matrix, smoother.interpolation, MAT_INITIAL_MATRIX, PETSC_DEFAULT,
-                      &smoother.coarse_matrix));
+  if (!smoother.coarse_matrix) {
+    // On several ranks the all-at-once algorithm, which gathers the remote contributions to each
+    // coarse row into slots of their own before adding them in a fixed order: PETSc's default
+    // sums them in message-arrival order, which changes the coarse operator's round-off from run
+    // to run at three or more ranks.
+    PetscMPIInt size;
+    PetscCallMPI(MPI_Comm_size(PetscObjectComm((PetscObject)operator_matrix), &size));
+    PetscCall(MatProductCreate(operator_matrix, smoother.interpolation, nullptr, &smoother.coarse_matrix));
+    PetscCall(MatProductSetType(smoother.coarse_matrix, MATPRODUCT_PtAP));
+    if (size > 1) PetscCall(MatProductSetAlgorithm(smoother.coarse_matrix, "allatonce"));
+    PetscCall(MatProductSetFill(smoother.coarse_matrix, PETSC_DEFAULT));
+    PetscCall(MatProductSetFromOptions(smoother.coarse_matrix));
+    PetscCall(MatProductSymbolic(smoother.coarse_matrix));
     PetscCall(KSPSetOperators(smoother.coarse, smoother.coarse_matrix, smoother.coarse_matrix));
   }
+  PetscCall(MatProductNumeric(smoother.coarse_matrix));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
