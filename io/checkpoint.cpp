@@ -196,7 +196,7 @@ PetscErrorCode BroadcastString(MPI_Comm comm, std::string &text) {
 PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::string &directory,
                                const CheckpointHeader &header,
                                const std::vector<std::pair<std::string, Vec>> &vectors, PetscInt keep,
-                               std::string &path) {
+                               std::vector<std::string> &own, std::string &path) {
   PetscFunctionBeginUser;
   const char *pause = std::getenv("MSS_TEST_CHECKPOINT_PAUSE");
   const double test_pause = pause ? std::atof(pause) : 0.0;
@@ -204,7 +204,7 @@ PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::str
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   char name[64];
-  std::snprintf(name, sizeof(name), "checkpoint-%08lld.h5", (long long)header.step);
+  std::snprintf(name, sizeof(name), "checkpoint-%019lld.h5", (long long)header.step);
   path = directory + "/" + name;
   const std::string temporary = path + ".tmp";
   hid_t file;
@@ -271,20 +271,15 @@ PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::str
     ok = std::rename(temporary.c_str(), path.c_str()) == 0;
     int directory_descriptor = open(directory.c_str(), O_RDONLY);
     if (directory_descriptor >= 0) fsync(directory_descriptor), close(directory_descriptor);
-    // keep the newest `keep` checkpoints
-    std::vector<std::string> existing;
-    if (DIR *listing = opendir(directory.c_str())) {
-      while (dirent *entry = readdir(listing)) {
-        const std::string file_name = entry->d_name;
-        if (file_name.rfind("checkpoint-", 0) == 0 && file_name.size() > 3 &&
-            file_name.compare(file_name.size() - 3, 3, ".h5") == 0)
-          existing.push_back(file_name);
+    // keep the newest `keep` checkpoints of this run
+    if (ok) {
+      own.erase(std::remove(own.begin(), own.end(), name), own.end());
+      own.push_back(name);
+      while (keep > 0 && (PetscInt)own.size() > keep) {
+        std::remove((directory + "/" + own.front()).c_str());
+        own.erase(own.begin());
       }
-      closedir(listing);
     }
-    std::sort(existing.begin(), existing.end());
-    for (size_t f = 0; ok && keep > 0 && f + keep < existing.size(); ++f)
-      std::remove((directory + "/" + existing[f]).c_str());
   }
   PetscCallMPI(MPI_Bcast(&ok, 1, MPI_INT, 0, comm));
   PetscCheck(ok, comm, PETSC_ERR_FILE_WRITE, "cannot rename '%s' to '%s'", temporary.c_str(), path.c_str());

@@ -28,14 +28,17 @@ struct CheckpointHeader {
   std::vector<double> integrator_scalars; ///< scalar state of the integrator (e.g. BDF order and times)
 };
 
-/// Writes a checkpoint of the named particle vectors (bs 3, PETSc particle layout). Collective.
+/// Writes a checkpoint of the named particle vectors (bs 3, PETSc particle layout), named
+/// checkpoint-<step, 19 digits>.h5 so that names sort by step. `own` lists the checkpoints of this
+/// run, oldest first: the new one is added and the oldest beyond the newest `keep` are deleted;
+/// no other file is touched. Collective.
 /// Returns the file name through path. Fault injection for tests, not a user option: the
 /// environment variable MSS_TEST_CHECKPOINT_PAUSE=S makes each write sleep S seconds after the
 /// first dataset, so that a test can kill the run mid-write.
 PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::string &directory,
                                const CheckpointHeader &header,
                                const std::vector<std::pair<std::string, Vec>> &vectors, PetscInt keep,
-                               std::string &path);
+                               std::vector<std::string> &own, std::string &path);
 
 /// Reads and checks the header of a checkpoint (rank 0 reads, all ranks get it). A missing,
 /// truncated, foreign or version-mismatched file is an input error naming the file.

@@ -5,7 +5,9 @@
 #include "io/output_directory.hpp"
 #include "io/state_file.hpp"
 
+#include <fcntl.h>
 #include <sys/stat.h>
+#include <unistd.h>
 
 #include <cstdio>
 #include <sstream>
@@ -103,6 +105,51 @@ static std::string DataItem(const std::string &dimensions, const char *type, con
          "\" Precision=\"8\" Format=\"HDF\">" + path + "</DataItem>";
 }
 
+std::string FrameWriter::GridText(size_t frame, GlobalId particles, GlobalId cells) const {
+  const std::string node_vectors = std::to_string(particles) + " 3", cell_count = std::to_string(cells);
+  char file[64];
+  std::snprintf(file, sizeof(file), "frames/frame-%06d.h5", (int)frame);
+  const std::string path(file);
+  std::ostringstream xdmf;
+  xdmf.precision(17);
+  xdmf << "   <Grid Name=\"frame-" << frame << "\" GridType=\"Uniform\">\n"
+       << "    <Time Value=\"" << times_[frame] << "\"/>\n"
+       << "    <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"" << cells << "\">"
+       << DataItem(cell_count + " 8", "Int", "frames/mesh.h5:/topology") << "</Topology>\n"
+       << "    <Geometry GeometryType=\"XYZ\">" << DataItem(node_vectors, "Float", path + ":/position")
+       << "</Geometry>\n"
+       << "    <Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">"
+       << DataItem(node_vectors, "Float", path + ":/displacement") << "</Attribute>\n";
+  for (const std::string &field : field_names_)
+    xdmf << "    <Attribute Name=\"" << field << "\" AttributeType=\"Scalar\" Center=\"Cell\">"
+         << DataItem(cell_count, "Float", path + ":/" + field) << "</Attribute>\n";
+  xdmf << "   </Grid>\n";
+  return xdmf.str();
+}
+
+// The first time (and after a restart) the whole index through a temporary file; then each frame
+// appended in place: its grid and the closing tags written over the old closing tags in one
+// write, so that the cost per frame is constant and a killed run leaves a valid index.
+bool FrameWriter::UpdateIndex(GlobalId particles, GlobalId cells) {
+  static const std::string closing = "  </Grid>\n </Domain>\n</Xdmf>\n";
+  const std::string path = directory_ + "/frames.xdmf";
+  if (index_end_ < 0) {
+    std::string xdmf = "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
+                       "  <Grid Name=\"mss\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
+    for (size_t f = 0; f < times_.size(); ++f)
+      xdmf += GridText(f, particles, cells);
+    index_end_ = (long long)xdmf.size();
+    return WriteFileAtomically(directory_, "frames.xdmf", xdmf + closing);
+  }
+  const std::string text = GridText(times_.size() - 1, particles, cells) + closing;
+  const int descriptor = open(path.c_str(), O_WRONLY);
+  if (descriptor < 0) return false;
+  const bool ok = pwrite(descriptor, text.data(), text.size(), (off_t)index_end_) == (ssize_t)text.size();
+  close(descriptor);
+  index_end_ += (long long)(text.size() - closing.size());
+  return ok;
+}
+
 PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<CellField> &cell_fields) {
   PetscFunctionBeginUser;
   const DistributedLattice &lattice = *lattice_;
@@ -148,32 +195,7 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
   int written = 1;
-  if (rank == 0) {
-    const std::string node_vectors = std::to_string(particles) + " 3", cell_count = std::to_string(cells);
-    std::ostringstream xdmf;
-    xdmf.precision(17);
-    xdmf << "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
-         << "  <Grid Name=\"mss\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
-    for (size_t f = 0; f < times_.size(); ++f) {
-      char file[64];
-      std::snprintf(file, sizeof(file), "frames/frame-%06d.h5", (int)f);
-      const std::string path(file);
-      xdmf << "   <Grid Name=\"frame-" << f << "\" GridType=\"Uniform\">\n"
-           << "    <Time Value=\"" << times_[f] << "\"/>\n"
-           << "    <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"" << cells << "\">"
-           << DataItem(cell_count + " 8", "Int", "frames/mesh.h5:/topology") << "</Topology>\n"
-           << "    <Geometry GeometryType=\"XYZ\">" << DataItem(node_vectors, "Float", path + ":/position")
-           << "</Geometry>\n"
-           << "    <Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">"
-           << DataItem(node_vectors, "Float", path + ":/displacement") << "</Attribute>\n";
-      for (const std::string &field : field_names_)
-        xdmf << "    <Attribute Name=\"" << field << "\" AttributeType=\"Scalar\" Center=\"Cell\">"
-             << DataItem(cell_count, "Float", path + ":/" + field) << "</Attribute>\n";
-      xdmf << "   </Grid>\n";
-    }
-    xdmf << "  </Grid>\n </Domain>\n</Xdmf>\n";
-    written = WriteFileAtomically(directory_, "frames.xdmf", xdmf.str());
-  }
+  if (rank == 0) written = UpdateIndex(particles, cells);
   PetscCallMPI(MPI_Bcast(&written, 1, MPI_INT, 0, lattice.Comm()));
   PetscCheck(written, lattice.Comm(), PETSC_ERR_FILE_WRITE, "cannot write '%s/frames.xdmf'",
              directory_.c_str());

@@ -2,8 +2,9 @@
 // in DIR/frames/mesh.h5 (connectivity in natural particle order, reference positions) and one
 // HDF5 file per frame, DIR/frames/frame-NNNNNN.h5 (positions and displacement per particle,
 // V/V0 and the largest spring strain per cell), all written collectively in the natural
-// (partition-independent) order. Each file is written to a temporary name and renamed, and the
-// XDMF index is rewritten after every frame, so a killed run leaves a readable series.
+// (partition-independent) order. Each frame file is written to a temporary name and renamed, and
+// the XDMF index gets each new frame appended in place (constant cost per frame), so a killed run
+// leaves a readable series.
 #pragma once
 
 #include "partition/distributed_lattice.hpp"
@@ -34,10 +35,19 @@ public:
   PetscInt FrameCount() const { return (PetscInt)times_.size(); }
   const std::vector<double> &Times() const { return times_; }
   /// After a restart: the frames already written (their files stay).
-  void ContinueSeries(const std::vector<double> &times) { times_ = times; }
+  void ContinueSeries(const std::vector<double> &times) {
+    times_ = times;
+    index_end_ = -1;
+  }
 
 private:
+  /// The XDMF grid of one frame.
+  std::string GridText(size_t frame, GlobalId particles, GlobalId cells) const;
+  /// Rank 0: frames.xdmf after the newest frame; false when it cannot be written.
+  bool UpdateIndex(GlobalId particles, GlobalId cells);
+
   const DistributedLattice *lattice_ = nullptr;
+  long long index_end_ = -1; ///< offset of the closing tags in frames.xdmf; -1: write it whole
   std::string directory_;
   std::vector<double> times_;
   std::vector<std::string> field_names_; ///< the cell fields of the frames written so far

@@ -1,6 +1,10 @@
 // Output directory checks and atomic small-file writes.
 #include "io/output_directory.hpp"
 
+#include <dirent.h>
+#include <fcntl.h>
+#include <signal.h>
+
 #include <cerrno>
 #include <cstdio>
 #include <cstring>
@@ -27,6 +31,101 @@ static std::string MakeDirectories(const std::string &directory) {
   return "";
 }
 
+namespace {
+
+const char *lock_name = "/.mss-lock";
+
+std::string HostName() {
+  char host[256] = "";
+  gethostname(host, sizeof(host) - 1);
+  return host;
+}
+
+// Removes the temporary files (*.tmp) a killed run left in directory.
+void RemoveTemporaries(const std::string &directory) {
+  if (DIR *listing = opendir(directory.c_str())) {
+    while (dirent *entry = readdir(listing)) {
+      const std::string name = entry->d_name;
+      if (name.size() > 4 && name.compare(name.size() - 4, 4, ".tmp") == 0)
+        std::remove((directory + "/" + name).c_str());
+    }
+    closedir(listing);
+  }
+}
+
+// A process that has ended but not been reaped yet.
+bool IsZombie(long long pid) {
+  std::FILE *file = std::fopen(("/proc/" + std::to_string(pid) + "/stat").c_str(), "r");
+  if (!file) return false;
+  char state = 0;
+  const bool read = std::fscanf(file, "%*d (%*[^)]) %c", &state) == 1;
+  std::fclose(file);
+  return read && state == 'Z';
+}
+
+// Takes the directory's lock: empty on success, else why not.
+std::string Lock(const std::string &directory) {
+  const std::string path = directory + lock_name, mine = std::to_string(getpid()) + " " + HostName();
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    const int descriptor = open(path.c_str(), O_WRONLY | O_CREAT | O_EXCL, 0644);
+    if (descriptor >= 0) {
+      const bool written = write(descriptor, mine.data(), mine.size()) == (ssize_t)mine.size();
+      close(descriptor);
+      if (!written) return "cannot write the lock '" + path + "'";
+      RemoveTemporaries(directory);
+      RemoveTemporaries(directory + "/frames");
+      return "";
+    }
+    if (errno != EEXIST) return "cannot create the lock '" + path + "': " + std::strerror(errno);
+    long long pid = 0;
+    char host[256] = "";
+    if (std::FILE *file = std::fopen(path.c_str(), "r")) {
+      if (std::fscanf(file, "%lld %255s", &pid, host) < 1) pid = 0;
+      std::fclose(file);
+    }
+    const bool alive = pid > 0 && kill((pid_t)pid, 0) == 0 && !IsZombie(pid);
+    if (host == HostName() && !alive) { // stale: its run is gone
+      std::remove(path.c_str());
+      continue;
+    }
+    return "another mss run (pid " + std::to_string(pid) + " on " + (host[0] ? host : "an unknown host") +
+           ") is writing into '" + directory +
+           "': wait for it to end or choose another output_dir (if no such run " + "exists, remove '" + path +
+           "')";
+  }
+  return "cannot take the lock '" + path + "'";
+}
+
+bool HoldsEarlierResults(const std::string &directory, std::string &name) {
+  for (const char *result : {"summary.json", "final.h5", "frames.xdmf"})
+    if (access((directory + "/" + result).c_str(), F_OK) == 0) {
+      name = result;
+      return true;
+    }
+  bool found = false;
+  if (DIR *listing = opendir(directory.c_str())) {
+    while (dirent *entry = readdir(listing)) {
+      const std::string file = entry->d_name;
+      if (file.rfind("checkpoint-", 0) == 0 && file.size() > 3 &&
+          file.compare(file.size() - 3, 3, ".h5") == 0) {
+        name = file;
+        found = true;
+        break;
+      }
+    }
+    closedir(listing);
+  }
+  return found;
+}
+
+} // namespace
+
+void ReleaseOutputDirectory(MPI_Comm comm, const std::string &directory) {
+  PetscMPIInt rank = 0;
+  MPI_Comm_rank(comm, &rank);
+  if (rank == 0) std::remove((directory + lock_name).c_str());
+}
+
 PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &directory, bool overwrite) {
   PetscMPIInt rank;
   PetscFunctionBeginUser;
@@ -42,14 +141,15 @@ PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &director
       else
         std::fclose(file), std::remove(probe.c_str());
     }
-    if (error.empty() && !overwrite)
-      for (const char *name : {"summary.json", "final.h5", "frames.xdmf"})
-        if (access((directory + "/" + name).c_str(), F_OK) == 0) {
-          error = "'" + directory + "/" + name +
-                  "' holds the results of an earlier run: choose another output_dir or set -output_overwrite "
-                  "true";
-          break;
-        }
+    std::string name;
+    if (error.empty()) error = Lock(directory);
+    if (error.empty() && !overwrite && HoldsEarlierResults(directory, name)) {
+      error =
+          "'" + directory + "/" + name +
+          "' holds the results of an earlier run (checkpoints: its recovery points; mss restart continues "
+          "from them): choose another output_dir or set -output_overwrite true";
+      ReleaseOutputDirectory(MPI_COMM_SELF, directory);
+    }
     if (!error.empty()) error = "output_dir: " + error;
   }
   int length = (int)error.size();

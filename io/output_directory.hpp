@@ -1,5 +1,8 @@
-// The run's output directory: created if needed, checked writable before any work, and never
-// holding an earlier run's results unless output_overwrite is set.
+// The run's output directory: created if needed, checked writable before any work, never
+// holding an earlier run's results (summary, final state, frames, or checkpoints: a killed run's
+// only recovery points) unless output_overwrite is set, and locked while a run writes into it
+// (DIR/.mss-lock holds the pid and host of the run; a lock whose process is gone is stale and
+// taken over, with the temporary files such a run left).
 #pragma once
 
 #include "common/petsc_compat.hpp"
@@ -8,8 +11,13 @@
 
 namespace mss {
 
-/// Collective. An unwritable directory, or earlier results without overwrite, is an input error.
+/// Collective. An unwritable directory, earlier results without overwrite, or a directory another
+/// run is writing into (whatever overwrite says) is an input error. On success the run holds the
+/// directory's lock.
 PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &directory, bool overwrite);
+
+/// Gives the lock up (rank 0 removes it; no communication, so it may be called on any exit path).
+void ReleaseOutputDirectory(MPI_Comm comm, const std::string &directory);
 
 /// Writes `text` to directory/name through a temporary file and a rename (rank 0 only).
 bool WriteFileAtomically(const std::string &directory, const std::string &name, const std::string &text);

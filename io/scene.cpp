@@ -33,19 +33,41 @@ PetscErrorCode InsertSceneFile(MPI_Comm comm, const std::string &file) {
 }
 
 // Options of the lattice: cells, spacing, shape or mask.
+// value must be finite and >= 0 (> 0 when positive).
+static PetscErrorCode CheckRange(MPI_Comm comm, const char *name, double value, bool positive) {
+  PetscFunctionBeginUser;
+  PetscCheck(std::isfinite(value) && (positive ? value > 0 : value >= 0), comm, PETSC_ERR_USER_INPUT,
+             "%s = %s is invalid: it must be a finite number %s 0", name, ValueText(value).c_str(),
+             positive ? ">" : ">=");
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
   char text[PETSC_MAX_PATH_LEN];
   PetscBool set;
   PetscFunctionBeginUser;
-  PetscInt cells[3] = {(PetscInt)scene.cells[0], (PetscInt)scene.cells[1], (PetscInt)scene.cells[2]},
-           count = 3;
-  PetscCall(PetscOptionsIntArray("-lattice_cells", "cells of the bounding box nx,ny,nz", nullptr, cells,
-                                 &count, &set));
+  // read as numbers, so that a fourth component or a value beyond the integers is named, not wrapped
+  PetscReal cells[4] = {(PetscReal)scene.cells[0], (PetscReal)scene.cells[1], (PetscReal)scene.cells[2], 0};
+  PetscInt count = 4;
+  PetscCall(PetscOptionsRealArray("-lattice_cells", "cells of the bounding box nx,ny,nz", nullptr, cells,
+                                  &count, &set));
   PetscCheck(!set || count == 3, comm, PETSC_ERR_USER_INPUT,
-             "lattice_cells needs three integers nx,ny,nz (got %d)", (int)count);
-  scene.cells = {cells[0], cells[1], cells[2]};
+             "lattice_cells needs three integers nx,ny,nz (got %d numbers)", (int)count);
+  for (int d = 0; d < 3; ++d) {
+    PetscCheck(cells[d] >= 1 && cells[d] <= 1e9 && cells[d] == std::floor(cells[d]), comm,
+               PETSC_ERR_USER_INPUT,
+               "lattice_cells = %s,%s,%s is invalid: each must be a whole number from 1 to 1e9",
+               ValueText(cells[0]).c_str(), ValueText(cells[1]).c_str(), ValueText(cells[2]).c_str());
+    scene.cells[d] = (GlobalId)cells[d];
+  }
   PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing,
                              &scene.spacing, nullptr));
+  PetscCheck(
+      scene.spacing > 0 && std::isfinite(scene.spacing * scene.spacing * scene.spacing) &&
+          scene.spacing * scene.spacing * scene.spacing > 0 && scene.spacing <= 1e6,
+      comm, PETSC_ERR_USER_INPUT,
+      "lattice_spacing = %s is invalid: it must be > 0 and at most 1e6 m, with a representable cell volume",
+      ValueText(scene.spacing).c_str());
   const char *shapes[] = {"box", "sphere", "cylinder", "ellipsoid", "LatticeShape", "", nullptr};
   PetscCall(ReadEnumOption(PetscOptionsObject, "-lattice_shape", "which cells of the box exist", shapes,
                            scene.shape));
@@ -102,8 +124,8 @@ static PetscErrorCode ReadLoadingOptions(PetscOptionItems *PetscOptionsObject, M
     std::snprintf(name, sizeof(name), "-bc_%s_ramp", FaceName(face));
     PetscCall(PetscOptionsReal(name, "time (s) over which the displacement grows linearly from 0", nullptr,
                                condition.ramp, &condition.ramp, nullptr));
-    PetscCheck(condition.ramp >= 0, comm, PETSC_ERR_USER_INPUT,
-               "%s = %g is invalid: a ramp time must be >= 0", name + 1, condition.ramp);
+    PetscCheck(condition.ramp >= 0 && std::isfinite(condition.ramp), comm, PETSC_ERR_USER_INPUT,
+               "%s = %g is invalid: a ramp time must be finite and >= 0", name + 1, condition.ramp);
     PetscCheck(condition.kind != FaceKind::fixed || condition.displacement.squaredNorm() == 0, comm,
                PETSC_ERR_USER_INPUT, "bc_%s is fixed (u = 0) but bc_%s_displacement is not zero: use plate",
                FaceName(face), FaceName(face));
@@ -112,6 +134,8 @@ static PetscErrorCode ReadLoadingOptions(PetscOptionItems *PetscOptionsObject, M
                              scene.damping_mass, &scene.damping_mass, nullptr));
   PetscCall(PetscOptionsReal("-damping_stiffness", "Rayleigh stiffness damping b (s)", nullptr,
                              scene.damping_stiffness, &scene.damping_stiffness, nullptr));
+  PetscCall(CheckRange(comm, "damping_mass", scene.damping_mass, false));
+  PetscCall(CheckRange(comm, "damping_stiffness", scene.damping_stiffness, false));
   PetscCheck(scene.damping_mass >= 0 && scene.damping_stiffness >= 0, comm, PETSC_ERR_USER_INPUT,
              "damping_mass = %g and damping_stiffness = %g must both be >= 0", scene.damping_mass,
              scene.damping_stiffness);
@@ -138,6 +162,8 @@ static PetscErrorCode ReadProblemOptions(PetscOptionItems *PetscOptionsObject, M
              (int)scene.load_steps);
   PetscCall(PetscOptionsInt("-load_retries", "static: halvings of a failed load increment", nullptr,
                             scene.load_retries, &scene.load_retries, nullptr));
+  PetscCheck(scene.load_retries >= 0, comm, PETSC_ERR_USER_INPUT,
+             "load_retries = %d is invalid: it must be >= 0", (int)scene.load_retries);
   PetscCall(ReadEnumOption(PetscOptionsObject, "-jacobian",
                            "implicit Newton matrix: exact Hessian, its positive semidefinite part, or auto "
                            "(exact with LU, positive otherwise)",
@@ -166,14 +192,12 @@ static PetscErrorCode ReadOutputOptions(PetscOptionItems *PetscOptionsObject, MP
   PetscCheck(!scene.output_dir.empty(), comm, PETSC_ERR_USER_INPUT, "output_dir must not be empty");
   PetscCall(PetscOptionsReal("-output_interval", "simulated time between frames (0: no frames)", nullptr,
                              scene.output_interval, &scene.output_interval, nullptr));
-  PetscCheck(scene.output_interval >= 0, comm, PETSC_ERR_USER_INPUT, "output_interval = %g must be >= 0",
-             scene.output_interval);
+  PetscCall(CheckRange(comm, "output_interval", scene.output_interval, false));
   PetscCall(ReadSwitchOption(PetscOptionsObject, "-output_overwrite",
                              "replace the results of an earlier run in output_dir", scene.output_overwrite));
   PetscCall(PetscOptionsReal("-checkpoint_interval", "simulated time between checkpoints (0: none)", nullptr,
                              scene.checkpoint_interval, &scene.checkpoint_interval, nullptr));
-  PetscCheck(scene.checkpoint_interval >= 0, comm, PETSC_ERR_USER_INPUT,
-             "checkpoint_interval = %g must be >= 0", scene.checkpoint_interval);
+  PetscCall(CheckRange(comm, "checkpoint_interval", scene.checkpoint_interval, false));
   PetscCall(PetscOptionsInt("-checkpoint_keep", "number of newest checkpoints kept", nullptr,
                             scene.checkpoint_keep, &scene.checkpoint_keep, nullptr));
   PetscCheck(scene.checkpoint_keep >= 1, comm, PETSC_ERR_USER_INPUT, "checkpoint_keep = %d must be >= 1",
@@ -183,6 +207,7 @@ static PetscErrorCode ReadOutputOptions(PetscOptionItems *PetscOptionsObject, MP
              "checkpoint_interval applies to dynamic problems: set problem dynamic or checkpoint_interval 0");
   PetscCall(PetscOptionsReal("-progress_interval", "wall seconds between progress lines (0: none)", nullptr,
                              scene.progress_interval, &scene.progress_interval, nullptr));
+  PetscCall(CheckRange(comm, "progress_interval", scene.progress_interval, false));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -217,7 +242,8 @@ static PetscErrorCode FirstUnusedOption(bool skip_lazy, std::string &unused) {
                                   "no_signal_handler",
                                   "check_pointer_intensity",
                                   "fp_trap",
-                                  "memory_view"};
+                                  "memory_view",
+                                  "matptap_via"}; // set by mss itself on several ranks (linear_solver.cpp)
   // Read only when a solver is first set up, or when it solves (the *_converged_reason viewers).
   static const char *lazy[] = {"mg_",
                                "sub_",
@@ -227,7 +253,6 @@ static PetscErrorCode FirstUnusedOption(bool skip_lazy, std::string &unused) {
                                "pc_mg_",
                                "stiffness_",
                                "redundant_",
-                               "matptap_via",
                                "ksp_converged_reason",
                                "snes_converged_reason",
                                "ts_adapt_monitor"};

@@ -12,7 +12,9 @@
 #include "simulation/option_help.hpp"
 #include "simulation/simulation.hpp"
 
+#include <cstdlib>
 #include <cstring>
+#include <string>
 #include <vector>
 
 static int command_argc;
@@ -38,6 +40,22 @@ static bool LooksLikeValue(const char *text) {
   return end != text;
 }
 
+// Two option values are the same when their texts are, or when both are numbers (lists of them)
+// of the same values: 4e5 and 400000.
+static bool SameValue(const std::string &a, const std::string &b) {
+  if (a == b) return true;
+  const char *p = a.c_str(), *q = b.c_str();
+  while (*p && *q) {
+    char *end_p, *end_q;
+    const double x = std::strtod(p, &end_p), y = std::strtod(q, &end_q);
+    if (end_p == p || end_q == q || x != y) return false;
+    p = end_p, q = end_q;
+    if (*p != *q || (*p && *p != ',')) return false;
+    if (*p) ++p, ++q;
+  }
+  return !*p && !*q;
+}
+
 static PetscErrorCode CheckRestartOptions(const mss::CheckpointHeader &header, const char *checkpoint) {
   PetscOptions saved;
   PetscFunctionBeginUser;
@@ -53,7 +71,7 @@ static PetscErrorCode CheckRestartOptions(const mss::CheckpointHeader &header, c
     char stored[PETSC_MAX_PATH_LEN] = "";
     PetscBool present;
     PetscCall(PetscOptionsGetString(saved, nullptr, command_argv[a], stored, sizeof(stored), &present));
-    if (!present || value != stored) refused = name;
+    if (!present || !SameValue(value, stored)) refused = name;
   }
   PetscCall(PetscOptionsDestroy(&saved));
   PetscCheck(
@@ -78,6 +96,12 @@ static PetscErrorCode RunSimulation(const char *scene_file, const char *checkpoi
     char dt[32];
     std::snprintf(dt, sizeof(dt), "%.17g", header.dt);
     PetscCall(PetscOptionsSetValue(nullptr, "-ts_dt", dt));
+    // continue in the checkpoint's own directory unless told otherwise (the stored output_dir may
+    // be relative to where the run was started)
+    const std::string path = checkpoint, directory = path.find('/') == std::string::npos
+                                                         ? std::string(".")
+                                                         : path.substr(0, path.find_last_of('/'));
+    PetscCall(PetscOptionsSetValue(nullptr, "-output_dir", directory.empty() ? "/" : directory.c_str()));
     PetscCall(PetscOptionsInsert(nullptr, &command_argc, &command_argv, nullptr));
   } else if (scene_file) {
     // The scene file first, then the command line again so that it wins.

@@ -175,3 +175,10 @@ add_test(NAME reproducibility
                  $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/reproducibility
                  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/checkpoint_block.yaml ${MSS_RUNS}/beam.yaml)
 set_tests_properties(reproducibility PROPERTIES PROCESSORS 2 TIMEOUT 1200)
+
+# Hostile input, lost results and hangs (hostile_input_check.py).
+add_test(NAME hostile_input
+         COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/hostile_input_check.py "${MSS_MPIEXEC_STRING}"
+                 $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/hostile-input
+                 ${CMAKE_CURRENT_SOURCE_DIR}/scenes/checkpoint_block.yaml)
+set_tests_properties(hostile_input PROPERTIES PROCESSORS 2 TIMEOUT 900)

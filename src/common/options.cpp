@@ -2,9 +2,16 @@
 #include "common/options.hpp"
 
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 
 namespace mss {
+
+std::string ValueText(double value) {
+  char text[32];
+  std::snprintf(text, sizeof(text), "%.6g", value);
+  return text;
+}
 
 PetscErrorCode ReadSwitchOption(PetscOptionItems *PetscOptionsObject, const char *name, const char *help,
                                 bool &value) {

@@ -8,9 +8,13 @@
 
 #include <Eigen/Dense>
 
+#include <string>
 #include <type_traits>
 
 namespace mss {
+
+/// A number as a message shows it (%.6g: 0, -1, inf, 1e+300).
+std::string ValueText(double value);
 
 /// A true/false option (also yes/no, 1/0, or a bare flag for true); another value is one error
 /// naming the option. Left as it is when absent.

@@ -1,6 +1,7 @@
 // Dynamic problems with PETSc TS. The driver: choose the formulation from -ts_type, set up the TS
 // with the defaults that fit it, attach the monitors, solve to ts_max_time, record the results.
 // Explicit runs estimate the stable step before starting and refuse a larger one unless forced.
+#include "common/options.hpp"
 #include "simulation/formulation.hpp"
 #include "simulation/formulations/verlet_ts.hpp"
 #include "simulation/linear_solver.hpp"
@@ -122,6 +123,10 @@ PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double
   PetscReal dt, max_time = 1.0;
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_dt", &dt, &dt_given));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-ts_max_time", &max_time, nullptr));
+  PetscCheck(!dt_given || (std::isfinite(dt) && dt > 0), s.Comm(), PETSC_ERR_USER_INPUT,
+             "ts_dt = %s is invalid: the time step must be a finite number > 0", ValueText(dt).c_str());
+  PetscCheck(std::isfinite(max_time) && max_time > 0, s.Comm(), PETSC_ERR_USER_INPUT,
+             "ts_max_time = %s is invalid: it must be a finite number > 0", ValueText(max_time).c_str());
   if (!dt_given) dt = formulation.IsExplicit() ? 0.5 * verlet_limit : max_time / 200;
   PetscCall(TSSetTimeStep(ts, dt));
   if (s.IsRestart()) {

@@ -143,8 +143,7 @@ public:
     if (!due && !step.stop_requested) PetscFunctionReturn(PETSC_SUCCESS);
     std::string path;
     PetscCall(Write(step, path));
-    while (interval_ > 0 && next_ <= step.Time() + 1e-9 * interval_)
-      next_ += interval_;
+    if (interval_ > 0) next_ = NextMultiple(step.Time(), interval_);
     if (step.stop_requested) {
       step.message = Format("stopped by signal at step %d, t = %.6g; checkpoint %s", (int)step.Step(),
                             step.Time(), path.c_str());

@@ -5,6 +5,9 @@
 #include "io/output_directory.hpp"
 #include "io/state_file.hpp"
 
+#include <dirent.h>
+
+#include <algorithm>
 #include <climits>
 #include <cstdarg>
 #include <cstdlib>
@@ -12,6 +15,7 @@
 namespace mss {
 
 Simulation::~Simulation() {
+  if (holds_output_lock_) ReleaseOutputDirectory(comm_, scene_.output_dir);
   for (auto &entry : restart_vectors_)
     VecDestroy(&entry.second);
   VecDestroy(&positions_);
@@ -79,14 +83,30 @@ PetscErrorCode Simulation::BuildLattice() {
 PetscErrorCode Simulation::PrepareOutput() {
   PetscFunctionBeginUser;
   // A restart continues its run: it may replace the results in the checkpoint's own directory.
-  bool overwrite = scene_.output_overwrite;
+  bool overwrite = scene_.output_overwrite, own_directory = false;
+  const std::string checkpoint_directory = restart_path_.substr(0, restart_path_.find_last_of('/') + 1);
   if (IsRestart()) {
     char here[PATH_MAX], there[PATH_MAX];
-    const std::string checkpoint_directory = restart_path_.substr(0, restart_path_.find_last_of('/') + 1);
     if (realpath(scene_.output_dir.c_str(), here) && realpath((checkpoint_directory + ".").c_str(), there))
-      overwrite = overwrite || std::string(here) == std::string(there);
+      own_directory = std::string(here) == std::string(there);
   }
-  PetscCall(PrepareOutputDirectory(comm_, scene_.output_dir, overwrite));
+  PetscCall(PrepareOutputDirectory(comm_, scene_.output_dir, overwrite || own_directory));
+  holds_output_lock_ = true;
+  // Continuing in its own directory, the run's earlier checkpoints (up to the one it restarts
+  // from) are its own, for the rotation.
+  if (own_directory) {
+    const std::string restarted = restart_path_.substr(restart_path_.find_last_of('/') + 1);
+    if (DIR *listing = opendir(scene_.output_dir.c_str())) {
+      while (dirent *entry = readdir(listing)) {
+        const std::string name = entry->d_name;
+        if (name.rfind("checkpoint-", 0) == 0 && name.size() == restarted.size() && name <= restarted &&
+            name.compare(name.size() - 3, 3, ".h5") == 0)
+          own_checkpoints_.push_back(name);
+      }
+      closedir(listing);
+    }
+    std::sort(own_checkpoints_.begin(), own_checkpoints_.end());
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -206,8 +226,9 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
       row.insert(row.end(), {v.x(), v.y(), v.z()});
   PetscCall(history_.Append(row));
   PetscCall(PetscLogStagePop());
-  while (next_frame_time_ <= time + 1e-9 * scene_.output_interval)
-    next_frame_time_ += scene_.output_interval;
+  // the first multiple of the interval after this frame (a closed form: repeated additions of a
+  // tiny interval to a large time would not advance)
+  next_frame_time_ = NextMultiple(time, scene_.output_interval);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -229,8 +250,8 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   PetscCall(PetscFree(options));
   if (frames_) header.frame_times = frames_->Times();
   const double start = MPI_Wtime();
-  PetscCall(
-      mss::WriteCheckpoint(distributed_, scene_.output_dir, header, vectors, scene_.checkpoint_keep, path));
+  PetscCall(mss::WriteCheckpoint(distributed_, scene_.output_dir, header, vectors, scene_.checkpoint_keep,
+                                 own_checkpoints_, path));
   const double seconds = MPI_Wtime() - start;
   const double megabytes = (double)distributed_.GlobalParticleCount() * (8.0 + 24.0 * vectors.size()) / 1e6;
   PetscCall(Print("mss: checkpoint %s: step %lld, t = %.6g, %.1f MB in %.3f s (%.0f MB/s)\n", path.c_str(),
@@ -295,6 +316,8 @@ PetscErrorCode Simulation::Finish() {
   }
   summary_.wall_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(WriteSummary(comm_, scene_.output_dir, summary_));
+  ReleaseOutputDirectory(comm_, scene_.output_dir);
+  holds_output_lock_ = false;
   PetscCall(PetscLogStagePop());
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -12,6 +12,7 @@
 #include "simulation/formulation.hpp"
 #include "simulation/mechanical_system.hpp"
 
+#include <cmath>
 #include <map>
 #include <memory>
 
@@ -103,9 +104,17 @@ private:
   std::string restart_path_;
   CheckpointHeader restart_header_;
   std::map<std::string, Vec> restart_vectors_;
+  bool holds_output_lock_ = false;
+  std::vector<std::string> own_checkpoints_; ///< this run's checkpoint files, oldest first (rank 0)
   double next_frame_time_ = 0;
   double start_seconds_ = 0;
 };
+
+/// The first multiple of interval (> 0) after time, times within 1e-9 interval of a multiple
+/// counting as on it.
+inline double NextMultiple(double time, double interval) {
+  return (std::floor(time / interval + 1e-9) + 1) * interval;
+}
 
 /// The solvers, one file each.
 PetscErrorCode RunStatic(Simulation &simulation);

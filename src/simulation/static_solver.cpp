@@ -4,6 +4,7 @@
 // load increment starts from the linear response of the whole body to the increment (MODEL.md):
 // K_ff dx_f = -(r_f + K_fc dx_c) at the last converged state; a failed increment is retried at
 // half the size, up to load_retries times.
+#include "lattice/components.hpp"
 #include "simulation/linear_solver.hpp"
 #include "simulation/simulation.hpp"
 #include "solvers/cell_multigrid.hpp"
@@ -79,6 +80,56 @@ PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous,
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// A part of the body that no boundary condition reaches has a singular stiffness: refused
+// before solving, naming the part.
+PetscErrorCode CheckWellPosed(const Simulation &s) {
+  const Scene &scene = s.GetScene();
+  PetscFunctionBeginUser;
+  const std::vector<LatticePart> parts = FindLatticeParts(s.GlobalLattice());
+  for (const LatticePart &part : parts) {
+    bool constrained = false;
+    for (int face = 0; face < face_count; ++face)
+      constrained = constrained || (part.on_face[face] && scene.faces[face].kind != FaceKind::free);
+    const auto cell = s.GlobalLattice().CellIndex(part.first_cell);
+    PetscCheck(
+        constrained, s.Comm(), PETSC_ERR_USER_INPUT,
+        "the static problem is ill-posed: a part of the body (%lld of %lld cells, from cell (%lld, %lld, "
+        "%lld)) has no boundary condition, so its stiffness is singular; constrain a face it touches "
+        "(bc_x0 ... bc_z1) or solve it with problem dynamic",
+        (long long)part.cells, (long long)s.Lattice().GlobalCellCount(), (long long)cell[0],
+        (long long)cell[1], (long long)cell[2]);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// What the dynamic monitors check, after each load step: a finite state without inverted cells.
+// Empty when the state is sound, else the reason.
+PetscErrorCode CheckStaticState(Simulation &s, double load, std::string &failure) {
+  PetscReal norm;
+  VolumeStatistics volume;
+  PetscFunctionBeginUser;
+  failure.clear();
+  PetscCall(VecNorm(s.Positions(), NORM_INFINITY, &norm));
+  PetscCall(s.Model().ComputeVolumeStatistics(s.Positions(), volume));
+  const auto cell = s.GlobalLattice().CellIndex(std::max<GlobalId>(volume.minimum_cell, 0));
+  char message[512] = "";
+  if (PetscIsInfOrNanReal(norm))
+    std::snprintf(
+        message, sizeof(message),
+        "static solve failed: non-finite positions at load %.6g (cell (%lld, %lld, %lld)); increase "
+        "load_steps or change -snes_/-ksp_/-pc_ options",
+        load, (long long)cell[0], (long long)cell[1], (long long)cell[2]);
+  else if (!(volume.minimum_ratio > 0))
+    std::snprintf(
+        message, sizeof(message),
+        "static solve failed: inverted cell at load %.6g, V/V0 = %.4g at cell (%lld, %lld, %lld); the "
+        "load inverts the body or the solver stopped short: increase load_steps, reduce the load, or "
+        "change -snes_/-ksp_/-pc_ options",
+        load, volume.minimum_ratio, (long long)cell[0], (long long)cell[1], (long long)cell[2]);
+  failure = message;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // SNES Newton with line search on the static residual, with the simulation's linear solver.
 PetscErrorCode CreateStaticSolver(StaticContext &c, Mat stiffness, Vec residual, SNES *snes) {
   Simulation &s = *c.simulation;
@@ -131,6 +182,13 @@ PetscErrorCode StepLoads(StaticContext &c, SNES snes, Mat stiffness) {
     PetscCall(SNESGetLinearSolveIterations(snes, &linear));
     summary.nonlinear_iterations += iterations;
     summary.linear_iterations += linear;
+    std::string failure;
+    if (reason > 0) PetscCall(CheckStaticState(s, c.load, failure));
+    if (!failure.empty()) {
+      summary.status = failure;
+      PetscCall(s.Print("mss: %s\n", failure.c_str()));
+      break;
+    }
     if (reason > 0) {
       load = c.load;
       ++steps;
@@ -166,6 +224,7 @@ PetscErrorCode StepLoads(StaticContext &c, SNES snes, Mat stiffness) {
 
 PetscErrorCode RunStatic(Simulation &s) {
   PetscFunctionBeginUser;
+  PetscCall(CheckWellPosed(s));
   StaticContext c;
   c.simulation = &s;
   c.scale = s.System().ConstraintScale();
