@@ -22,6 +22,7 @@ pkg_check_modules(PETSC REQUIRED IMPORTED_TARGET PETSc)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 set(HDF5_PREFER_PARALLEL TRUE)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-openmpi)
+pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
 find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
 find_library(METIS_LIBRARY metis REQUIRED)
 
@@ -50,8 +51,8 @@ mss_layer(common src/common SOURCES errors.cpp signals.cpp options.cpp problem_k
 mss_layer(lattice src/lattice SOURCES lattice.cpp faces.cpp components.cpp LINKS mss_model mss_common)
 mss_layer(partition partition SOURCES block_partition.cpp distributed_lattice.cpp assembly_rounds.cpp LINKS mss_lattice ${METIS_LIBRARY})
 target_include_directories(mss_partition PRIVATE ${METIS_INCLUDE_DIR})
-mss_layer(io io SOURCES scene.cpp mask_file.cpp output_directory.cpp state_file.cpp summary.cpp frames.cpp
-          history_file.cpp checkpoint.cpp LINKS mss_partition PkgConfig::HDF5)
+mss_layer(io io SOURCES scene.cpp scene_file.cpp mask_file.cpp output_directory.cpp state_file.cpp summary.cpp frames.cpp
+          history_file.cpp checkpoint.cpp LINKS mss_partition PkgConfig::HDF5 PkgConfig::YAML)
 mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp line_patch_smoother.cpp
           cell_multigrid.cpp LINKS mss_io)
 mss_layer(simulation src/simulation

@@ -61,7 +61,7 @@ PetscErrorCode WriteStringAttribute(hid_t location, const char *name, const std:
   Hdf5Call(H5Tset_size(type, std::max<size_t>(1, value.size())));
   hid_t space = H5Screate(H5S_SCALAR);
   hid_t attribute = H5Acreate2(location, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-  Hdf5Call(H5Awrite(attribute, type, value.empty() ? " " : value.c_str()));
+  Hdf5CollectiveCall(location, H5Awrite(attribute, type, value.empty() ? " " : value.c_str()));
   H5Aclose(attribute);
   H5Sclose(space);
   H5Tclose(type);
@@ -73,7 +73,7 @@ PetscErrorCode WriteNumberAttribute(hid_t location, const char *name, hid_t type
   PetscFunctionBeginUser;
   hid_t space = count == 0 ? H5Screate(H5S_NULL) : H5Screate_simple(1, &count, nullptr);
   hid_t attribute = H5Acreate2(location, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-  if (count > 0) Hdf5Call(H5Awrite(attribute, type, value));
+  if (count > 0) Hdf5CollectiveCall(location, H5Awrite(attribute, type, value));
   H5Aclose(attribute);
   H5Sclose(space);
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -228,7 +228,7 @@ PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::str
     PetscCall(VecRestoreArrayRead(natural, &x));
     names += (v ? "," : "") + vectors[v].first;
     if (v == 0 && test_pause > 0) {
-      Hdf5Call(H5Fflush(file, H5F_SCOPE_GLOBAL));
+      Hdf5CollectiveCall(file, H5Fflush(file, H5F_SCOPE_GLOBAL));
       usleep((useconds_t)(test_pause * 1e6));
     }
   }
@@ -262,7 +262,7 @@ PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::str
   PetscCall(WriteStringAttribute(file, "integrator", complete.integrator));
   PetscCall(WriteStringAttribute(file, "vectors", names));
   PetscCall(WriteNumberAttribute(file, "checksum", H5T_NATIVE_UINT64, &checksum, 1));
-  Hdf5Call(H5Fflush(file, H5F_SCOPE_GLOBAL));
+  Hdf5CollectiveCall(file, H5Fflush(file, H5F_SCOPE_GLOBAL));
   Hdf5Call(H5Fclose(file));
   int ok = 1;
   if (rank == 0) {

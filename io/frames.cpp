@@ -29,6 +29,7 @@ static PetscErrorCode WriteHdf5Atomically(MPI_Comm comm, const std::string &file
   const std::string temporary = file + ".tmp";
   PetscCall(CreateParallelFile(comm, temporary, &handle));
   PetscCall(write(handle));
+  Hdf5CollectiveCall(handle, H5Fflush(handle, H5F_SCOPE_GLOBAL));
   Hdf5Call(H5Fclose(handle));
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));

@@ -120,18 +120,23 @@ bool HoldsEarlierResults(const std::string &directory, std::string &name) {
 
 } // namespace
 
-void ReleaseOutputDirectory(MPI_Comm comm, const std::string &directory) {
+void ReleaseOutputDirectory(MPI_Comm comm, const std::string &directory, bool remove_if_empty) {
   PetscMPIInt rank = 0;
   MPI_Comm_rank(comm, &rank);
-  if (rank == 0) std::remove((directory + lock_name).c_str());
+  if (rank != 0) return;
+  std::remove((directory + lock_name).c_str());
+  if (remove_if_empty) rmdir(directory.c_str()); // fails, as it should, unless the directory is empty
 }
 
-PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &directory, bool overwrite) {
+PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &directory, bool overwrite,
+                                      bool *created) {
   PetscMPIInt rank;
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   std::string error;
+  int made = 0;
   if (rank == 0) {
+    made = access(directory.c_str(), F_OK) != 0;
     error = MakeDirectories(directory);
     if (error.empty()) {
       const std::string probe = directory + "/.mss-write-test";
@@ -156,6 +161,8 @@ PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &director
   PetscCallMPI(MPI_Bcast(&length, 1, MPI_INT, 0, comm));
   error.resize(length);
   PetscCallMPI(MPI_Bcast(error.data(), length, MPI_CHAR, 0, comm));
+  PetscCallMPI(MPI_Bcast(&made, 1, MPI_INT, 0, comm));
+  if (created) *created = made;
   PetscCheck(error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", error.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
 }

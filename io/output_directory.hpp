@@ -14,10 +14,13 @@ namespace mss {
 /// Collective. An unwritable directory, earlier results without overwrite, or a directory another
 /// run is writing into (whatever overwrite says) is an input error. On success the run holds the
 /// directory's lock.
-PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &directory, bool overwrite);
+/// created tells whether the directory did not exist before.
+PetscErrorCode PrepareOutputDirectory(MPI_Comm comm, const std::string &directory, bool overwrite,
+                                      bool *created = nullptr);
 
-/// Gives the lock up (rank 0 removes it; no communication, so it may be called on any exit path).
-void ReleaseOutputDirectory(MPI_Comm comm, const std::string &directory);
+/// Gives the lock up (rank 0 removes it; no communication, so it may be called on any exit path);
+/// with remove_if_empty, a directory left empty (a run refused before writing anything) goes too.
+void ReleaseOutputDirectory(MPI_Comm comm, const std::string &directory, bool remove_if_empty = false);
 
 /// Writes `text` to directory/name through a temporary file and a rename (rank 0 only).
 bool WriteFileAtomically(const std::string &directory, const std::string &name, const std::string &text);

@@ -2,6 +2,7 @@
 #include "io/scene.hpp"
 
 #include "common/options.hpp"
+#include "io/scene_file.hpp"
 
 #include <petscviewer.h>
 
@@ -19,15 +20,15 @@ bool Scene::HasConstraints() const {
 }
 
 PetscErrorCode InsertSceneFile(MPI_Comm comm, const std::string &file) {
+  PetscMPIInt rank;
   PetscFunctionBeginUser;
-  int readable = 0;
-  {
-    std::ifstream stream(file);
-    readable = stream.good();
-  }
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &readable, 1, MPI_INT, MPI_MIN, comm));
-  PetscCheck(readable, comm, PETSC_ERR_USER_INPUT, "cannot read the scene file '%s': check the path",
-             file.c_str());
+  PetscCallMPI(MPI_Comm_rank(comm, &rank));
+  std::string problem = rank == 0 ? SceneFileProblem(file) : std::string();
+  int length = (int)problem.size();
+  PetscCallMPI(MPI_Bcast(&length, 1, MPI_INT, 0, comm));
+  problem.resize((size_t)length);
+  PetscCallMPI(MPI_Bcast(problem.data(), length, MPI_CHAR, 0, comm));
+  PetscCheck(problem.empty(), comm, PETSC_ERR_USER_INPUT, "%s", problem.c_str());
   PetscCall(PetscOptionsInsertFileYAML(comm, nullptr, file.c_str(), PETSC_TRUE));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -186,9 +187,10 @@ static PetscErrorCode ReadProblemOptions(PetscOptionItems *PetscOptionsObject, M
 static PetscErrorCode ReadOutputOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
   char text[PETSC_MAX_PATH_LEN];
   PetscFunctionBeginUser;
+  PetscBool given;
   PetscCall(PetscOptionsString("-output_dir", "directory for summary.json, final.h5 and frames", nullptr,
-                               scene.output_dir.c_str(), text, sizeof(text), nullptr));
-  scene.output_dir = text;
+                               scene.output_dir.c_str(), text, sizeof(text), &given));
+  if (given) scene.output_dir = text;
   PetscCheck(!scene.output_dir.empty(), comm, PETSC_ERR_USER_INPUT, "output_dir must not be empty");
   PetscCall(PetscOptionsReal("-output_interval", "simulated time between frames (0: no frames)", nullptr,
                              scene.output_interval, &scene.output_interval, nullptr));

@@ -30,8 +30,8 @@ static PetscErrorCode WriteDataset(hid_t location, const char *name, hid_t type,
           count[2] = {(hsize_t)local_rows, (hsize_t)columns};
   hid_t file_space = H5Screate_simple(rank, dims, nullptr);
   hid_t dataset = H5Dcreate2(location, name, type, file_space, H5P_DEFAULT, H5P_DEFAULT, H5P_DEFAULT);
-  PetscCheck(dataset >= 0, PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE, "cannot create the HDF5 dataset '%s'",
-             name);
+  PetscCheck(AllRanksSucceeded(location, dataset >= 0), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+             "cannot create the HDF5 dataset '%s': is the disk full?", name);
   if (rows == 0) { // an empty dataset: nothing to write
     H5Dclose(dataset);
     H5Sclose(file_space);
@@ -45,10 +45,10 @@ static PetscErrorCode WriteDataset(hid_t location, const char *name, hid_t type,
   hid_t transfer = H5Pcreate(H5P_DATASET_XFER);
   Hdf5Call(H5Pset_dxpl_mpio(transfer, H5FD_MPIO_COLLECTIVE));
   static const double nothing = 0; // HDF5 wants a buffer even when this rank writes no rows
-  PetscCheck(H5Dwrite(dataset, type, memory_space, file_space, transfer, values ? values : &nothing) >= 0,
-             PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
-             "cannot write the HDF5 dataset '%s' (%lld rows from row %lld)", name, (long long)local_rows,
-             (long long)row_offset);
+  const bool written =
+      H5Dwrite(dataset, type, memory_space, file_space, transfer, values ? values : &nothing) >= 0;
+  PetscCheck(AllRanksSucceeded(location, written), PETSC_COMM_SELF, PETSC_ERR_FILE_WRITE,
+             "cannot write the HDF5 dataset '%s': is the disk full?", name);
   H5Pclose(transfer);
   H5Sclose(memory_space);
   H5Dclose(dataset);
@@ -70,7 +70,7 @@ static PetscErrorCode WriteScalarAttribute(hid_t location, const char *name, hid
   PetscFunctionBeginUser;
   hid_t space = H5Screate(H5S_SCALAR);
   hid_t attribute = H5Acreate2(location, name, type, space, H5P_DEFAULT, H5P_DEFAULT);
-  Hdf5Call(H5Awrite(attribute, type, value));
+  Hdf5CollectiveCall(location, H5Awrite(attribute, type, value));
   H5Aclose(attribute);
   H5Sclose(space);
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -100,6 +100,7 @@ PetscErrorCode WriteStateFile(const DistributedLattice &lattice, const std::stri
   const long long step_value = step;
   PetscCall(WriteScalarAttribute(file, "time", H5T_NATIVE_DOUBLE, &time));
   PetscCall(WriteScalarAttribute(file, "step", H5T_NATIVE_LLONG, &step_value));
+  Hdf5CollectiveCall(file, H5Fflush(file, H5F_SCOPE_GLOBAL));
   Hdf5Call(H5Fclose(file));
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));

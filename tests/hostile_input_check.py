@@ -50,6 +50,20 @@ CASES = [
     (STATIC + ["-snes_type", "ksponly", "-gravity", "0,0,-1e6"], 3, "inverted cell"),
     (STATIC + ["-gravity", "0,0,-1e6"], 3, "static solve failed"),
     (STATIC + ["-bc_z0", "fixed", "-bc_z1", "plate", "-bc_z1_displacement", "0,0,-0.01"], 3, "inverted cell"),
+    (STATIC + ["-lattice_cells", "1000,1000,1000"], 2, "too large for this PETSc's 32-bit indices"),
+    # parts touching at one corner only: a failed run with its summary, not an internal error
+    (STATIC + ["-lattice_mask", "CORNER"], 3, "static solve failed"),
+    (["-material_nu", "-nan"], 2, "material_nu = nan is invalid"),
+]
+
+# Scene files that are not usable scenes: (name, content, text in the one line on stderr).
+SCENE_FILES = [
+    ("tabs", b"lattice:\n\tcells: 3,3,3\n", "line 2: not valid YAML"),
+    ("binary", bytes(range(256)) * 2, "line 1: not valid YAML"),
+    ("duplicate", b"material:\n  E: 1e3\n  E: 2e3\n", "line 3: the key 'E' appears twice"),
+    ("deep", "".join("  " * d + "k%d:\n" % d for d in range(30)).encode() + b"  " * 30 + b"x: 1\n",
+     "nested deeper than 20 levels"),
+    ("many", "".join("option%d: 1\n" % i for i in range(600)).encode(), "more than 400 options"),
 ]
 
 
@@ -99,6 +113,12 @@ def main():
     mask_file = os.path.join(workdir, "two-parts.h5")
     with h5py.File(mask_file, "w") as f:
         f["mask"] = mask
+    corner = np.zeros((4, 2, 2), dtype=np.uint8)
+    corner[0:2, 0, 0] = 1
+    corner[2:4, 1, 1] = 1
+    corner_file = os.path.join(workdir, "corner.h5")
+    with h5py.File(corner_file, "w") as f:
+        f["mask"] = corner
     failures = 0
 
     def report(name, ok, detail=""):
@@ -107,7 +127,7 @@ def main():
         print("%-70s %s %s" % (name[:70], "ok" if ok else "FAILED", detail))
 
     for index, (options, code, text) in enumerate(CASES):
-        options = [mask_file if o == "MASK" else o for o in options]
+        options = [mask_file if o == "MASK" else corner_file if o == "CORNER" else o for o in options]
         directory = os.path.join(workdir, "case-%d" % index)
         arguments = ["run"] + ([] if options[:2] == ["-problem", "static"] else [scene]) + [
             "-output_dir", directory, "-progress_interval", "0"] + options
@@ -124,6 +144,20 @@ def main():
             ok = ok and os.path.exists(summary) and json.load(open(summary))["status"] != "ok" and \
                 not os.path.exists(os.path.join(directory, "final.h5")) or ok and os.path.exists(summary)
         report(" ".join(options), ok, "exit %d: %s" % (result.returncode, lines[0] if lines else ""))
+
+    for name, content, text in SCENE_FILES:
+        path = os.path.join(workdir, name + ".yaml")
+        with open(path, "wb") as f:
+            f.write(content)
+        result = run(mpiexec, mss, ["run", path, "-output_dir", os.path.join(workdir, "scene-" + name)])
+        lines = first_lines(result)
+        report("scene file: " + name, result.returncode == 2 and len(lines) == 1 and text in lines[0] and
+               path in lines[0], "exit %d: %s" % (result.returncode, lines[0] if lines else ""))
+
+    # -help without a scene lists the options and exits 0
+    result = run(mpiexec, mss, ["run", "-help"], ranks=1)
+    report("-help without a scene", result.returncode == 0 and "-output_dir" in result.stdout and
+           "-ts_type" in result.stdout, "exit %d" % result.returncode)
 
     # two runs into one directory: the second is refused while the first writes, whatever overwrite says
     shared = os.path.join(workdir, "shared")
@@ -191,6 +225,10 @@ def main():
     report("restart accepts a physics option equal in value (2.0e4 for 20e3)", resumed.returncode == 0, "")
     changed = run(mpiexec, mss, ["restart", checkpoint, "-material_E", "3e4"], cwd=elsewhere)
     report("restart refuses a physics option of another value", changed.returncode == 2, "")
+    refused_directory = os.path.join(workdir, "refused-restart")
+    refused = run(mpiexec, mss, ["restart", checkpoint, "-output_dir", refused_directory, "-lattice_mask", corner_file])
+    report("a refused restart leaves no empty output directory", refused.returncode == 2 and
+           not os.path.exists(refused_directory), first_lines(refused)[0] if first_lines(refused) else "")
 
     # frames: the index is valid after each frame and holds one grid per frame
     frames = os.path.join(workdir, "frames")
@@ -201,6 +239,45 @@ def main():
     rows = sum(1 for _ in open(os.path.join(frames, "history.csv"))) - 1
     report("frames.xdmf holds one grid per frame", result.returncode == 0 and len(grids.findall("Grid")) == rows == 11,
            "(%d grids, %d history rows)" % (len(grids.findall("Grid")), rows))
+    # SIGTERM to cluster/mss-launch: a checkpoint, and exit code 4 reaches the caller
+    launch = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "cluster", "mss-launch")
+    stopped = os.path.join(workdir, "stopped")
+    launcher = shlex.split(mpiexec)
+    environment = dict(os.environ, MSS=mss, MPIRUN=launcher[0])
+    process = subprocess.Popen([launch] + [a for a in launcher[1:] if a != "--allow-run-as-root"] +
+                               ["-n", "2", "--", "run", scene, "-output_dir", stopped, "-ts_max_time", "100",
+                                "-checkpoint_interval", "0", "-progress_interval", "0"], env=environment,
+                               stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.time() + 60
+    while not os.path.exists(os.path.join(stopped, ".mss-lock")) and time.time() < deadline:
+        time.sleep(0.05)
+    time.sleep(1)
+    process.send_signal(signal.SIGTERM)
+    try:
+        code = process.wait(timeout=120)
+    except subprocess.TimeoutExpired:
+        process.kill()
+        code = None
+    report("SIGTERM to cluster/mss-launch: checkpoint and exit code 4", code == 4 and
+           len(glob.glob(os.path.join(stopped, "checkpoint-*.h5"))) == 1, "exit %s" % code)
+
+    # a full disk during a checkpoint at 2 ranks: every rank stops with one line, none waits forever
+    tiny = os.path.join(workdir, "tiny-disk")
+    os.makedirs(tiny)
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=600k", "tmpfs", tiny], capture_output=True).returncode == 0
+    if not mounted:
+        print("%-70s skipped (cannot mount a small tmpfs here: needs root)" % "full disk during a checkpoint")
+    else:
+        try:
+            full = run(mpiexec, mss, ["run", scene, "-output_dir", os.path.join(tiny, "run"), "-lattice_cells", "20,10,10",
+                                      "-checkpoint_interval", "0.01", "-progress_interval", "0"], timeout=120)
+            lines = first_lines(full)
+            report("full disk during a checkpoint: one line, no hang", full.returncode == 2 and len(lines) == 1 and
+                   "disk full" in lines[0], lines[0] if lines else "")
+        except subprocess.TimeoutExpired:
+            report("full disk during a checkpoint: one line, no hang", False, "(hung)")
+        finally:
+            subprocess.run(["umount", "-l", tiny])
     print("PASSED" if failures == 0 else "FAILED")
     sys.exit(1 if failures else 0)
 

@@ -7,17 +7,28 @@
 
 namespace mss {
 
+namespace {
+// A value as messages show it: "nan" whatever its sign bit.
+std::string Text(double value) {
+  if (std::isnan(value)) return "nan";
+  std::ostringstream text;
+  text << value;
+  return text.str();
+}
+} // namespace
+
 std::string ValidateMaterial(const Material &material) {
   std::ostringstream message;
   if (!(material.young_modulus > 0) || !std::isfinite(material.young_modulus))
-    message << "material_E = " << material.young_modulus << " is invalid: Young's modulus must be > 0 (Pa)";
+    message << "material_E = " << Text(material.young_modulus)
+            << " is invalid: Young's modulus must be > 0 (Pa)";
   else if (!(material.poisson_ratio > 0 && material.poisson_ratio < 0.5))
-    message << "material_nu = " << material.poisson_ratio
+    message << "material_nu = " << Text(material.poisson_ratio)
             << " is invalid: Poisson's ratio must lie in the open interval ]0, 0.5[";
   else if (!(material.density > 0) || !std::isfinite(material.density))
-    message << "material_density = " << material.density << " is invalid: density must be > 0 (kg/m^3)";
+    message << "material_density = " << Text(material.density) << " is invalid: density must be > 0 (kg/m^3)";
   else if (!(material.stiffness_ratio > 0) || !std::isfinite(material.stiffness_ratio))
-    message << "material_A = " << material.stiffness_ratio
+    message << "material_A = " << Text(material.stiffness_ratio)
             << " is invalid: the stiffness ratio A = kc/kf must be > 0";
   return message.str();
 }

@@ -43,6 +43,18 @@ std::string CellText(const Simulation &s, GlobalId cell) {
          ")";
 }
 
+// What to change when a run goes unstable.
+std::string Remedy(const StepView &step) {
+  char text[160];
+  if (step.GetFormulation().IsExplicit())
+    std::snprintf(text, sizeof(text), "reduce ts_dt (stable estimate %.4g) or use an implicit ts_type",
+                  step.GetSimulation().Summary().stable_dt);
+  else
+    std::snprintf(text, sizeof(text),
+                  "reduce ts_dt, use adaptive steps (-ts_adapt_type basic) or add damping");
+  return text;
+}
+
 std::string Format(const char *format, ...) __attribute__((format(printf, 1, 2)));
 std::string Format(const char *format, ...) {
   char text[512];
@@ -66,10 +78,9 @@ class BlowUpMonitor : public RunMonitor {
         nullptr; // volume statistics treat NaN as the minimum: the first bad cell
     PetscCall(step.Volume(&volume));
     const Simulation &s = step.GetSimulation();
-    step.message = Format("blow-up: non-finite positions or velocities at step %d, t = %.6g, cell %s; reduce "
-                          "ts_dt (stable estimate %.4g) or use an implicit ts_type",
+    step.message = Format("blow-up: non-finite positions or velocities at step %d, t = %.6g, cell %s; %s",
                           (int)step.Step(), step.Time(), CellText(s, volume->minimum_cell).c_str(),
-                          s.Summary().stable_dt);
+                          Remedy(step).c_str());
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 };
@@ -82,10 +93,9 @@ class InvertedCellMonitor : public RunMonitor {
     PetscCall(step.Volume(&volume));
     if (volume->minimum_ratio > 0) PetscFunctionReturn(PETSC_SUCCESS);
     step.message =
-        Format("inverted cell: V/V0 = %.4g at cell %s (id %lld), step %d, t = %.6g; reduce ts_dt or use "
-               "an implicit ts_type",
+        Format("inverted cell: V/V0 = %.4g at cell %s (id %lld), step %d, t = %.6g; %s",
                volume->minimum_ratio, CellText(step.GetSimulation(), volume->minimum_cell).c_str(),
-               (long long)volume->minimum_cell, (int)step.Step(), step.Time());
+               (long long)volume->minimum_cell, (int)step.Step(), step.Time(), Remedy(step).c_str());
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 };
@@ -110,10 +120,9 @@ public:
     } else if (total > reference_ + 0.5 * std::abs(reference_) + floor) {
       step.message =
           Format("energy growth: total energy %.6g J exceeds %.6g J (end of loading) at step %d, t = "
-                 "%.6g (most compressed cell %s, V/V0 = %.4g); reduce ts_dt (stable estimate %.4g) or "
-                 "use an implicit ts_type",
+                 "%.6g (most compressed cell %s, V/V0 = %.4g); %s",
                  total, reference_, (int)step.Step(), step.Time(), CellText(s, volume->minimum_cell).c_str(),
-                 volume->minimum_ratio, s.Summary().stable_dt);
+                 volume->minimum_ratio, Remedy(step).c_str());
     }
     PetscFunctionReturn(PETSC_SUCCESS);
   }

@@ -15,7 +15,7 @@
 namespace mss {
 
 Simulation::~Simulation() {
-  if (holds_output_lock_) ReleaseOutputDirectory(comm_, scene_.output_dir);
+  if (holds_output_lock_) ReleaseOutputDirectory(comm_, scene_.output_dir, created_output_directory_);
   for (auto &entry : restart_vectors_)
     VecDestroy(&entry.second);
   VecDestroy(&positions_);
@@ -75,6 +75,15 @@ PetscErrorCode Simulation::BuildLattice() {
     PetscCall(ReadMaskLattice(comm_, scene_.mask_file, scene_.spacing, lattice_));
   else
     lattice_ = mss::Lattice::Shape(scene_.shape, scene_.cells, scene_.spacing);
+  // PETSc's indices (32-bit in Debian's build) count coordinates: 3 per particle of the box
+  const std::array<GlobalId, 3> &n = lattice_.Cells();
+  const double coordinates = 3.0 * (double)(n[0] + 1) * (double)(n[1] + 1) * (double)(n[2] + 1);
+  PetscCheck(
+      coordinates < (double)PETSC_MAX_INT, comm_, PETSC_ERR_USER_INPUT,
+      "the lattice of %lld x %lld x %lld cells is too large for this PETSc's %d-bit indices (at most %.0f "
+      "particles in the bounding box): use fewer cells or a PETSc built with 64-bit indices",
+      (long long)n[0], (long long)n[1], (long long)n[2], (int)(8 * sizeof(PetscInt)),
+      (double)PETSC_MAX_INT / 3);
   const std::string lattice_error = lattice_.Validate();
   PetscCheck(lattice_error.empty(), comm_, PETSC_ERR_USER_INPUT, "%s", lattice_error.c_str());
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -90,7 +99,8 @@ PetscErrorCode Simulation::PrepareOutput() {
     if (realpath(scene_.output_dir.c_str(), here) && realpath((checkpoint_directory + ".").c_str(), there))
       own_directory = std::string(here) == std::string(there);
   }
-  PetscCall(PrepareOutputDirectory(comm_, scene_.output_dir, overwrite || own_directory));
+  PetscCall(PrepareOutputDirectory(comm_, scene_.output_dir, overwrite || own_directory,
+                                   &created_output_directory_));
   holds_output_lock_ = true;
   // Continuing in its own directory, the run's earlier checkpoints (up to the one it restarts
   // from) are its own, for the rotation.

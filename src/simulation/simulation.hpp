@@ -104,7 +104,7 @@ private:
   std::string restart_path_;
   CheckpointHeader restart_header_;
   std::map<std::string, Vec> restart_vectors_;
-  bool holds_output_lock_ = false;
+  bool holds_output_lock_ = false, created_output_directory_ = false;
   std::vector<std::string> own_checkpoints_; ///< this run's checkpoint files, oldest first (rank 0)
   double next_frame_time_ = 0;
   double start_seconds_ = 0;
