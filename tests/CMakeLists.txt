@@ -6,16 +6,20 @@ add_executable(kernel_tests kernel_test.cpp batched_forces_test.cpp material_tes
 target_link_libraries(kernel_tests PRIVATE mss_solvers GTest::gtest_main)
 add_test(NAME kernels COMMAND kernel_tests)
 
-# The element and batched kernels on every SIMD path of batched_forces.hpp: the baseline build
-# above, and builds for AVX2 and AVX-512, each run where the processor has the instructions.
-foreach(path avx2 avx512)
+# The element and batched kernels on every SIMD path of batched_forces.hpp: builds for baseline
+# x86-64 (SSE2, the portable build), AVX2 and AVX-512, each run where the processor has the
+# instructions (the kernels test above uses the build's own flags).
+foreach(path baseline avx2 avx512)
   add_executable(simd_kernel_tests_${path} kernel_test.cpp batched_forces_test.cpp)
   target_link_libraries(simd_kernel_tests_${path} PRIVATE mss_model GTest::gtest_main)
-  if(path STREQUAL "avx2")
-    target_compile_options(simd_kernel_tests_${path} PRIVATE -mavx2 -mfma)
+  if(path STREQUAL "baseline")
+    target_compile_options(simd_kernel_tests_${path} PRIVATE -march=x86-64 -mtune=generic)
+    set(flag sse2)
+  elseif(path STREQUAL "avx2")
+    target_compile_options(simd_kernel_tests_${path} PRIVATE -march=x86-64 -mavx2 -mfma)
     set(flag avx2)
   else()
-    target_compile_options(simd_kernel_tests_${path} PRIVATE -mavx512f -mavx512dq -mavx512vl -mavx2 -mfma
+    target_compile_options(simd_kernel_tests_${path} PRIVATE -march=x86-64 -mavx512f -mavx512dq -mavx512vl -mavx2 -mfma
                            -Wno-uninitialized -Wno-maybe-uninitialized) # GCC 12 warns inside its own intrinsics
     set(flag avx512f)
   endif()
