@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <map>
+#include <numeric>
 
 namespace mss {
 
@@ -47,6 +48,8 @@ PetscErrorCode ComputeAssemblyRounds(const DistributedLattice &lattice, Assembly
     rounds.particle_round[p] = my_round[owner[p]];
   rounds.cells.assign(rounds.rounds + 1, {});
   const std::vector<PetscInt> &corners = lattice.Corners();
+  rounds.cells[0].resize((size_t)lattice.LocalCellCount());
+  std::iota(rounds.cells[0].begin(), rounds.cells[0].end(), 0);
   for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
     std::vector<PetscInt> cell_rounds;
     for (int a = 0; a < 8; ++a)

@@ -18,7 +18,7 @@ namespace mss {
 struct AssemblyRounds {
   std::vector<PetscInt> particle_round;     ///< per local particle: 0 owned, else the round of its owner
   PetscInt rounds = 0;                      ///< rounds after round 0, the same on every rank
-  std::vector<std::vector<PetscInt>> cells; ///< per round >= 1: the local cells with a corner in it
+  std::vector<std::vector<PetscInt>> cells; ///< per round: the local cells with a corner in it (round 0: all)
 };
 
 /// Collective.

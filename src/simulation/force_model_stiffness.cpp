@@ -76,10 +76,8 @@ PetscErrorCode ForceModel::AssembleStiffness(Vec positions, Mat stiffness) const
   // Round 0: every cell's rows of owned corners; round r: the rows of the owners this rank sends
   // to r-th (partition/assembly_rounds.hpp), each round ended by a flush, so that off-process
   // contributions are summed in the same order in every run.
-  std::vector<PetscInt> all_cells((size_t)lattice_->LocalCellCount());
-  std::iota(all_cells.begin(), all_cells.end(), 0);
   for (PetscInt round = 0; round <= assembly_rounds_.rounds; ++round) {
-    PetscCall(AddCellHessians(x, round == 0 ? all_cells : assembly_rounds_.cells[round], round, stiffness));
+    PetscCall(AddCellHessians(x, assembly_rounds_.cells[round], round, stiffness));
     if (round < assembly_rounds_.rounds) {
       PetscCall(MatAssemblyBegin(stiffness, MAT_FLUSH_ASSEMBLY));
       PetscCall(MatAssemblyEnd(stiffness, MAT_FLUSH_ASSEMBLY));

@@ -144,7 +144,7 @@ class StopSignalMonitor : public RunMonitor {
 class CheckpointMonitor : public RunMonitor {
 public:
   CheckpointMonitor(double interval, double start_time) : interval_(interval) {
-    if (interval > 0) next_ = (std::floor(start_time / interval * (1 + 1e-12)) + 1) * interval;
+    if (interval > 0) next_ = NextMultiple(start_time, interval);
   }
   PetscErrorCode AfterStep(StepView &step) override {
     PetscFunctionBeginUser;

@@ -20,8 +20,7 @@ namespace {
 struct StaticContext {
   Simulation *simulation;
   double load = 0;
-  double scale = 1; ///< stiffness scale of the constraint rows
-  Vec work;         ///< ghosted copy of the iterate
+  Vec work; ///< ghosted copy of the iterate
 };
 
 PetscErrorCode StaticResidual(SNES, Vec x, Vec residual, void *context) {
@@ -32,7 +31,8 @@ PetscErrorCode StaticResidual(SNES, Vec x, Vec residual, void *context) {
   s.Model().SetGravityScale(c->load);
   PetscCall(s.Model().ComputeForces(c->work, s.Forces(), nullptr));
   PetscCall(VecAXPBY(residual, -1.0, 0.0, s.Forces()));
-  PetscCall(s.Conditions().SetConstraintResidual(x, 0.0, c->load, true, c->scale, residual));
+  PetscCall(
+      s.Conditions().SetConstraintResidual(x, 0.0, c->load, true, s.System().ConstraintScale(), residual));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -227,7 +227,6 @@ PetscErrorCode RunStatic(Simulation &s) {
   PetscCall(CheckWellPosed(s));
   StaticContext c;
   c.simulation = &s;
-  c.scale = s.System().ConstraintScale();
   PetscCall(VecDuplicate(s.Positions(), &c.work));
   Mat stiffness;
   Vec residual;
