@@ -57,11 +57,12 @@ mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp 
           cell_multigrid.cpp LINKS mss_io)
 mss_layer(simulation src/simulation
           SOURCES force_model.cpp force_model_stiffness.cpp force_model_measures.cpp cell_visitor.hpp
-                  boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp
+                  boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp volume_pressure.cpp integrator_choice.cpp
                   linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp
                   formulation.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
                   formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp
                   formulations/first_order_implicit.cpp formulations/integrator_state.cpp
+                  formulations/implicit_volume.cpp
           LINKS mss_solvers)
 
 add_executable(mss src/main.cpp)

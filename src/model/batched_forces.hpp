@@ -67,10 +67,13 @@ inline std::array<double, 3> RestLengths(const ElementConstants &constants) {
 /// spring and volume energies to energies[0] and energies[1]. Cell c of the batch is local cell
 /// cells[c], with corner a at local particle corners[8 cells[c] + a]; positions and forces hold 3
 /// values per local particle. Boundary batches read multiplicity[element_spring_count c + s].
+/// pressure, when not null, holds a pressure per local cell that replaces the volume term's own
+/// scale (V - V0): the force on corner a is then -pressure dV/dP_a (the implicit-volume
+/// integrator's explicit part; energies stay those of the state).
 template <CellClass cell_class, bool with_energy, typename Index, BatchLayout layout = BatchLayout::gathered>
 inline void AddBatchForces(const ElementConstants &constants, const double *positions, const Index *corners,
                            const Index *cells, int count, const unsigned char *multiplicity, double *forces,
-                           double energies[2]) {
+                           double energies[2], const double *pressure = nullptr) {
   constexpr int B = cell_batch;
   alignas(64) double x[3][corner_count][B], f[3][corner_count][B];
   if constexpr (layout == BatchLayout::contiguous) {
@@ -146,6 +149,10 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
     }
   }
   if (constants.has_volume_correction) {
+    alignas(64) double given[B] = {};
+    if (pressure)
+      for (int c = 0; c < B; ++c)
+        given[c] = pressure[layout == BatchLayout::contiguous ? cells[0] + c : cells[c < count ? c : 0]];
 #pragma omp simd
     for (int c = 0; c < B; ++c) {
       // Averaged edge vectors e[axis][component] by a butterfly over the corners (a = i + 2 j + 4 k):
@@ -169,7 +176,7 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
                             e[0][0] * e[1][1] - e[0][1] * e[1][0]};
       const double change = e[0][0] * yz[0] + e[0][1] * yz[1] + e[0][2] * yz[2] - constants.rest_volume;
       if constexpr (with_energy) volume_energy[c] = 0.5 * constants.volume_energy_scale * change * change;
-      const double scale = -0.25 * constants.volume_energy_scale * change;
+      const double scale = -0.25 * (pressure ? given[c] : constants.volume_energy_scale * change);
       // Force on corner a: scale (s_i yz + s_j zx + s_k xy) with the corner's sides s = +-1, by the
       // same butterfly backwards.
       for (int d = 0; d < 3; ++d) {

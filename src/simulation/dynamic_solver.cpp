@@ -4,6 +4,7 @@
 #include "common/options.hpp"
 #include "simulation/formulation.hpp"
 #include "simulation/formulations/verlet_ts.hpp"
+#include "simulation/integrator_choice.hpp"
 #include "simulation/linear_solver.hpp"
 #include "simulation/run_monitors.hpp"
 #include "simulation/stable_time_step.hpp"
@@ -108,9 +109,9 @@ PetscErrorCode CreateTS(MPI_Comm comm, const char *type, TS *ts) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// Default step before TSSetFromOptions: half the Verlet limit for explicit methods, ts_max_time /
-// 200 for implicit ones; SNES tolerances of the implicit methods; the restart's time and step.
-PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double verlet_limit, TS ts) {
+// Default step before TSSetFromOptions: a fraction of the stable limit for explicit methods
+// (integrator_choice.hpp), ts_max_time / 200 for implicit ones; SNES tolerances of the implicit methods; the restart's time and step.
+PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double stable_limit, TS ts) {
   const Scene &scene = s.GetScene();
   PetscFunctionBeginUser;
   if (!formulation.IsExplicit()) {
@@ -127,7 +128,8 @@ PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double
              "ts_dt = %s is invalid: the time step must be a finite number > 0", ValueText(dt).c_str());
   PetscCheck(std::isfinite(max_time) && max_time > 0, s.Comm(), PETSC_ERR_USER_INPUT,
              "ts_max_time = %s is invalid: it must be a finite number > 0", ValueText(max_time).c_str());
-  if (!dt_given) dt = formulation.IsExplicit() ? 0.5 * verlet_limit : max_time / 200;
+  const double fraction = formulation.VolumeTermImplicit() ? implicit_volume_step_fraction : verlet_step_fraction;
+  if (!dt_given) dt = formulation.IsExplicit() ? fraction * stable_limit : max_time / 200;
   PetscCall(TSSetTimeStep(ts, dt));
   if (s.IsRestart()) {
     PetscCall(TSSetTime(ts, s.RestartHeader().time));
@@ -275,11 +277,16 @@ void AttachMonitors(DynamicRun &run, const Scene &scene) {
 PetscErrorCode RunDynamic(Simulation &s) {
   PetscFunctionBeginUser;
   PetscCall(InitialVelocity(s));
-  char type[64] = "verlet";
-  PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", type, sizeof(type), nullptr));
+  char type[64] = "";
+  PetscBool given;
+  PetscCall(PetscOptionsGetString(nullptr, nullptr, "-ts_type", type, sizeof(type), &given));
+  if (given)
+    s.MutableSummary().integrator_choice = "given (ts_type)";
+  else
+    std::snprintf(type, sizeof(type), "%s", DefaultIntegrator(s.Model().Constants(), s.MutableSummary().integrator_choice).c_str());
   std::unique_ptr<Formulation> formulation;
   PetscCall(CreateFormulation(type, s.System(), {s.Positions(), s.Velocities(), s.Forces()}, formulation));
-  const double omega = MaximumAngularFrequency(s.Model().Constants());
+  const double omega = MaximumAngularFrequency(s.Model().Constants(), !formulation->VolumeTermImplicit());
   s.MutableSummary().stable_dt = 2.0 / omega;
 
   TS ts;

@@ -60,8 +60,10 @@ public:
   Vec LumpedMass() const { return mass_; }
 
   /// forces = internal + gravity forces at positions (both ghosted particle vectors). When
-  /// energy is not null it receives the energies (one reduction).
-  PetscErrorCode ComputeForces(Vec positions, Vec forces, ModelEnergy *energy) const;
+  /// energy is not null it receives the energies (one reduction). cell_pressure, when not null,
+  /// holds one pressure per local cell used by the volume term instead of kappa (V - V0)/V0.
+  PetscErrorCode ComputeForces(Vec positions, Vec forces, ModelEnergy *energy,
+                               const double *cell_pressure = nullptr) const;
   /// Number of contiguous row batches (interior, boundary) of this rank's hot loop.
   std::array<size_t, 2> RowBatchCounts() const { return {interior_.rows.size(), boundary_.rows.size()}; }
   /// Energies only.

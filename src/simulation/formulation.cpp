@@ -82,6 +82,8 @@ PetscErrorCode CreateFormulation(const std::string &type, MechanicalSystem &syst
   PetscFunctionBeginUser;
   if (type == ts_type_verlet)
     formulation = CreateVerletFormulation(system, vectors);
+  else if (type == ts_type_implicit_volume)
+    formulation = CreateImplicitVolumeFormulation(system, vectors);
   else if (type == TSBASICSYMPLECTIC)
     formulation = CreateSplitVerletFormulation(system, vectors);
   else if (type == TSRK || type == TSEULER || type == TSSSP)

@@ -48,6 +48,9 @@ public:
   virtual ~Formulation();
 
   virtual bool IsExplicit() const = 0;
+  /// Whether the volume correction is outside the explicit part (its stiffness then does not
+  /// bound the stable step).
+  virtual bool VolumeTermImplicit() const { return false; }
   /// Hands ts its functions and solution (before TSSetFromOptions). linear_solver sets the
   /// default linear solver of implicit methods.
   virtual PetscErrorCode Setup(TS ts, const RestartData &restart, const LinearSolverSetup &linear_solver) = 0;
@@ -89,6 +92,7 @@ PetscErrorCode CreateFormulation(const std::string &ts_type, MechanicalSystem &s
 
 // One file each (formulations are created through CreateFormulation).
 std::unique_ptr<Formulation> CreateVerletFormulation(MechanicalSystem &, const Vec (&vectors)[3]);
+std::unique_ptr<Formulation> CreateImplicitVolumeFormulation(MechanicalSystem &, const Vec (&vectors)[3]);
 std::unique_ptr<Formulation> CreateSplitVerletFormulation(MechanicalSystem &, const Vec (&vectors)[3]);
 std::unique_ptr<Formulation> CreateFirstOrderExplicitFormulation(MechanicalSystem &, const Vec (&vectors)[3]);
 std::unique_ptr<Formulation> CreateGeneralizedAlphaFormulation(MechanicalSystem &, const Vec (&vectors)[3]);

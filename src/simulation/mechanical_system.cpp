@@ -23,10 +23,10 @@ PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode MechanicalSystem::ComputeForces(Vec positions, Vec velocity, Vec forces,
-                                               ModelEnergy *energy) const {
+PetscErrorCode MechanicalSystem::ComputeForces(Vec positions, Vec velocity, Vec forces, ModelEnergy *energy,
+                                               const double *cell_pressure) const {
   PetscFunctionBeginUser;
-  PetscCall(model_.ComputeForces(positions, forces, energy));
+  PetscCall(model_.ComputeForces(positions, forces, energy, cell_pressure));
   if (velocity) PetscCall(AddDampingForces(velocity, forces));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

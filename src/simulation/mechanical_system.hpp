@@ -45,7 +45,9 @@ public:
   bool HasDamping() const { return damping_mass_ != 0 || damping_stiffness_ != 0; }
 
   /// forces = F(positions) - C velocity (velocity null: no damping term). positions ghosted.
-  PetscErrorCode ComputeForces(Vec positions, Vec velocity, Vec forces, ModelEnergy *energy = nullptr) const;
+  /// cell_pressure: see ForceModel::ComputeForces.
+  PetscErrorCode ComputeForces(Vec positions, Vec velocity, Vec forces, ModelEnergy *energy = nullptr,
+                               const double *cell_pressure = nullptr) const;
   /// forces -= C velocity (a no-op without damping).
   PetscErrorCode AddDampingForces(Vec velocity, Vec forces) const;
   /// acceleration = M^-1 (F(positions) - C velocity), zero on constrained coordinates; forces is work.

@@ -12,20 +12,20 @@
 
 namespace mss {
 
-double MaximumAngularFrequency(const ElementConstants &constants) {
+double MaximumAngularFrequency(const ElementConstants &constants, bool with_volume) {
   ElementVectors rest;
   for (int a = 0; a < corner_count; ++a)
     for (int axis = 0; axis < 3; ++axis)
       rest(axis, a) = constants.spacing * CornerOffset(a, axis);
   ElementHessian hessian = ElementHessian::Zero();
   AddSpringElementHessian(constants, rest, hessian);
-  if (constants.has_volume_correction) AddVolumeElementHessian(constants, rest, hessian);
+  if (with_volume && constants.has_volume_correction) AddVolumeElementHessian(constants, rest, hessian);
   Eigen::SelfAdjointEigenSolver<ElementHessian> solver(hessian, Eigen::EigenvaluesOnly);
   return std::sqrt(std::max(0.0, solver.eigenvalues().maxCoeff()) / constants.corner_mass);
 }
 
 double ExplicitStabilityBound(const std::string &ts_type, const std::string &subtype) {
-  if (ts_type == ts_type_verlet) return 2.0;
+  if (ts_type == ts_type_verlet || ts_type == ts_type_implicit_volume) return 2.0;
   if (ts_type == "basicsymplectic") return subtype == "1" || subtype == "2" ? 2.0 : 1.0; // 3, 4: conservative
   if (ts_type == "rk") {
     if (subtype == "3" || subtype == "3bs") return std::sqrt(3.0);

@@ -3,7 +3,7 @@
 
 namespace mss {
 
-PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric) {
+PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric, MatSolverType package) {
   PC pc;
   PetscMPIInt size;
   PetscFunctionBeginUser;
@@ -13,7 +13,7 @@ PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric) {
   const PCType factorization = symmetric ? PCCHOLESKY : PCLU;
   if (size == 1) {
     PetscCall(PCSetType(pc, factorization));
-    PetscCall(PCFactorSetMatSolverType(pc, MATSOLVERMUMPS));
+    PetscCall(PCFactorSetMatSolverType(pc, package));
   } else {
     PetscCall(PCSetType(pc, PCREDUNDANT));
     PetscCall(PCRedundantSetNumber(pc, size));
@@ -23,7 +23,22 @@ PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric) {
     PetscCall(KSPSetType(inner, KSPPREONLY));
     PetscCall(KSPGetPC(inner, &inner_pc));
     PetscCall(PCSetType(inner_pc, factorization));
-    PetscCall(PCFactorSetMatSolverType(inner_pc, MATSOLVERMUMPS));
+    PetscCall(PCFactorSetMatSolverType(inner_pc, package));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode SetDirectSolverFromOptions(KSP ksp) {
+  PC pc;
+  PetscBool redundant;
+  PetscFunctionBeginUser;
+  PetscCall(KSPSetFromOptions(ksp));
+  PetscCall(KSPGetPC(ksp, &pc));
+  PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCREDUNDANT, &redundant));
+  if (redundant) {
+    KSP inner;
+    PetscCall(PCRedundantGetKSP(pc, &inner));
+    PetscCall(KSPSetFromOptions(inner));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -12,7 +12,13 @@ namespace mss {
 /// factors the whole matrix with sequential MUMPS), because MUMPS's parallel factorization is not
 /// bitwise reproducible from run to run and exact restarts need reproducible solves. symmetric:
 /// MUMPS's symmetric (LDL^T) factorization instead, half the work, for symmetric matrices.
-PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric = false);
+/// package: the factorization package (MUMPS by default; CHOLMOD is the fastest for the small
+/// cell-centred systems of the implicit volume term).
+PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric = false, MatSolverType package = MATSOLVERMUMPS);
+
+/// KSPSetFromOptions, also on the KSP inside PCREDUNDANT, so that its options (prefix ..._redundant_)
+/// are read now rather than at the first solve.
+PetscErrorCode SetDirectSolverFromOptions(KSP ksp);
 
 /// Whether ksp solves by a direct factorization (LU or Cholesky, also inside PCREDUNDANT), after
 /// its options are set.

@@ -42,11 +42,14 @@ PetscErrorCode TSDestroy_Verlet(TS ts) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode TSView_Verlet(TS, PetscViewer viewer) {
-  PetscBool ascii;
+PetscErrorCode TSView_Verlet(TS ts, PetscViewer viewer) {
+  PetscBool ascii, verlet;
   PetscFunctionBeginUser;
   PetscCall(PetscObjectTypeCompare((PetscObject)viewer, PETSCVIEWERASCII, &ascii));
-  if (ascii) PetscCall(PetscViewerASCIIPrintf(viewer, "  mss velocity Verlet (drift-kick-drift, fused)\n"));
+  PetscCall(PetscObjectTypeCompare((PetscObject)ts, ts_type_verlet, &verlet));
+  if (ascii)
+    PetscCall(PetscViewerASCIIPrintf(viewer, verlet ? "  mss velocity Verlet (drift-kick-drift, fused)\n"
+                                                    : "  mss leapfrog with the volume term implicit\n"));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -74,7 +77,10 @@ PetscErrorCode TSCreate_Verlet(TS ts) {
 PetscErrorCode RegisterVerletTS() {
   static bool registered = false;
   PetscFunctionBeginUser;
-  if (!registered) PetscCall(TSRegister(ts_type_verlet, TSCreate_Verlet));
+  if (!registered) {
+    PetscCall(TSRegister(ts_type_verlet, TSCreate_Verlet));
+    PetscCall(TSRegister(ts_type_implicit_volume, TSCreate_Verlet));
+  }
   registered = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -10,12 +10,14 @@
 namespace mss {
 
 inline constexpr const char *ts_type_verlet = "verlet";
+/// The same TS type under the name of the implicit-volume formulation (its own step function).
+inline constexpr const char *ts_type_implicit_volume = "implicit_volume";
 
 /// Advances state (the TS solution) from time to time + step.
 using VerletStepFunction = PetscErrorCode (*)(TS ts, PetscReal time, PetscReal step, Vec state,
                                               void *context);
 
-/// Registers the type with TSRegister (once per process; later calls do nothing).
+/// Registers both names with TSRegister (once per process; later calls do nothing).
 PetscErrorCode RegisterVerletTS();
 
 /// The step function of a TS of type verlet (set before TSSolve).

@@ -1,0 +1,32 @@
+// The default time integrator of a dynamic scene. Velocity Verlet's stable step is bounded by
+// the fastest waves of the lattice, the pressure waves, whose speed grows without bound as nu ->
+// 1/2; implicit_volume's by the springs alone (the shear modulus), whatever nu, at the price of
+// a pressure solve per step (about 2.5 Verlet steps on the 1,000-cell tissue sample, see
+// docs/performance.md). Without ts_type a scene gets implicit_volume when its default step is at
+// least implicit_volume_step_ratio times Verlet's, else Verlet.
+#pragma once
+
+#include "model/material.hpp"
+
+#include <string>
+
+namespace mss {
+
+/// The default step of an explicit method as a fraction of its estimated stable step: Verlet
+/// 0.5, implicit_volume 0.9 (its measured limit is above 1.35 times the estimate at nu = 0.4999).
+constexpr double verlet_step_fraction = 0.5;
+constexpr double implicit_volume_step_fraction = 0.9;
+/// The step ratio from which implicit_volume is the default.
+constexpr double implicit_volume_step_ratio = 3.0;
+
+/// Whether the volume term can be treated implicitly (kappa > 0: nu > 1/4, volume correction on).
+bool CanTreatVolumeImplicitly(const ElementConstants &constants);
+
+/// The ratio of implicit_volume's default step to Verlet's for these constants (0 when the volume
+/// term cannot be implicit).
+double ImplicitVolumeStepRatio(const ElementConstants &constants);
+
+/// The TS type without -ts_type, and why (for summary.json's integrator_choice).
+std::string DefaultIntegrator(const ElementConstants &constants, std::string &reason);
+
+} // namespace mss
