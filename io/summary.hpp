@@ -24,7 +24,7 @@ struct FaceSummary {
 struct RunSummary {
   std::string status = "ok"; ///< "ok" or the reason the run stopped
   std::string problem;
-  std::string integrator;    ///< TS type (dynamic) or SNES/KSP/PC (static)
+  std::string integrator;        ///< TS type (dynamic) or SNES/KSP/PC (static)
   std::string integrator_choice; ///< dynamic: "given" (ts_type set) or why the default was picked
   std::string linear_solver; ///< implicit: "direct", "gamg" or "cell_multigrid" (before -pc_type), empty when
                              ///< explicit

@@ -88,7 +88,7 @@ def main():
 
     def free_vibration(E, nu):
         options = ["-material_E", repr(E), "-material_nu", repr(nu), "-initial_stretch", "0.01,0,0"]
-        _, probe, _ = run(arguments.mss, directory, options + ["-ts_max_steps", "0"])
+        _, probe, _ = run(arguments.mss, directory, options + ["-ts_type", "verlet", "-ts_max_steps", "0"])
         limit = probe["stable_dt"]  # the estimated explicit (Verlet) limit
         return options, probe, limit
 

@@ -12,12 +12,13 @@ Dynamic (time-integration error): the beam released under gravity (20x4x4 cells,
 (10^3 cells, nu = 0.4999, t = 0.2 s). Velocity Verlet at fractions of the estimated stable step;
 generalized-alpha, BDF2 and backward Euler at t/N; BDF with TSAdapt at several tolerances. The error
 is the relative L2 of the displacement at the final time against RK4 at a quarter of the stable
-step (same lattice), i.e. the time-integration error alone. The coarsest Verlet run and generalized-alpha at t/100 are repeated on 2 ranks.
+step (same lattice), i.e. the time-integration error alone. implicit_volume at the same fractions
+of its own estimated stable step (the springs' bound). The coarsest Verlet run and generalized-alpha at t/100 are repeated on 2 ranks.
 
 Writes <out>/work_precision.csv and <out>/work_precision.png (error against wall time, log-log,
 one line per method).
 
-    /usr/bin/python3 runs/work_precision.py build/mss [--out output/work_precision] [--quick]
+    /usr/bin/python3 runs/work_precision.py build/mss [--out output/work_precision] [--quick] [--dynamic-only]
 """
 import csv
 import json
@@ -92,7 +93,7 @@ def dynamic_study(arguments, rows):
     for scene, (options, end) in DYNAMIC_SCENES.items():
         work = os.path.join(arguments.out, "dynamic", scene)
         base = options + ["-ts_max_time", repr(end)]
-        probe, rest, _ = run_mss(arguments.mss, base + ["-ts_max_steps", "0"], work, 1)
+        probe, rest, _ = run_mss(arguments.mss, base + ["-ts_type", "verlet", "-ts_max_steps", "0"], work, 1)
         stable = probe["stable_dt"]
         steps = math.ceil(end / (0.25 * stable))
         _, reference, wall = run_mss(arguments.mss, base + ["-ts_type", "rk", "-ts_rk_type", "4", "-ts_dt",
@@ -103,6 +104,10 @@ def dynamic_study(arguments, rows):
         for fraction in arguments.verlet_fractions:
             n = math.ceil(end / (fraction * stable))
             plans.append(("velocity Verlet", ["-ts_type", "basicsymplectic", "-ts_dt", repr(end / n)], end / n))
+        iv_probe, _, _ = run_mss(arguments.mss, base + ["-ts_type", "implicit_volume", "-ts_max_steps", "0"], work, 1)
+        for fraction in arguments.verlet_fractions:
+            n = math.ceil(end / (fraction * iv_probe["stable_dt"]))
+            plans.append(("implicit_volume", ["-ts_type", "implicit_volume", "-ts_dt", repr(end / n)], end / n))
         for method, flags in (("generalized-alpha", ["-ts_type", "alpha2"]),
                               ("BDF2", ["-ts_type", "bdf", "-ts_bdf_order", "2", "-ts_adapt_type", "none"]),
                               ("backward Euler", ["-ts_type", "beuler"])):
@@ -112,7 +117,8 @@ def dynamic_study(arguments, rows):
             plans.append(("BDF2 adaptive", ["-ts_type", "bdf", "-ts_bdf_order", "2", "-ts_adapt_type", "basic",
                                              "-ts_rtol", repr(tolerance), "-ts_atol", repr(tolerance * 1e-3),
                                              "-ts_dt", repr(end / 50)], tolerance))
-        two_ranks = {("velocity Verlet", plans[0][2]), ("generalized-alpha", end / 100)}
+        first_iv = next(parameter for method, _, parameter in plans if method == "implicit_volume")
+        two_ranks = {("velocity Verlet", plans[0][2]), ("implicit_volume", first_iv), ("generalized-alpha", end / 100)}
         for method, flags, parameter in plans:
             for ranks in (1, 2) if (method, parameter) in two_ranks else (1,):
                 summary, position, wall = run_mss(arguments.mss, base + flags, work, ranks)
@@ -152,6 +158,7 @@ def plot(rows, path):
 def main():
     parser = cases.study_parser(__doc__, "output/work_precision")
     parser.add_argument("--quick", action="store_true", help="fewer points (a smoke run of the driver)")
+    parser.add_argument("--dynamic-only", action="store_true", help="leave out the static study (and CalculiX)")
     arguments = parser.parse_args()
     arguments.lattice = [1, 2] if arguments.quick else [1, 2, 4]
     arguments.fem_levels = 2 if arguments.quick else 3
@@ -161,7 +168,8 @@ def main():
     os.makedirs(arguments.out, exist_ok=True)
     rows = []
     dynamic_study(arguments, rows)
-    static_study(arguments, rows)
+    if not arguments.dynamic_only:
+        static_study(arguments, rows)
     with open(os.path.join(arguments.out, "work_precision.csv"), "w", newline="") as f:
         writer = csv.DictWriter(f, FIELDS)
         writer.writeheader()

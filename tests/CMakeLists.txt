@@ -79,6 +79,14 @@ add_test(NAME rank_independence.alpha2
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/rank-alpha2 ${MSS_RUNS}/beam.yaml -problem dynamic -ts_type alpha2
                  -ts_dt 0.005 -ts_max_time 0.05 -damping_mass 10)
+add_test(NAME rank_independence.implicit_volume
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/rank-implicit-volume ${PROJECT_SOURCE_DIR}/tests/scenes/checkpoint_block.yaml
+                 -ts_type implicit_volume -checkpoint_interval 0)
+add_test(NAME implicit_volume
+         COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/implicit_volume_check.py "${MSS_MPIEXEC_STRING}"
+                 $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/implicit-volume)
+set_tests_properties(rank_independence.implicit_volume implicit_volume PROPERTIES PROCESSORS 2)
 add_test(NAME verlet_agreement.damped_gravity
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} verlet-agreement "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/verlet-damped ${PROJECT_SOURCE_DIR}/tests/scenes/checkpoint_block.yaml
@@ -127,7 +135,11 @@ endif()
 add_test(NAME stable_dt_estimate
          COMMAND ${MSS_PYTHON} ${PROJECT_SOURCE_DIR}/python/mss_tools/stable_step.py $<TARGET_FILE:mss> ""
                  --steps 1000 --iterations 8 --work ${CMAKE_CURRENT_BINARY_DIR}/stable-dt)
-set_tests_properties(stable_dt_estimate PROPERTIES TIMEOUT 900)
+add_test(NAME stable_dt_estimate.implicit_volume
+         COMMAND ${MSS_PYTHON} ${PROJECT_SOURCE_DIR}/python/mss_tools/stable_step.py $<TARGET_FILE:mss> ""
+                 --steps 1000 --iterations 8 --ts_type implicit_volume
+                 --work ${CMAKE_CURRENT_BINARY_DIR}/stable-dt-implicit-volume)
+set_tests_properties(stable_dt_estimate stable_dt_estimate.implicit_volume PROPERTIES TIMEOUT 900)
 # Reduced validation set against stored CalculiX results (tolerances in validation_check.py).
 foreach(ranks 1 2 4)
   add_test(NAME validation.compression.np${ranks}
@@ -186,3 +198,12 @@ add_test(NAME hostile_input
                  $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/hostile-input
                  ${CMAKE_CURRENT_SOURCE_DIR}/scenes/checkpoint_block.yaml)
 set_tests_properties(hostile_input PROPERTIES PROCESSORS 2 TIMEOUT 900)
+
+# The default integrator's dynamic accuracy: the first bending frequency of a cantilever from its
+# tip's free oscillation against the lattice's own eigenfrequency (dense solve), within 1 %.
+add_executable(lattice_eigenfrequency lattice_eigenfrequency.cpp)
+target_link_libraries(lattice_eigenfrequency PRIVATE mss_simulation)
+add_test(NAME cantilever_frequency
+         COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cantilever_frequency_check.py "${MSS_MPIEXEC_STRING}"
+                 $<TARGET_FILE:mss> $<TARGET_FILE:lattice_eigenfrequency> ${CMAKE_CURRENT_BINARY_DIR}/cantilever-frequency)
+set_tests_properties(cantilever_frequency PROPERTIES PROCESSORS 2)

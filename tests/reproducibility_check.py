@@ -4,10 +4,10 @@
     reproducibility_check.py MPIEXEC MSS WORKDIR DYNAMIC_SCENE STATIC_SCENE
 
 1. The same run twice gives bitwise the same final.h5, at 1, 2, 3 and 4 ranks, for every
-   integrator (verlet, basicsymplectic, rk, alpha2, beuler, Crank-Nicolson, bdf), static solves,
+   integrator (verlet, implicit_volume, basicsymplectic, rk, alpha2, beuler, Crank-Nicolson, bdf), static solves,
    and the iterative solvers (GAMG and the cell multigrid, static and alpha2).
 2. A restart from a checkpoint reaches bitwise the final state of the uninterrupted run at 2, 3
-   and 4 ranks (verlet, alpha2, bdf).
+   and 4 ranks (verlet, implicit_volume, alpha2, bdf).
 DYNAMIC_SCENE: a small dynamic scene with checkpoints (tests/scenes/checkpoint_block.yaml);
 STATIC_SCENE: a small static one (runs/beam.yaml).
 """
@@ -20,7 +20,8 @@ from run_checks import checkpoints_in, compare_final, restart, run  # noqa: E402
 
 SHORT = ["-ts_max_time", "0.05", "-checkpoint_interval", "0"]
 CONFIGURATIONS = [
-    ("verlet", SHORT),
+    ("verlet", SHORT + ["-ts_type", "verlet"]),
+    ("implicit_volume", SHORT),  # the scene's default (nu = 0.45)
     ("basicsymplectic", SHORT + ["-ts_type", "basicsymplectic"]),
     ("rk", SHORT + ["-ts_type", "rk", "-ts_max_time", "0.01"]),
     ("alpha2", SHORT + ["-ts_type", "alpha2", "-ts_dt", "5e-3"]),
@@ -32,7 +33,7 @@ CONFIGURATIONS = [
     ("static-cell-multigrid", ["-linear_solver", "cell_multigrid"]),
     ("alpha2-gamg", SHORT + ["-ts_type", "alpha2", "-ts_dt", "5e-3", "-linear_solver", "gamg"]),
 ]
-RESTARTS = [("verlet", []), ("alpha2", ["-ts_type", "alpha2", "-ts_dt", "5e-3"]),
+RESTARTS = [("verlet", ["-ts_type", "verlet"]), ("implicit_volume", []), ("alpha2", ["-ts_type", "alpha2", "-ts_dt", "5e-3"]),
             ("bdf", ["-ts_type", "bdf", "-ts_dt", "5e-3"])]
 
 

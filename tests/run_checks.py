@@ -314,8 +314,10 @@ def checkpoint(mpiexec, mss, workdir, scene):
         failures += not ok
         print("%-62s %s %s" % (name, "ok" if ok else "FAILED", detail))
 
-    # 1. same rank count: bitwise, for explicit Verlet (damped), adaptive generalized-alpha and BDF
-    for label, options in (("velocity Verlet", []),
+    # 1. same rank count: bitwise, for explicit Verlet (damped), implicit_volume (the scene's default
+    # at nu = 0.45), adaptive generalized-alpha and BDF
+    for label, options in (("velocity Verlet", ["-ts_type", "verlet"]),
+                           ("implicit_volume (default)", []),
                            ("alpha2, adaptive dt", ["-ts_type", "alpha2", "-ts_adapt_type", "basic", "-ts_dt", "2e-3",
                                                     "-ts_rtol", "1e-2", "-ts_atol", "1e-4"]),
                            ("bdf, adaptive dt and order", ["-ts_type", "bdf", "-ts_bdf_order", "3", "-ts_dt", "2e-3"])):
@@ -360,7 +362,7 @@ def checkpoint(mpiexec, mss, workdir, scene):
            len(complete) >= 1 and len(partial) == 1, "(%s, %s)" % (complete, partial))
     resumed = os.path.join(workdir, "killed-restart")
     result = restart(mpiexec, mss, 2, os.path.join(killed, complete[-1]), resumed, check=False)
-    reference = os.path.join(workdir, "velocity-continuous")
+    reference = os.path.join(workdir, "implicit_volume-continuous")  # the scene default, as the killed run
     same = result.returncode == 0 and compare_final(reference, resumed)[0]
     report("restart from it reaches the continuous run's final state", same)
 

@@ -2,12 +2,14 @@
 """Checks the explicit stable-step estimate of mss against the measured limit.
 
 For each (E, nu): a free 4x4x4 block released from a 1 % stretch is integrated with velocity
-Verlet for a fixed number of steps at a given dt (-force_dt true); the run is stable when mss
+Verlet (or --ts_type implicit_volume, whose estimate leaves the volume term out; only nu > 1/4)
+for a fixed number of steps at a given dt (-force_dt true); the run is stable when mss
 reports no blow-up (non-finite state, energy growth, inverted cell). Bisection on dt finds the
 measured limit; the estimate (summary.json stable_dt) must be safe (below the measured limit) and
 within a factor 2 of it. Prints a table; exit code 1 if a case fails.
 
     /usr/bin/python3 python/mss_tools/stable_step.py MSS [MPIEXEC] [--steps N] [--iterations K] [--work DIR]
+                                                     [--ts_type verlet|implicit_volume]
 """
 import argparse
 import json
@@ -29,7 +31,7 @@ def run(arguments, directory, E, nu, dt, steps):
                                                 str(nu), "-initial_stretch", "0.01,0,0", "-force_dt", "true",
                                                 "-ts_max_steps", str(steps), "-ts_max_time", "1e9",
                                                 "-output_dir", directory, "-output_overwrite", "true",
-                                                "-progress_interval", "0"]
+                                                "-progress_interval", "0", "-ts_type", arguments.ts_type]
     if dt:
         command += ["-ts_dt", repr(dt)]
     result = subprocess.run(command, capture_output=True, text=True, timeout=300)
@@ -46,6 +48,7 @@ def main():
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--iterations", type=int, default=12, help="bisection steps")
     parser.add_argument("--work", default=None)
+    parser.add_argument("--ts_type", default="verlet", choices=["verlet", "implicit_volume"])
     arguments = parser.parse_args()
     work = arguments.work or tempfile.mkdtemp(prefix="mss-stable-dt.")
     shutil.rmtree(work, ignore_errors=True)
@@ -54,6 +57,8 @@ def main():
     failures = 0
     print("%10s %8s %12s %12s %8s %s" % ("E (Pa)", "nu", "estimate", "measured", "ratio", "verdict"))
     for E, nu in CASES:
+        if arguments.ts_type == "implicit_volume" and nu <= 0.25:
+            continue
         summary, _ = run(arguments, directory, E, nu, None, 1)
         estimate = summary["stable_dt"]
         stable = lambda dt: run(arguments, directory, E, nu, dt, arguments.steps)[0]["status"] == "ok"

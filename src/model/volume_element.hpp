@@ -55,19 +55,9 @@ inline double AddVolumeElementForces(const ElementConstants &constants, const El
   return 0.5 * constants.volume_energy_scale * change * change;
 }
 
-/// Adds the Hessian scale (gV gV^T + (V - V0) d2V) to hessian: exact, or with
-/// positive_semidefinite its Gauss-Newton part scale gV gV^T alone (d2V is indefinite, so any
-/// volume change would make the exact term indefinite).
-inline void AddVolumeElementHessian(const ElementConstants &constants, const ElementVectors &positions,
-                                    ElementHessian &hessian, bool positive_semidefinite = false) {
-  const Eigen::Matrix3d edges = AveragedEdgeVectors(positions);
-  const double change = edges.col(0).dot(edges.col(1).cross(edges.col(2))) - constants.rest_volume;
-  const ElementVectors gradient = ElementVolumeGradient(edges);
-  const Eigen::Map<const Eigen::Matrix<double, 24, 1>> g(gradient.data());
-  if (positive_semidefinite) {
-    hessian.noalias() += constants.volume_energy_scale * (g * g.transpose());
-    return;
-  }
+/// d2V: the second derivatives of the volume with respect to the corner positions (24 x 24),
+/// linear in the averaged edge vectors.
+inline ElementHessian ElementVolumeSecondDerivatives(const Eigen::Matrix3d &edges) {
   // Second derivatives of the triple product with respect to the edge vectors: for axes p != q,
   // d2V/(d e_p d e_q) = -[e_r]_x * sign, with (p, q, r) a permutation of (0, 1, 2).
   auto skew = [](const Eigen::Vector3d &v) {
@@ -93,6 +83,23 @@ inline void AddVolumeElementHessian(const ElementConstants &constants, const Ele
           if (p != q) block += (CornerSide(a, p) * CornerSide(b, q) / 16.0) * mixed[p][q];
       second.block<3, 3>(3 * a, 3 * b) = block;
     }
+  return second;
+}
+
+/// Adds the Hessian scale (gV gV^T + (V - V0) d2V) to hessian: exact, or with
+/// positive_semidefinite its Gauss-Newton part scale gV gV^T alone (d2V is indefinite, so any
+/// volume change would make the exact term indefinite).
+inline void AddVolumeElementHessian(const ElementConstants &constants, const ElementVectors &positions,
+                                    ElementHessian &hessian, bool positive_semidefinite = false) {
+  const Eigen::Matrix3d edges = AveragedEdgeVectors(positions);
+  const double change = edges.col(0).dot(edges.col(1).cross(edges.col(2))) - constants.rest_volume;
+  const ElementVectors gradient = ElementVolumeGradient(edges);
+  const Eigen::Map<const Eigen::Matrix<double, 24, 1>> g(gradient.data());
+  if (positive_semidefinite) {
+    hessian.noalias() += constants.volume_energy_scale * (g * g.transpose());
+    return;
+  }
+  const ElementHessian second = ElementVolumeSecondDerivatives(edges);
   hessian.noalias() += constants.volume_energy_scale * (g * g.transpose() + change * second);
 }
 

@@ -110,7 +110,8 @@ PetscErrorCode CreateTS(MPI_Comm comm, const char *type, TS *ts) {
 }
 
 // Default step before TSSetFromOptions: a fraction of the stable limit for explicit methods
-// (integrator_choice.hpp), ts_max_time / 200 for implicit ones; SNES tolerances of the implicit methods; the restart's time and step.
+// (integrator_choice.hpp), ts_max_time / 200 for implicit ones; SNES tolerances of the implicit methods; the
+// restart's time and step.
 PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double stable_limit, TS ts) {
   const Scene &scene = s.GetScene();
   PetscFunctionBeginUser;
@@ -128,7 +129,8 @@ PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double
              "ts_dt = %s is invalid: the time step must be a finite number > 0", ValueText(dt).c_str());
   PetscCheck(std::isfinite(max_time) && max_time > 0, s.Comm(), PETSC_ERR_USER_INPUT,
              "ts_max_time = %s is invalid: it must be a finite number > 0", ValueText(max_time).c_str());
-  const double fraction = formulation.VolumeTermImplicit() ? implicit_volume_step_fraction : verlet_step_fraction;
+  const double fraction =
+      formulation.VolumeTermImplicit() ? implicit_volume_step_fraction : verlet_step_fraction;
   if (!dt_given) dt = formulation.IsExplicit() ? fraction * stable_limit : max_time / 200;
   PetscCall(TSSetTimeStep(ts, dt));
   if (s.IsRestart()) {
@@ -283,18 +285,19 @@ PetscErrorCode RunDynamic(Simulation &s) {
   if (given)
     s.MutableSummary().integrator_choice = "given (ts_type)";
   else
-    std::snprintf(type, sizeof(type), "%s", DefaultIntegrator(s.Model().Constants(), s.MutableSummary().integrator_choice).c_str());
+    std::snprintf(type, sizeof(type), "%s",
+                  DefaultIntegrator(s.Model().Constants(), s.MutableSummary().integrator_choice).c_str());
   std::unique_ptr<Formulation> formulation;
   PetscCall(CreateFormulation(type, s.System(), {s.Positions(), s.Velocities(), s.Forces()}, formulation));
-  const double omega = MaximumAngularFrequency(s.Model().Constants(), !formulation->VolumeTermImplicit());
-  s.MutableSummary().stable_dt = 2.0 / omega;
-
   TS ts;
   PetscCall(CreateTS(s.Comm(), type, &ts));
   const LinearSolverSetup linear_solver = [&s](KSP ksp) {
     return SetDefaultLinearSolver(ksp, s, direct_solver_particle_limit_dynamic);
   };
   PetscCall(formulation->Setup(ts, s.Restart(), linear_solver));
+  const double omega = MaximumAngularFrequency(s.Model().Constants(), !formulation->VolumeTermImplicit(),
+                                               formulation->LargestPressure());
+  s.MutableSummary().stable_dt = 2.0 / omega;
   PetscCall(SetDefaults(s, *formulation, 2.0 / omega, ts));
   DynamicRun run;
   run.simulation = &s;

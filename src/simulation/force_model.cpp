@@ -202,15 +202,15 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
       AddBatchForces<interior, E, PetscInt, row>(constants_, x, corners, &first, cell_batch, nullptr, f,
                                                  energies, cell_pressure);
     for (size_t r = 0; r < boundary_.rows.size(); ++r)
-      AddBatchForces<boundary, E, PetscInt, row>(
-          constants_, x, corners, &boundary_.rows[r], cell_batch,
-          boundary_.row_multiplicity.data() + element_spring_count * cell_batch * r, f, energies,
-          cell_pressure);
+      AddBatchForces<boundary, E, PetscInt, row>(constants_, x, corners, &boundary_.rows[r], cell_batch,
+                                                 boundary_.row_multiplicity.data() +
+                                                     element_spring_count * cell_batch * r,
+                                                 f, energies, cell_pressure);
     const size_t interior_count = interior_.cells.size(), boundary_count = boundary_.cells.size();
     for (size_t c = 0; c < interior_count; c += cell_batch)
       AddBatchForces<interior, E>(constants_, x, corners, interior_.cells.data() + c,
-                                  (int)std::min<size_t>(cell_batch, interior_count - c), nullptr, f,
-                                  energies, cell_pressure);
+                                  (int)std::min<size_t>(cell_batch, interior_count - c), nullptr, f, energies,
+                                  cell_pressure);
     for (size_t c = 0; c < boundary_count; c += cell_batch)
       AddBatchForces<boundary, E>(constants_, x, corners, boundary_.cells.data() + c,
                                   (int)std::min<size_t>(cell_batch, boundary_count - c),

@@ -51,6 +51,9 @@ public:
   /// Whether the volume correction is outside the explicit part (its stiffness then does not
   /// bound the stable step).
   virtual bool VolumeTermImplicit() const { return false; }
+  /// The largest cell pressure of the initial state (after Setup) when VolumeTermImplicit: its
+  /// geometric stiffness stays explicit and enters the stable step.
+  virtual double LargestPressure() const { return 0; }
   /// Hands ts its functions and solution (before TSSetFromOptions). linear_solver sets the
   /// default linear solver of implicit methods.
   virtual PetscErrorCode Setup(TS ts, const RestartData &restart, const LinearSolverSetup &linear_solver) = 0;

@@ -14,7 +14,8 @@ bool CanTreatVolumeImplicitly(const ElementConstants &constants) {
 
 double ImplicitVolumeStepRatio(const ElementConstants &constants) {
   if (!CanTreatVolumeImplicitly(constants)) return 0;
-  const double all = MaximumAngularFrequency(constants, true), springs = MaximumAngularFrequency(constants, false);
+  const double all = MaximumAngularFrequency(constants, true),
+               springs = MaximumAngularFrequency(constants, false);
   return (implicit_volume_step_fraction / springs) / (verlet_step_fraction / all);
 }
 
@@ -22,22 +23,25 @@ std::string DefaultIntegrator(const ElementConstants &constants, std::string &re
   const double ratio = ImplicitVolumeStepRatio(constants);
   char text[320];
   if (ratio >= implicit_volume_step_ratio) {
-    std::snprintf(text, sizeof(text),
-                  "default: implicit_volume, whose step (bounded by the springs, i.e. by shear waves) is %.3g times "
-                  "velocity Verlet's (bounded by pressure waves), at least %g; ts_type verlet resolves the pressure "
-                  "waves",
-                  ratio, implicit_volume_step_ratio);
+    std::snprintf(
+        text, sizeof(text),
+        "default: implicit_volume, whose step (bounded by the springs, i.e. by shear waves) is %.3g times "
+        "velocity Verlet's (bounded by pressure waves), at least %g; ts_type verlet resolves the pressure "
+        "waves",
+        ratio, implicit_volume_step_ratio);
     reason = text;
     return ts_type_implicit_volume;
   }
   if (ratio > 0)
-    std::snprintf(text, sizeof(text),
-                  "default: verlet, since implicit_volume's step would be only %.3g times Verlet's (below %g)", ratio,
-                  implicit_volume_step_ratio);
+    std::snprintf(
+        text, sizeof(text),
+        "default: verlet, since implicit_volume's step would be only %.3g times Verlet's (below %g)", ratio,
+        implicit_volume_step_ratio);
   else
-    std::snprintf(text, sizeof(text),
-                  "default: verlet (no volume term with kappa > 0 to treat implicitly: nu <= 1/4 or the volume "
-                  "correction off)");
+    std::snprintf(
+        text, sizeof(text),
+        "default: verlet (no volume term with kappa > 0 to treat implicitly: nu <= 1/4 or the volume "
+        "correction off)");
   reason = text;
   return ts_type_verlet;
 }

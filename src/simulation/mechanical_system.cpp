@@ -40,6 +40,12 @@ PetscErrorCode MechanicalSystem::AddDampingForces(Vec velocity, Vec forces) cons
     PetscCall(VecAXPY(forces, -damping_mass_, momentum));
     PetscCall(VecDestroy(&momentum));
   }
+  PetscCall(AddStiffnessDampingForces(velocity, forces));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::AddStiffnessDampingForces(Vec velocity, Vec forces) const {
+  PetscFunctionBeginUser;
   if (reference_stiffness_) {
     Vec product;
     PetscCall(VecDuplicate(velocity, &product));

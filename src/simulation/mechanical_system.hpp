@@ -43,6 +43,8 @@ public:
   /// The diagonal value of constrained rows: 4 ke, a typical stiffness.
   double ConstraintScale() const { return constraint_scale_; }
   bool HasDamping() const { return damping_mass_ != 0 || damping_stiffness_ != 0; }
+  /// The mass-proportional damping coefficient a of C = a M + b K0 (1/s).
+  double MassDamping() const { return damping_mass_; }
 
   /// forces = F(positions) - C velocity (velocity null: no damping term). positions ghosted.
   /// cell_pressure: see ForceModel::ComputeForces.
@@ -50,6 +52,8 @@ public:
                                const double *cell_pressure = nullptr) const;
   /// forces -= C velocity (a no-op without damping).
   PetscErrorCode AddDampingForces(Vec velocity, Vec forces) const;
+  /// forces -= b K0 velocity, the stiffness-proportional part alone (a no-op without it).
+  PetscErrorCode AddStiffnessDampingForces(Vec velocity, Vec forces) const;
   /// acceleration = M^-1 (F(positions) - C velocity), zero on constrained coordinates; forces is work.
   PetscErrorCode ComputeAcceleration(Vec positions, Vec velocity, Vec forces, Vec acceleration) const;
   /// y = mass_shift M v + C v.

@@ -12,7 +12,7 @@
 
 namespace mss {
 
-double MaximumAngularFrequency(const ElementConstants &constants, bool with_volume) {
+double MaximumAngularFrequency(const ElementConstants &constants, bool with_volume, double pressure) {
   ElementVectors rest;
   for (int a = 0; a < corner_count; ++a)
     for (int axis = 0; axis < 3; ++axis)
@@ -20,8 +20,14 @@ double MaximumAngularFrequency(const ElementConstants &constants, bool with_volu
   ElementHessian hessian = ElementHessian::Zero();
   AddSpringElementHessian(constants, rest, hessian);
   if (with_volume && constants.has_volume_correction) AddVolumeElementHessian(constants, rest, hessian);
-  Eigen::SelfAdjointEigenSolver<ElementHessian> solver(hessian, Eigen::EigenvaluesOnly);
-  return std::sqrt(std::max(0.0, solver.eigenvalues().maxCoeff()) / constants.corner_mass);
+  double largest = 0;
+  const ElementHessian geometric = ElementVolumeSecondDerivatives(AveragedEdgeVectors(rest));
+  for (const double sign : {1.0, -1.0}) { // the pressure's sign may change during the run
+    const ElementHessian total = hessian + (with_volume ? 0.0 : sign * pressure) * geometric;
+    Eigen::SelfAdjointEigenSolver<ElementHessian> solver(total, Eigen::EigenvaluesOnly);
+    largest = std::max(largest, solver.eigenvalues().maxCoeff());
+  }
+  return std::sqrt(largest / constants.corner_mass);
 }
 
 double ExplicitStabilityBound(const std::string &ts_type, const std::string &subtype) {

@@ -11,8 +11,11 @@
 namespace mss {
 
 /// Largest angular frequency bound omega_max = sqrt(max lambda(H_e, M_e)) of the rest element;
-/// with_volume false leaves the volume correction out (the springs' own bound).
-double MaximumAngularFrequency(const ElementConstants &constants, bool with_volume = true);
+/// with_volume false leaves the volume correction's stiffness out (the springs' own bound, for a
+/// method that treats the volume term implicitly) but keeps, for a cell pressure of magnitude
+/// pressure, its geometric part pressure d2V, which such a method still treats explicitly.
+double MaximumAngularFrequency(const ElementConstants &constants, bool with_volume = true,
+                               double pressure = 0);
 
 /// Stability bound, in units of 1/omega_max, of an explicit TS type on the imaginary axis
 /// (undamped oscillation): 2 for symplectic Euler and velocity Verlet, sqrt(3) for 3rd-order RK, 2 sqrt(2)

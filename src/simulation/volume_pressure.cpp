@@ -15,7 +15,9 @@ namespace {
 
 constexpr int neighbour_count = 27; ///< a cell and the cells sharing a particle with it
 
-int NeighbourSlot(int di, int dj, int dk) { return (di + 1) + 3 * (dj + 1) + 9 * (dk + 1); }
+int NeighbourSlot(int di, int dj, int dk) {
+  return (di + 1) + 3 * (dj + 1) + 9 * (dk + 1);
+}
 
 } // namespace
 
@@ -31,10 +33,11 @@ PetscErrorCode VolumePressure::Setup(const MechanicalSystem &system) {
   const DistributedLattice &lattice = system.Lattice();
   PetscFunctionBeginUser;
   system_ = &system;
-  PetscCheck(constants.has_volume_correction && constants.volume_energy_scale > 0, lattice.Comm(),
-             PETSC_ERR_USER_INPUT,
-             "ts_type implicit_volume treats the volume correction implicitly, which needs material_nu > 0.25 "
-             "and material_volume_correction true: use ts_type verlet for this material");
+  PetscCheck(
+      constants.has_volume_correction && constants.volume_energy_scale > 0, lattice.Comm(),
+      PETSC_ERR_USER_INPUT,
+      "ts_type implicit_volume treats the volume correction implicitly, which needs material_nu > 0.25 "
+      "and material_volume_correction true: use ts_type verlet for this material");
   compliance_ = 1.0 / constants.volume_energy_scale;
   PetscCall(VecCreateMPI(lattice.Comm(), lattice.LocalCellCount(), PETSC_DETERMINE, &pressure_));
   PetscCall(VecSet(pressure_, 0.0));
@@ -187,10 +190,11 @@ PetscErrorCode VolumePressure::Solve(Vec residual, Vec correction) {
   PetscCall(KSPSolve(solver_, residual, correction));
   KSPConvergedReason reason;
   PetscCall(KSPGetConvergedReason(solver_, &reason));
-  PetscCheck(reason >= 0, system_->Lattice().Comm(), PETSC_ERR_NOT_CONVERGED,
-             "the pressure solve of ts_type implicit_volume failed (%s): check the pressure_ksp_/pressure_pc_ "
-             "options",
-             KSPConvergedReasons[reason]);
+  PetscCheck(
+      reason >= 0, system_->Lattice().Comm(), PETSC_ERR_NOT_CONVERGED,
+      "the pressure solve of ts_type implicit_volume failed (%s): check the pressure_ksp_/pressure_pc_ "
+      "options",
+      KSPConvergedReasons[reason]);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -61,7 +61,7 @@ private:
 
   const MechanicalSystem *system_ = nullptr;
   Vec pressure_ = nullptr;
-  Vec inverse_mass_ = nullptr; ///< ghosted particle vector, 0 on constrained coordinates
+  Vec inverse_mass_ = nullptr;    ///< ghosted particle vector, 0 on constrained coordinates
   std::vector<double> gradients_; ///< 24 per local cell: dV/dP at the step's start
   std::vector<PetscInt> columns_; ///< 27 per local cell: PETSc cell index of each neighbour, -1 if none
   std::vector<double> couplings_; ///< 27 per local cell: (G0 W G0^T) entries of the row

@@ -2,11 +2,12 @@
 // correction implicit through one pressure per cell (volume_pressure.hpp), so that the stable
 // step is the springs' own, set by the shear modulus, whatever nu: the pressure waves that bound
 // velocity Verlet at nu -> 1/2 are not resolved but damped. One step from (x, v), with
-// F = F_springs(x) + F_gravity - C v_h - G(x)^T p kept from the end of the previous step:
-//   v_h = v + dt/2 M^-1 F,  y = x + dt v_h                           (p: the last pressure)
+// F = F_springs(x) + F_gravity - b K0 v_h - G(x)^T p kept from the end of the previous step
+// (mass damping a M v by the trapezoidal rule in the kicks, see Kick):
+//   v_h = v + dt/2 (M^-1 F - a v),  y = x + dt v_h                   (p: the last pressure)
 //   repeat pressure_iterations times:  r = V(y) - V0 - p / s,  dp = P^-1 r,  p += dp,
 //                                      y -= dt^2 W G(x)^T dp
-//   v_h = (y - x) / dt,  x = y,  F at x (damping with v_h),  v = v_h + dt/2 M^-1 F.
+//   v_h = (y - x) / dt,  x = y,  F at x,  v = (v_h + dt/2 M^-1 F) / (1 + a dt/2).
 // Without the volume term this is velocity Verlet (kick-drift-kick). In leapfrog form the volume
 // force of the step is -G(x_n)^T p_{n+1}, its pressure found at the step's end: SHAKE's
 // construction, with the compliance 1/s of the volume term. The pressure enters the next step
@@ -37,6 +38,7 @@ public:
   }
   bool IsExplicit() const override { return true; }
   bool VolumeTermImplicit() const override { return true; }
+  double LargestPressure() const override { return largest_pressure_; }
 
   PetscErrorCode Setup(TS ts, const RestartData &restart, const LinearSolverSetup &) override {
     PetscFunctionBeginUser;
@@ -59,6 +61,7 @@ public:
       start_valid_ = true;
       start_time_ = restart.header->time;
     }
+    PetscCall(VecNorm(pressure_.Pressure(), NORM_INFINITY, &largest_pressure_));
     PetscBool given;
     PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-pressure_iterations", &iterations_, &given));
     PetscCheck(iterations_ >= 1 && iterations_ <= 100, system_.Lattice().Comm(), PETSC_ERR_USER_INPUT,
@@ -83,35 +86,41 @@ private:
     return FormulationOf<ImplicitVolumeFormulation>(context).TakeStep(time, step, state);
   }
 
-  // The forces at positions_ (ghosted) with the current pressure into start_force_ (damping
-  // with velocity), and the volume gradients there: what the next step starts from.
+  // The forces at positions_ (ghosted) with the current pressure into start_force_ (stiffness
+  // damping with velocity; mass damping is in the kicks), and the volume gradients there: what
+  // the next step starts from.
   PetscErrorCode EvaluateStart(Vec velocity, double time) {
     const PetscScalar *p;
     PetscFunctionBeginUser;
     PetscCall(VecGetArrayRead(pressure_.Pressure(), &p));
-    PetscCall(system_.ComputeForces(positions_, system_.HasDamping() ? velocity : nullptr, start_force_, nullptr, p));
+    PetscCall(system_.ComputeForces(positions_, nullptr, start_force_, nullptr, p));
     PetscCall(VecRestoreArrayRead(pressure_.Pressure(), &p));
+    PetscCall(system_.AddStiffnessDampingForces(velocity, start_force_));
     PetscCall(pressure_.SetGradients(positions_));
     start_valid_ = true;
     start_time_ = time;
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
-  // out = in + factor M^-1 start_force_ (owned coordinates).
-  PetscErrorCode Kick(Vec in, double factor, Vec out) const {
-    const PetscScalar *a, *force, *mass;
+  // A half kick with the mass damping a M v by the trapezoidal rule (second order, where the
+  // explicit velocity of the damping term would make the scheme first order):
+  //   opening: out = in + factor (M^-1 F - a in),  closing: out = (in + factor M^-1 F) / (1 + a factor).
+  PetscErrorCode Kick(Vec in, double factor, bool opening, Vec out) const {
+    const double a = system_.MassDamping();
+    const PetscScalar *v, *force, *mass;
     PetscScalar *b;
     PetscFunctionBeginUser;
-    PetscCall(VecGetArrayRead(in, &a));
+    PetscCall(VecGetArrayRead(in, &v));
     PetscCall(VecGetArrayRead(start_force_, &force));
     PetscCall(VecGetArrayRead(system_.LumpedMass(), &mass));
     PetscCall(VecGetArray(out, &b));
     for (PetscInt q = 0; q < coordinates_; ++q)
-      b[q] = a[q] + factor * force[q] / mass[q];
+      b[q] = opening ? v[q] + factor * (force[q] / mass[q] - a * v[q])
+                     : (v[q] + factor * force[q] / mass[q]) / (1 + a * factor);
     PetscCall(VecRestoreArray(out, &b));
     PetscCall(VecRestoreArrayRead(system_.LumpedMass(), &mass));
     PetscCall(VecRestoreArrayRead(start_force_, &force));
-    PetscCall(VecRestoreArrayRead(in, &a));
+    PetscCall(VecRestoreArrayRead(in, &v));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
@@ -134,7 +143,7 @@ private:
     PetscCall(pressure_.SetStep(step));
     PetscCall(Unpack(state, positions_, velocity_));
     if (!(start_valid_ && start_time_ == time)) PetscCall(EvaluateStart(velocity_, time));
-    PetscCall(Kick(velocity_, 0.5 * step, velocity_));
+    PetscCall(Kick(velocity_, 0.5 * step, true, velocity_));
     PetscCall(VecWAXPY(end_, step, velocity_, positions_));
     PetscCall(system_.Conditions().SetPositions(end_, time + step, 0.0, false));
     PetscCall(CorrectPressure());
@@ -143,13 +152,14 @@ private:
     PetscCall(system_.Conditions().SetVelocities(velocity_, time + step));
     PetscCall(VecCopy(end_, positions_));
     PetscCall(EvaluateStart(velocity_, time + step));
-    PetscCall(Kick(velocity_, 0.5 * step, velocity_));
+    PetscCall(Kick(velocity_, 0.5 * step, false, velocity_));
     PetscCall(Pack(positions_, velocity_, state));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
   VolumePressure pressure_;
   PetscInt iterations_ = 2;
+  PetscReal largest_pressure_ = 0;
   Vec state_ = nullptr, end_ = nullptr, work_ = nullptr, saved_pressure_ = nullptr, start_force_ = nullptr;
   bool start_valid_ = false; ///< start_force_ and the gradients belong to the state at start_time_
   double start_time_ = 0;
@@ -158,7 +168,8 @@ private:
 
 } // namespace
 
-std::unique_ptr<Formulation> CreateImplicitVolumeFormulation(MechanicalSystem &system, const Vec (&vectors)[3]) {
+std::unique_ptr<Formulation> CreateImplicitVolumeFormulation(MechanicalSystem &system,
+                                                             const Vec (&vectors)[3]) {
   return std::make_unique<ImplicitVolumeFormulation>(system, vectors);
 }
 
