@@ -55,9 +55,24 @@ mss_layer(io io SOURCES scene.cpp scene_file.cpp mask_file.cpp output_directory.
           history_file.cpp checkpoint.cpp LINKS mss_partition PkgConfig::HDF5 PkgConfig::YAML)
 mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp line_patch_smoother.cpp
           cell_multigrid.cpp LINKS mss_io)
+# The explicit hot loop once per x86-64 instruction set, chosen at run time (force_batches.hpp).
+set(MSS_SIMD_SOURCES)
+set_source_files_properties(src/simulation/force_batches_baseline.cpp PROPERTIES COMPILE_OPTIONS
+                            "-march=x86-64;-mtune=generic")
+if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
+  set(MSS_SIMD_SOURCES force_batches_avx2.cpp force_batches_avx512.cpp)
+  set_source_files_properties(src/simulation/force_batches.cpp PROPERTIES COMPILE_DEFINITIONS MSS_SIMD_DISPATCH)
+  set_source_files_properties(src/simulation/force_batches_avx2.cpp PROPERTIES COMPILE_OPTIONS
+                              "-march=x86-64;-mavx2;-mfma")
+  set_source_files_properties(src/simulation/force_batches_avx512.cpp PROPERTIES COMPILE_OPTIONS
+                              "-march=x86-64;-mavx512f;-mavx512dq;-mavx512vl;-mavx2;-mfma")
+else()
+  set_source_files_properties(src/simulation/force_batches_baseline.cpp PROPERTIES COMPILE_OPTIONS "")
+endif()
 mss_layer(simulation src/simulation
           SOURCES force_model.cpp force_model_stiffness.cpp force_model_measures.cpp cell_visitor.hpp
                   boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp volume_pressure.cpp integrator_choice.cpp
+                  force_batches.cpp force_batches_baseline.cpp ${MSS_SIMD_SOURCES}
                   linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp
                   formulation.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
                   formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp
@@ -69,6 +84,8 @@ add_executable(mss src/main.cpp)
 target_link_libraries(mss PRIVATE mss_simulation)
 
 if(MSS_BENCHMARKS)
+  # The machine's peak multiply-add rate and memory bandwidth (the explicit step's limit analysis).
+  add_executable(mss-machine-peak runs/benchmarks/machine_peak.cpp)
   # Force-evaluation micro-benchmark; prints, asserts nothing.
   add_executable(mss-force-benchmark runs/benchmarks/force_kernel.cpp)
   target_link_libraries(mss-force-benchmark PRIVATE mss_simulation)

@@ -41,6 +41,7 @@ std::string SummaryJson(const RunSummary &s) {
   out << "  \"status\": " << Quote(s.status) << ",\n";
   out << "  \"problem\": " << Quote(s.problem) << ",\n";
   out << "  \"integrator\": " << Quote(s.integrator) << ",\n";
+  if (!s.simd.empty()) out << "  \"simd\": " << Quote(s.simd) << ",\n";
   if (!s.integrator_choice.empty()) out << "  \"integrator_choice\": " << Quote(s.integrator_choice) << ",\n";
   if (!s.linear_solver.empty()) out << "  \"linear_solver\": " << Quote(s.linear_solver) << ",\n";
   if (!s.jacobian.empty()) out << "  \"jacobian\": " << Quote(s.jacobian) << ",\n";

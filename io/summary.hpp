@@ -46,6 +46,7 @@ struct RunSummary {
   double cells_per_rank_mean = 0, ghosts_per_rank_mean = 0;
   int partition_block = 1;
   std::string calibration;
+  std::string simd; ///< instruction set of the explicit hot loop (baseline, avx2, avx512)
 };
 
 /// The summary as JSON text (non-finite numbers become null).

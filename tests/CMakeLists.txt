@@ -207,3 +207,8 @@ add_test(NAME cantilever_frequency
          COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/cantilever_frequency_check.py "${MSS_MPIEXEC_STRING}"
                  $<TARGET_FILE:mss> $<TARGET_FILE:lattice_eigenfrequency> ${CMAKE_CURRENT_BINARY_DIR}/cantilever-frequency)
 set_tests_properties(cantilever_frequency PROPERTIES PROCESSORS 2)
+
+# The run-time choice of the hot loop's instruction set (force_batches.hpp): every path the
+# processor has gives the same run within round-off, and auto picks the best.
+add_test(NAME simd_paths COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/simd_paths_check.py $<TARGET_FILE:mss>
+                                 ${CMAKE_CURRENT_BINARY_DIR}/simd-paths)

@@ -12,6 +12,7 @@ DYNAMIC_SCENE: a small dynamic scene with checkpoints (tests/scenes/checkpoint_b
 STATIC_SCENE: a small static one (runs/beam.yaml).
 """
 import os
+import shutil
 import sys
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -39,6 +40,7 @@ RESTARTS = [("verlet", ["-ts_type", "verlet"]), ("implicit_volume", []), ("alpha
 
 def main():
     mpiexec, mss, workdir, scene, static_scene = sys.argv[1:6]
+    shutil.rmtree(workdir, ignore_errors=True)  # checkpoints of an earlier run would be restarted from
     failures = 0
     for name, options in CONFIGURATIONS:
         for ranks in (1, 2, 3, 4):

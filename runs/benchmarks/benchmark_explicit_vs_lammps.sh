@@ -3,8 +3,10 @@
 # invocation: LAMMPS (Debian lammps) runs ../shared/peers/lammps-lattice.in (13 harmonic bonds per
 # atom, velocity Verlet, no volume term); mss runs runs/benchmarks/explicit_step.yaml (springs of
 # the hybrid model plus the volume correction at nu = 0.4999, velocity Verlet through mss's
-# own TS type verlet, the default, ghost exchange included), built with -O3 -march=native (MSS_NATIVE=ON).
-# Prints ns per particle-step for both and their ratio. One rank each.
+# own TS type verlet, ghost exchange included), with the README's build (build/: the portable Release
+# build of .ci/setup, whose hot loop picks the processor's best instruction set at run time), at
+# 64,000 particles and, once, at 10^6 particles (99^3 cells, 100 steps). Prints ns per
+# particle-step for both and their ratio. One rank each.
 #   bash runs/benchmarks/benchmark_explicit_vs_lammps.sh [REPEATS]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
@@ -13,23 +15,18 @@ repeats=${1:-3}
 peer=../shared/peers/lammps-lattice.in
 [ -f "$peer" ] || { echo "benchmark: $peer not found (the shared/ folder beside the checkout)" >&2; exit 2; }
 command -v lmp > /dev/null || { echo "benchmark: LAMMPS (lmp) not found: apt-get install lammps" >&2; exit 2; }
-cmake -S . -B build-native -DCMAKE_BUILD_TYPE=Release -DMSS_NATIVE=ON -DMSS_TESTS=OFF -DMSS_BENCHMARKS=ON > /dev/null
-cmake --build build-native -j "$(nproc)" > /dev/null
+cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+cmake --build build -j "$(nproc)" --target mss > /dev/null
 directory=$(mktemp -d /tmp/mss-explicit-benchmark.XXXXXX)
 launcher=(mpiexec --quiet -n 1)
 [ "$(id -u)" = 0 ] && launcher+=(--allow-run-as-root)
 
-# Alternating runs, REPEATS of each (default 3); the fastest run of each program is the figure
-# (on a shared machine other tenants only ever slow a run down), every run is printed.
-best_lammps="" best_mss="" best_force=""
-for run in $(seq "$repeats"); do
-  (cd "$directory" && lmp -in "$OLDPWD/$peer" -var n 40 -log none -screen lammps.txt > /dev/null)
-  lammps=$(awk '/^Loop time of/ { printf "%.2f", $4 / $9 / $12 * 1e9 }' "$directory/lammps.txt")
-  atoms=$(awk '/^Loop time of/ { print $12 }' "$directory/lammps.txt")
+# One mss run (extra options in "$@"): ns per particle-step of the step and of the force alone.
+mss_run() {
   rm -rf "$directory/mss"
-  "${launcher[@]}" build-native/mss run runs/benchmarks/explicit_step.yaml -output_dir "$directory/mss" \
-    -log_view > "$directory/mss.txt"
-  read -r mss force steps particles <<< "$(/usr/bin/python3 - "$directory" <<'PY'
+  "${launcher[@]}" build/mss run runs/benchmarks/explicit_step.yaml -output_dir "$directory/mss" \
+    -log_view "$@" > "$directory/mss.txt"
+  /usr/bin/python3 - "$directory" <<'PY'
 import json, re, sys
 d = sys.argv[1]
 summary = json.load(open(d + "/mss/summary.json"))
@@ -40,14 +37,27 @@ def event(name):
 steps, step_seconds = event("TSStep")
 calls, force_seconds = event("MssForce")
 n = summary["particles"]
-print("%.2f %.2f %d %d" % (step_seconds / steps / n * 1e9, force_seconds / calls / n * 1e9, steps, n))
+print("%.2f %.2f %d %d %s" % (step_seconds / steps / n * 1e9, force_seconds / calls / n * 1e9, steps, n,
+                              summary.get("simd", "?")))
 PY
-)"
+}
+
+# Alternating runs, REPEATS of each (default 3); the fastest run of each program is the figure
+# (on a shared machine other tenants only ever slow a run down), every run is printed.
+best_lammps="" best_mss="" best_force=""
+for run in $(seq "$repeats"); do
+  (cd "$directory" && lmp -in "$OLDPWD/$peer" -var n 40 -log none -screen lammps.txt > /dev/null)
+  lammps=$(awk '/^Loop time of/ { printf "%.2f", $4 / $9 / $12 * 1e9 }' "$directory/lammps.txt")
+  atoms=$(awk '/^Loop time of/ { print $12 }' "$directory/lammps.txt")
+  rm -rf "$directory/mss"
+  read -r mss force steps particles simd <<< "$(mss_run)"
   echo "run $run: LAMMPS ${lammps} ns per atom-step, mss ${mss} ns per particle-step (force ${force} ns)"
   if [ -z "$best_lammps" ] || awk "BEGIN { exit !($lammps < $best_lammps) }"; then best_lammps=$lammps; fi
   if [ -z "$best_mss" ] || awk "BEGIN { exit !($mss < $best_mss) }"; then best_mss=$mss best_force=$force; fi
 done
 echo "LAMMPS  : ${best_lammps} ns per atom-step, fastest of $repeats ($atoms atoms, 13 bonds per atom, no volume term)"
-echo "mss     : ${best_mss} ns per particle-step, fastest of $repeats ($particles particles, $steps steps; force evaluation alone ${best_force} ns)"
+echo "mss     : ${best_mss} ns per particle-step, fastest of $repeats ($particles particles, $steps steps, $simd hot loop; force evaluation alone ${best_force} ns)"
 /usr/bin/python3 -c "print('ratio   : mss is %.2fx faster than LAMMPS per particle-step' % ($best_lammps / $best_mss))"
+read -r large large_force large_steps large_particles simd <<< "$(mss_run -lattice_cells 99,99,99 -ts_max_steps 100)"
+echo "mss 10^6: ${large} ns per particle-step ($large_particles particles, $large_steps steps, $simd hot loop; force evaluation alone ${large_force} ns)"
 rm -rf "$directory"

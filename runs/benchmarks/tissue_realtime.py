@@ -3,9 +3,9 @@
 (10 x 10 x 10 cells of 1 cm, rho = 1000, z0 fixed, gravity, damping_mass 5) with the default
 integrator and step, at 1 and 2 ranks, for E = 20 kPa with nu = 0.4999, 0.49 and 0.49999 and for
 E = 400 kPa, nu = 0.3. The error is max |x - x_reference| over the particles divided by the largest
-displacement of the reference, where the reference is the same scene and integrator with a 4 times
-smaller step (time-converged: the error of the default step is then measured against it, and the
-reference's own error is about 1/4^order of it). Prints a table; asserts nothing.
+displacement of the reference, where the reference is the same scene with the default integrator
+at a 4 times smaller step (its own error is about 1/4^order of the default step's). Prints a table;
+asserts nothing.
 
     /usr/bin/python3 runs/benchmarks/tissue_realtime.py MSS [--verlet] [--ranks 1,2]
 
@@ -67,20 +67,19 @@ def main():
     work = tempfile.mkdtemp(prefix="mss-tissue-")
     print("%-10s %-8s %-16s %5s %10s %8s %9s %9s %10s" %
           ("E", "nu", "integrator", "ranks", "dt", "steps", "wall_s", "loop_s", "rel_error"))
-    cases = [(E, nu, []) for E, nu in MATERIALS]
-    if args.verlet:
-        cases.insert(1, ("20e3", "0.4999", ["-ts_type", "verlet"]))
-    for E, nu, extra in cases:
-        options = ["-material_E", E, "-material_nu", nu] + extra
+    for E, nu in MATERIALS:
+        options = ["-material_E", E, "-material_nu", nu]
         probe = run(args.mss, 1, os.path.join(work, "probe"), options + ["-ts_max_steps", "1"])
         reference = os.path.join(work, "reference")
         run(args.mss, 1, reference, options + ["-ts_dt", repr(probe["dt"] / 4)])
-        for r in ranks:
-            directory = os.path.join(work, "run")
-            s = run(args.mss, r, directory, options)
-            print("%-10s %-8s %-16s %5d %10.4g %8d %9.3f %9.3f %10.2e" %
-                  (E, nu, s["integrator"], r, s["dt"], s["steps"], s["wall_seconds"], s["loop_seconds"],
-                   relative_error(directory, reference)), flush=True)
+        variants = [[]] + ([["-ts_type", "verlet"]] if args.verlet and nu == "0.4999" else [])
+        for extra in variants:  # Verlet against the same reference (the default's at dt/4)
+            for r in ranks:
+                directory = os.path.join(work, "run")
+                s = run(args.mss, r, directory, options + extra)
+                print("%-10s %-8s %-16s %5d %10.4g %8d %9.3f %9.3f %10.2e" %
+                      (E, nu, s["integrator"], r, s["dt"], s["steps"], s["wall_seconds"], s["loop_seconds"],
+                       relative_error(directory, reference)), flush=True)
 
 
 if __name__ == "__main__":

@@ -4,16 +4,20 @@
 // volume_element.hpp (tested against them); no MPI, no PETSc.
 #pragma once
 
+#include "model/simd_namespace.hpp"
+
 #include "model/element_topology.hpp"
 #include "model/material.hpp"
 
 #include <array>
 #include <cmath>
+#include <type_traits>
 #if defined(__AVX512F__)
 #include <immintrin.h>
 #endif
 
 namespace mss {
+inline namespace MSS_SIMD_NAMESPACE {
 
 /// Cells per batch: eight doubles fill an AVX-512 register (two AVX2 registers).
 constexpr int cell_batch = 8;
@@ -148,11 +152,14 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
       if (any) add_spring(spring, stiffness);
     }
   }
-  if (constants.has_volume_correction) {
-    alignas(64) double given[B] = {};
-    if (pressure)
-      for (int c = 0; c < B; ++c)
-        given[c] = pressure[layout == BatchLayout::contiguous ? cells[0] + c : cells[c < count ? c : 0]];
+  // The volume term, with the cells' own pressure s (V - V0) or the given one (a template flag, so
+  // that the vector loop has no branch).
+  alignas(64) double given[B] = {};
+  if (pressure)
+    for (int c = 0; c < B; ++c)
+      given[c] = pressure[layout == BatchLayout::contiguous ? cells[0] + c : cells[c < count ? c : 0]];
+  const auto add_volume = [&](auto with_given_pressure) {
+    constexpr bool from_given = decltype(with_given_pressure)::value;
 #pragma omp simd
     for (int c = 0; c < B; ++c) {
       // Averaged edge vectors e[axis][component] by a butterfly over the corners (a = i + 2 j + 4 k):
@@ -176,7 +183,7 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
                             e[0][0] * e[1][1] - e[0][1] * e[1][0]};
       const double change = e[0][0] * yz[0] + e[0][1] * yz[1] + e[0][2] * yz[2] - constants.rest_volume;
       if constexpr (with_energy) volume_energy[c] = 0.5 * constants.volume_energy_scale * change * change;
-      const double scale = -0.25 * (pressure ? given[c] : constants.volume_energy_scale * change);
+      const double scale = -0.25 * (from_given ? given[c] : constants.volume_energy_scale * change);
       // Force on corner a: scale (s_i yz + s_j zx + s_k xy) with the corner's sides s = +-1, by the
       // same butterfly backwards.
       for (int d = 0; d < 3; ++d) {
@@ -187,6 +194,12 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
         f[d][0][c] -= ppp, f[d][4][c] -= ppm, f[d][2][c] -= pmp, f[d][6][c] -= pmm; // s_i = -1
       }
     }
+  };
+  if (constants.has_volume_correction) {
+    if (pressure)
+      add_volume(std::true_type{});
+    else
+      add_volume(std::false_type{});
   }
   if constexpr (with_energy)
     for (int c = 0; c < count; ++c) {
@@ -221,4 +234,5 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
   }
 }
 
+} // namespace MSS_SIMD_NAMESPACE
 } // namespace mss

@@ -2,9 +2,12 @@
 // particles, its 28 springs and the sides of each corner along each axis. Pure data, no MPI.
 #pragma once
 
+#include "model/simd_namespace.hpp"
+
 #include <array>
 
 namespace mss {
+inline namespace MSS_SIMD_NAMESPACE {
 
 /// Number of corner particles of a cubic element; corner a = i + 2 j + 4 k with i, j, k in {0, 1}.
 constexpr int corner_count = 8;
@@ -96,4 +99,5 @@ constexpr std::array<int, interior_spring_count> InteriorSprings() {
 }
 constexpr std::array<int, interior_spring_count> interior_springs = InteriorSprings();
 
+} // namespace MSS_SIMD_NAMESPACE
 } // namespace mss

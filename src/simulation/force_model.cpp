@@ -191,36 +191,18 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
   PetscCall(VecSet(force_local, 0.0));
   PetscCall(VecGetArrayRead(position_local, &x));
   PetscCall(VecGetArray(force_local, &f));
-  const PetscInt *corners = lattice_->Corners().data();
   const PetscInt cell_count = lattice_->LocalCellCount();
   double energies[3] = {0, 0, 0};
-  const auto batches = [&](auto with_energy) {
-    constexpr bool E = decltype(with_energy)::value;
-    constexpr CellClass interior = CellClass::interior, boundary = CellClass::boundary;
-    constexpr BatchLayout row = BatchLayout::contiguous;
-    for (const PetscInt first : interior_.rows)
-      AddBatchForces<interior, E, PetscInt, row>(constants_, x, corners, &first, cell_batch, nullptr, f,
-                                                 energies, cell_pressure);
-    for (size_t r = 0; r < boundary_.rows.size(); ++r)
-      AddBatchForces<boundary, E, PetscInt, row>(constants_, x, corners, &boundary_.rows[r], cell_batch,
-                                                 boundary_.row_multiplicity.data() +
-                                                     element_spring_count * cell_batch * r,
-                                                 f, energies, cell_pressure);
-    const size_t interior_count = interior_.cells.size(), boundary_count = boundary_.cells.size();
-    for (size_t c = 0; c < interior_count; c += cell_batch)
-      AddBatchForces<interior, E>(constants_, x, corners, interior_.cells.data() + c,
-                                  (int)std::min<size_t>(cell_batch, interior_count - c), nullptr, f, energies,
-                                  cell_pressure);
-    for (size_t c = 0; c < boundary_count; c += cell_batch)
-      AddBatchForces<boundary, E>(constants_, x, corners, boundary_.cells.data() + c,
-                                  (int)std::min<size_t>(cell_batch, boundary_count - c),
-                                  boundary_.multiplicity.data() + element_spring_count * c, f, energies,
-                                  cell_pressure);
-  };
-  if (energy)
-    batches(std::true_type{});
-  else
-    batches(std::false_type{});
+  BatchForceArguments arguments;
+  arguments.constants = &constants_;
+  arguments.positions = x;
+  arguments.corners = lattice_->Corners().data();
+  arguments.interior = &interior_;
+  arguments.boundary = &boundary_;
+  arguments.pressure = cell_pressure;
+  arguments.forces = f;
+  arguments.energies = energy ? energies : nullptr;
+  AddAllBatchForces(ActiveSimdPath(), arguments);
   PetscCall(VecRestoreArray(force_local, &f));
   PetscCall(VecRestoreArrayRead(position_local, &x));
   PetscCall(VecGhostRestoreLocalForm(forces, &force_local));

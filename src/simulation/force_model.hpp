@@ -8,6 +8,7 @@
 #include "model/material.hpp"
 #include "partition/assembly_rounds.hpp"
 #include "partition/distributed_lattice.hpp"
+#include "simulation/force_batches.hpp"
 
 #include <Eigen/Dense>
 #include <petscmat.h>
@@ -101,14 +102,7 @@ private:
   bool has_gravity_ = false;
   bool positive_semidefinite_ = false; ///< see SetPositiveSemidefiniteHessian
   Vec reference_ = nullptr, mass_ = nullptr;
-  // Spring ownership for the explicit hot loop (batched_forces.hpp): local cells with all 26
-  // neighbours (interior_) and the others (boundary_, with the multiplicity of their 28 springs).
-  struct CellBatches {
-    std::vector<PetscInt> rows;                  ///< first cell of each contiguous row of 8 cells
-    std::vector<PetscInt> cells;                 ///< the other cells, batched by 8 in this order
-    std::vector<unsigned char> row_multiplicity; ///< boundary: 28 per cell of rows (8 per row)
-    std::vector<unsigned char> multiplicity;     ///< boundary: 28 per entry of cells
-  };
+  // Spring ownership for the explicit hot loop (force_batches.hpp).
   CellBatches interior_, boundary_;
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
   mutable AssemblyRounds assembly_rounds_;                   ///< computed at the first assembly

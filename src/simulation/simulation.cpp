@@ -4,6 +4,7 @@
 #include "io/mask_file.hpp"
 #include "io/output_directory.hpp"
 #include "io/state_file.hpp"
+#include "simulation/force_batches.hpp"
 
 #include <dirent.h>
 
@@ -43,6 +44,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   comm_ = comm;
   scene_ = scene;
   PetscCall(RegisterStages());
+  PetscCall(ReadSimdOption(comm));
   PetscCall(PetscLogStagePush(stages_.setup));
   PetscCall(BuildLattice());
   PetscCall(PrepareOutput());
@@ -190,7 +192,9 @@ PetscErrorCode Simulation::RecordSetup() {
   std::string terms;
   for (const std::string &term : summary_.active_terms)
     terms += (terms.empty() ? "" : ", ") + term;
-  PetscCall(Print("mss: active terms: %s\n", terms.c_str()));
+  summary_.simd = SimdPathName(ActiveSimdPath());
+  PetscCall(
+      Print("mss: active terms: %s (hot loop: %s instructions)\n", terms.c_str(), summary_.simd.c_str()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

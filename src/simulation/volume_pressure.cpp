@@ -53,7 +53,14 @@ PetscErrorCode VolumePressure::Setup(const MechanicalSystem &system) {
 
   PetscCall(KSPCreate(lattice.Comm(), &solver_));
   PetscCall(KSPSetOptionsPrefix(solver_, "pressure_"));
-  PetscCall(SetDirectSolver(solver_, true, MATSOLVERCHOLMOD));
+  if (lattice.GlobalCellCount() <= pressure_direct_cell_limit)
+    PetscCall(SetDirectSolver(solver_, true, MATSOLVERCHOLMOD));
+  else { // one algebraic multigrid V-cycle as P^-1: the Newton iterations stay fixed in number
+    PC pc;
+    PetscCall(KSPSetType(solver_, KSPPREONLY));
+    PetscCall(KSPGetPC(solver_, &pc));
+    PetscCall(PCSetType(pc, PCGAMG));
+  }
   PetscCall(SetDirectSolverFromOptions(solver_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

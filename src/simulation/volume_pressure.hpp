@@ -10,6 +10,7 @@
 // 27-point pattern of cells sharing a particle, assembled once (own rows only, so the assembly is
 // the same at every rank count) and factored once per step size. Every cell is a cube at rest, so
 // G0 is known in closed form on every rank, also for the neighbours of a rank's cells.
+// The KSP (prefix pressure_) applies P^-1: a direct solve up to pressure_direct_cell_limit cells.
 #pragma once
 
 #include "simulation/mechanical_system.hpp"
@@ -20,6 +21,11 @@
 #include <vector>
 
 namespace mss {
+
+/// Up to this many cells P is factored (CHOLMOD, redundantly on every rank: the same arithmetic at
+/// every rank count); beyond, one GAMG V-cycle applies P^-1 (the factorization's cost grows like
+/// the square of the cell count: 8.7 s and 0.95 GB at 125,000 cells).
+constexpr GlobalId pressure_direct_cell_limit = 8000;
 
 class VolumePressure {
 public:

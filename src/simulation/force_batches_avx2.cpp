@@ -1,0 +1,3 @@
+// The hot loop compiled for the avx2 instruction set (flags in CMakeLists.txt).
+#define MSS_BATCH_FUNCTION AddAllBatchForcesAvx2
+#include "simulation/force_batches_loop.inc"
