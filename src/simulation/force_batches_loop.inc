@@ -18,8 +18,8 @@ template <bool with_energy> void AllBatches(const BatchForceArguments &a) {
   double local[2] = {0, 0};
   double *energies = with_energy ? a.energies : local;
   for (const PetscInt first : in.rows)
-    AddBatchForces<interior, with_energy, PetscInt, row>(k, a.positions, a.corners, &first, cell_batch, nullptr,
-                                                         a.forces, energies, a.pressure);
+    AddBatchForces<interior, with_energy, PetscInt, row>(k, a.positions, a.corners, &first, cell_batch,
+                                                         nullptr, a.forces, energies, a.pressure);
   for (size_t r = 0; r < out.rows.size(); ++r)
     AddBatchForces<boundary, with_energy, PetscInt, row>(
         k, a.positions, a.corners, &out.rows[r], cell_batch,
@@ -27,13 +27,13 @@ template <bool with_energy> void AllBatches(const BatchForceArguments &a) {
   const size_t interior_count = in.cells.size(), boundary_count = out.cells.size();
   for (size_t c = 0; c < interior_count; c += cell_batch)
     AddBatchForces<interior, with_energy>(k, a.positions, a.corners, in.cells.data() + c,
-                                          (int)std::min<size_t>(cell_batch, interior_count - c), nullptr, a.forces,
-                                          energies, a.pressure);
+                                          (int)std::min<size_t>(cell_batch, interior_count - c), nullptr,
+                                          a.forces, energies, a.pressure);
   for (size_t c = 0; c < boundary_count; c += cell_batch)
     AddBatchForces<boundary, with_energy>(k, a.positions, a.corners, out.cells.data() + c,
                                           (int)std::min<size_t>(cell_batch, boundary_count - c),
-                                          out.multiplicity.data() + element_spring_count * c, a.forces, energies,
-                                          a.pressure);
+                                          out.multiplicity.data() + element_spring_count * c, a.forces,
+                                          energies, a.pressure);
 }
 
 } // namespace
