@@ -3,6 +3,7 @@
 itself lives in python/mss_tools/stable_step.py, shared with the test suite).
 
     /usr/bin/python3 runs/stability_dt_limit.py MSS [MPIEXEC] [--steps N] [--iterations K] [--work DIR]
+                                                [--ts_type verlet|implicit_volume]
 """
 import os
 import sys
