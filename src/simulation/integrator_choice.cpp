@@ -4,6 +4,8 @@
 #include "simulation/formulations/verlet_ts.hpp"
 #include "simulation/stable_time_step.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 namespace mss {
@@ -19,9 +21,37 @@ double ImplicitVolumeStepRatio(const ElementConstants &constants) {
   return (implicit_volume_step_fraction / springs) / (verlet_step_fraction / all);
 }
 
-std::string DefaultIntegrator(const ElementConstants &constants, std::string &reason) {
+namespace {
+
+// The shortest time over which a face's prescribed displacement is applied (0: at once), or a
+// negative value when no face prescribes one.
+double ShortestDisplacementRamp(const Scene &scene) {
+  double shortest = -1;
+  for (const FaceCondition &face : scene.faces)
+    if (face.kind != FaceKind::free && face.displacement.norm() > 0)
+      shortest = shortest < 0 ? face.ramp : std::min(shortest, face.ramp);
+  return shortest;
+}
+
+} // namespace
+
+std::string DefaultIntegrator(const ElementConstants &constants, const Scene &scene, std::string &reason) {
   const double ratio = ImplicitVolumeStepRatio(constants);
-  char text[320];
+  char text[400];
+  const double size = scene.spacing * (double)*std::max_element(scene.cells.begin(), scene.cells.end());
+  const Material &m = scene.material;
+  const double crossing = size / std::sqrt((LameLambda(m) + 2 * LameMu(m)) / m.density);
+  const double ramp = ShortestDisplacementRamp(scene);
+  if (ratio >= implicit_volume_step_ratio && ramp >= 0 && ramp < pressure_wave_crossings * crossing) {
+    std::snprintf(
+        text, sizeof(text),
+        "default: verlet: a face's displacement is applied over %.3g s, within %g crossings of the body by "
+        "a pressure wave (%.3g s each), so the pressure waves matter and implicit_volume (%.3g times "
+        "Verlet's step) would damp them",
+        ramp, pressure_wave_crossings, crossing, ratio);
+    reason = text;
+    return ts_type_verlet;
+  }
   if (ratio >= implicit_volume_step_ratio) {
     std::snprintf(
         text, sizeof(text),

@@ -3,9 +3,12 @@
 // 1/2; implicit_volume's by the springs alone (the shear modulus), whatever nu, at the price of
 // a pressure solve per step (about 2.5 Verlet steps on the 1,000-cell tissue sample, see
 // docs/performance.md). Without ts_type a scene gets implicit_volume when its default step is at
-// least implicit_volume_step_ratio times Verlet's, else Verlet.
+// least implicit_volume_step_ratio times Verlet's and no face's prescribed displacement is applied
+// within pressure_wave_crossings crossings of the body by a pressure wave (such loading excites the
+// pressure waves implicit_volume does not carry: docs/validation.md), else Verlet.
 #pragma once
 
+#include "io/scene.hpp"
 #include "model/material.hpp"
 
 #include <string>
@@ -18,6 +21,8 @@ constexpr double verlet_step_fraction = 0.5;
 constexpr double implicit_volume_step_fraction = 0.9;
 /// The step ratio from which implicit_volume is the default.
 constexpr double implicit_volume_step_ratio = 3.0;
+/// A displacement ramp shorter than this many pressure-wave crossings of the body keeps Verlet.
+constexpr double pressure_wave_crossings = 10.0;
 
 /// Whether the volume term can be treated implicitly (kappa > 0: nu > 1/4, volume correction on).
 bool CanTreatVolumeImplicitly(const ElementConstants &constants);
@@ -27,6 +32,6 @@ bool CanTreatVolumeImplicitly(const ElementConstants &constants);
 double ImplicitVolumeStepRatio(const ElementConstants &constants);
 
 /// The TS type without -ts_type, and why (for summary.json's integrator_choice).
-std::string DefaultIntegrator(const ElementConstants &constants, std::string &reason);
+std::string DefaultIntegrator(const ElementConstants &constants, const Scene &scene, std::string &reason);
 
 } // namespace mss
