@@ -14,12 +14,15 @@ within 1 %.
 import csv
 import json
 import os
-import shlex
 import shutil
 import subprocess
 import sys
 
 import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from run_checks import run  # noqa: E402
 
 CELLS, SPACING, E, NU, DENSITY = "20,4,4", "0.005", "400e3", "0.4999", "1000"
 
@@ -55,16 +58,10 @@ def main():
     lattice_frequency = float(result.stdout.split()[1])
     periods = 6
     directory = os.path.join(workdir, "run")
-    command = shlex.split(mpiexec) + ["-n", ranks, mss, "run", scene, "-problem", "dynamic", "-load_steps", "1",
-                                      "-lattice_cells", CELLS, "-lattice_spacing", SPACING, "-material_E", E,
-                                      "-material_nu", NU, "-material_density", DENSITY, "-gravity", "0,0,-0.981",
-                                      "-ts_max_time", repr(periods / lattice_frequency),
-                                      "-output_interval", repr(1 / (60 * lattice_frequency)),
-                                      "-output_dir", directory, "-output_overwrite", "true",
-                                      "-progress_interval", "0"]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
-    if result.returncode != 0:
-        sys.exit("FAILED: %s\n%s%s" % (" ".join(command), result.stdout, result.stderr))
+    run(mpiexec, mss, ranks, scene, directory,
+        ["-problem", "dynamic", "-load_steps", "1", "-lattice_cells", CELLS, "-lattice_spacing", SPACING,
+         "-material_E", E, "-material_nu", NU, "-material_density", DENSITY, "-gravity", "0,0,-0.981",
+         "-ts_max_time", repr(periods / lattice_frequency), "-output_interval", repr(1 / (60 * lattice_frequency))])
     with open(os.path.join(directory, "summary.json")) as f:
         summary = json.load(f)
     with open(os.path.join(directory, "history.csv")) as f:

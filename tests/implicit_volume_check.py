@@ -18,23 +18,21 @@ import csv
 import json
 import math
 import os
-import shlex
 import shutil
-import subprocess
 import sys
 
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from run_checks import run as run_mss  # noqa: E402
+
 SCENE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "runs", "benchmarks", "tissue_sample.yaml")
 
 
 def run(mpiexec, mss, directory, options, ranks=2):
-    command = shlex.split(mpiexec) + ["-n", str(ranks), mss, "run", SCENE, "-output_dir", directory,
-                                      "-output_overwrite", "true"] + options
-    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
-    if result.returncode != 0:
-        sys.exit("FAILED: %s\n%s%s" % (" ".join(command), result.stdout, result.stderr))
+    run_mss(mpiexec, mss, ranks, SCENE, directory, options)
     with open(os.path.join(directory, "summary.json")) as f:
         return json.load(f)
 

@@ -16,9 +16,14 @@ import argparse
 import json
 import math
 import os
-import subprocess
 import sys
 import tempfile
+
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+
+from mss_tools import cases  # noqa: E402
+
+MPIEXEC = "mpiexec --quiet --oversubscribe" + (" --allow-run-as-root" if os.geteuid() == 0 else "")
 
 SCENE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "tissue_sample.yaml")
 # (name, options, steps run as a multiple of --steps)
@@ -34,7 +39,6 @@ def main():
     parser.add_argument("--cells", type=int, default=99)
     parser.add_argument("--methods", default="default,verlet,alpha2")
     args = parser.parse_args()
-    launcher = ["mpiexec", "--quiet", "--oversubscribe"] + (["--allow-run-as-root"] if os.geteuid() == 0 else [])
     work = tempfile.mkdtemp(prefix="mss-large-block-")
     spacing = 0.1 / args.cells
     print("%-9s %-16s %5s %10s %8s %9s %12s %14s" %
@@ -42,8 +46,8 @@ def main():
     for name, options, multiple in [m for m in METHODS if m[0] in args.methods.split(",")]:
         for ranks in [int(r) for r in args.ranks.split(",")]:
             steps = max(1, round(multiple * args.steps))
-            summaries = [run(launcher + ["-n", str(ranks)], args, os.path.join(work, "%s-%d-%d" % (name, ranks, n)),
-                             options, n, spacing) for n in (steps, 2 * steps)]
+            summaries = [run(args, ranks, os.path.join(work, "%s-%d-%d" % (name, ranks, n)), options, n, spacing)
+                         for n in (steps, 2 * steps)]
             s = summaries[0]
             per_step = (summaries[1]["loop_seconds"] - s["loop_seconds"]) / (summaries[1]["steps"] - s["steps"])
             steps_for_one_second = math.ceil(1.0 / s["dt"])
@@ -53,13 +57,12 @@ def main():
                    s["wall_seconds"] + (steps_for_one_second - s["steps"]) * per_step), flush=True)
 
 
-def run(launcher, args, directory, options, steps, spacing):
-    command = launcher + [args.mss, "run", SCENE, "-lattice_cells",
-                          "%d,%d,%d" % ((args.cells,) * 3), "-lattice_spacing", repr(spacing), "-ts_max_time", "1",
-                          "-ts_max_steps", str(steps), "-output_dir", directory, "-output_overwrite", "true"] + options
-    result = subprocess.run(command, capture_output=True, text=True)
+def run(args, ranks, directory, options, steps, spacing):
+    options = [SCENE, "-lattice_cells", "%d,%d,%d" % ((args.cells,) * 3), "-lattice_spacing", repr(spacing),
+               "-ts_max_time", "1", "-ts_max_steps", str(steps)] + options
+    result, _ = cases.launch(args.mss, options, directory, ranks, MPIEXEC)
     if result.returncode != 0:
-        sys.exit("large_block: %s failed:\n%s%s" % (" ".join(command), result.stdout, result.stderr))
+        sys.exit("large_block: %s failed:\n%s%s" % (" ".join(result.args), result.stdout, result.stderr))
     with open(os.path.join(directory, "summary.json")) as f:
         return json.load(f)
 

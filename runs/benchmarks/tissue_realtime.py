@@ -14,31 +14,27 @@ asserts nothing.
 import argparse
 import json
 import os
-import shlex
-import subprocess
 import sys
 import tempfile
 
 import h5py
 import numpy as np
 
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python"))
+
+from mss_tools import cases  # noqa: E402
+
 SCENE = os.path.join(os.path.dirname(os.path.abspath(__file__)), "tissue_sample.yaml")
 MATERIALS = [("20e3", "0.4999"), ("20e3", "0.49"), ("20e3", "0.49999"), ("400e3", "0.3")]
 
 
-def launcher():
-    command = ["mpiexec", "--quiet", "--oversubscribe"]
-    if os.geteuid() == 0:
-        command.append("--allow-run-as-root")
-    return command
+MPIEXEC = "mpiexec --quiet --oversubscribe" + (" --allow-run-as-root" if os.geteuid() == 0 else "")
 
 
 def run(mss, ranks, directory, options):
-    command = launcher() + ["-n", str(ranks), mss, "run", SCENE, "-output_dir", directory,
-                            "-output_overwrite", "true"] + options
-    result = subprocess.run(command, capture_output=True, text=True)
+    result, _ = cases.launch(mss, [SCENE] + options, directory, ranks, MPIEXEC)
     if result.returncode != 0:
-        sys.exit("tissue_realtime: %s failed:\n%s%s" % (" ".join(command), result.stdout, result.stderr))
+        sys.exit("tissue_realtime: %s failed:\n%s%s" % (" ".join(result.args), result.stdout, result.stderr))
     with open(os.path.join(directory, "summary.json")) as f:
         return json.load(f)
 

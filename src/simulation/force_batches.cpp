@@ -52,7 +52,11 @@ SimdPath BestSimdPath() {
 }
 
 SimdPath ActiveSimdPath() {
-  return path_read ? active_path : BestSimdPath();
+  if (!path_read) { // no -simd read (programs other than mss): the best path, detected once
+    active_path = BestSimdPath();
+    path_read = true;
+  }
+  return active_path;
 }
 
 PetscErrorCode ReadSimdOption(MPI_Comm comm) {

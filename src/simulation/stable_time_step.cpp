@@ -20,14 +20,15 @@ double MaximumAngularFrequency(const ElementConstants &constants, bool with_volu
   ElementHessian hessian = ElementHessian::Zero();
   AddSpringElementHessian(constants, rest, hessian);
   if (with_volume && constants.has_volume_correction) AddVolumeElementHessian(constants, rest, hessian);
-  double largest = 0;
-  const ElementHessian geometric = ElementVolumeSecondDerivatives(AveragedEdgeVectors(rest));
-  for (const double sign : {1.0, -1.0}) { // the pressure's sign may change during the run
-    const ElementHessian total = hessian + (with_volume ? 0.0 : sign * pressure) * geometric;
-    Eigen::SelfAdjointEigenSolver<ElementHessian> solver(total, Eigen::EigenvaluesOnly);
-    largest = std::max(largest, solver.eigenvalues().maxCoeff());
-  }
-  return std::sqrt(largest / constants.corner_mass);
+  const auto largest = [&](const ElementHessian &matrix) {
+    Eigen::SelfAdjointEigenSolver<ElementHessian> solver(matrix, Eigen::EigenvaluesOnly);
+    return std::max(0.0, solver.eigenvalues().maxCoeff());
+  };
+  if (with_volume || pressure == 0) return std::sqrt(largest(hessian) / constants.corner_mass);
+  // The pressure's geometric stiffness, with either sign (it may change during the run).
+  const ElementHessian geometric = pressure * ElementVolumeSecondDerivatives(AveragedEdgeVectors(rest));
+  return std::sqrt(std::max(largest(hessian + geometric), largest(hessian - geometric)) /
+                   constants.corner_mass);
 }
 
 double ExplicitStabilityBound(const std::string &ts_type, const std::string &subtype) {
