@@ -27,7 +27,7 @@ find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
 find_library(METIS_LIBRARY metis REQUIRED)
 
 # The layers, each a library that links only the layers below it:
-#   model (Eigen only), common (PETSc helpers) -> lattice -> partition -> io -> solvers -> simulation -> mss
+#   model (Eigen only), common (PETSc helpers) -> lattice -> partition -> io -> solvers, contact -> simulation -> mss
 # A layer sees the headers of its own folder and of the layers it links, nothing else: each
 # folder is reached through an include root of its own (build/layers/NAME/FOLDER -> the
 # sources), so that an include of a higher layer's header does not compile.
@@ -52,9 +52,10 @@ mss_layer(lattice src/lattice SOURCES lattice.cpp faces.cpp components.cpp LINKS
 mss_layer(partition partition SOURCES block_partition.cpp distributed_lattice.cpp assembly_rounds.cpp LINKS mss_lattice ${METIS_LIBRARY})
 target_include_directories(mss_partition PRIVATE ${METIS_INCLUDE_DIR})
 mss_layer(io io SOURCES scene.cpp scene_file.cpp mask_file.cpp output_directory.cpp state_file.cpp summary.cpp frames.cpp
-          history_file.cpp checkpoint.cpp LINKS mss_partition PkgConfig::HDF5 PkgConfig::YAML)
+          history_file.cpp checkpoint.cpp tool_options.cpp LINKS mss_partition PkgConfig::HDF5 PkgConfig::YAML)
 mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp line_patch_smoother.cpp
           cell_multigrid.cpp LINKS mss_io)
+mss_layer(contact src/contact SOURCES tool_contact.cpp live_input.cpp LINKS mss_io)
 # The explicit hot loop once per x86-64 instruction set, chosen at run time (force_batches.hpp).
 set(MSS_SIMD_SOURCES)
 set_source_files_properties(src/simulation/force_batches_baseline.cpp PROPERTIES COMPILE_OPTIONS
@@ -78,7 +79,7 @@ mss_layer(simulation src/simulation
                   formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp
                   formulations/first_order_implicit.cpp formulations/integrator_state.cpp
                   formulations/implicit_volume.cpp
-          LINKS mss_solvers)
+          LINKS mss_solvers mss_contact)
 
 add_executable(mss src/main.cpp)
 target_link_libraries(mss PRIVATE mss_simulation)

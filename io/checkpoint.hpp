@@ -26,6 +26,7 @@ struct CheckpointHeader {
   std::vector<std::string> vectors;       ///< names of the particle datasets (N x 3)
   std::vector<double> frame_times;        ///< frames written so far (to continue the series)
   std::vector<double> integrator_scalars; ///< scalar state of the integrator (e.g. BDF order and times)
+  std::vector<double> tool_scalars;       ///< the tools' state (positions, live input), empty without tools
 };
 
 /// Writes a checkpoint of the named particle vectors (bs 3, PETSc particle layout), named

@@ -221,6 +221,7 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscCall(ReadLoadingOptions(PetscOptionsObject, comm, scene));
   PetscCall(ReadProblemOptions(PetscOptionsObject, comm, scene));
   PetscCall(ReadOutputOptions(PetscOptionsObject, comm, scene));
+  PetscCall(ReadToolOptions(PetscOptionsObject, comm, scene));
   PetscOptionsEnd();
   PetscFunctionReturn(PETSC_SUCCESS);
 }

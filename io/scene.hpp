@@ -7,6 +7,7 @@
 #include "lattice/faces.hpp"
 #include "lattice/lattice.hpp"
 #include "model/material.hpp"
+#include "model/tool_description.hpp"
 
 #include "common/petsc_compat.hpp"
 
@@ -14,6 +15,7 @@
 
 #include <array>
 #include <string>
+#include <vector>
 
 namespace mss {
 
@@ -29,6 +31,7 @@ struct Scene {
   Eigen::Vector3d gravity = Eigen::Vector3d::Zero();
   std::array<FaceCondition, face_count> faces;
   double damping_mass = 0, damping_stiffness = 0;
+  std::vector<ToolDescription> tools; ///< rigid tools touching the body (io/tool_options.cpp)
   // initial state: x = X0 + diag(initial_stretch) X0, v = initial_velocity (dynamic)
   Eigen::Vector3d initial_stretch = Eigen::Vector3d::Zero();
   Eigen::Vector3d initial_velocity = Eigen::Vector3d::Zero();
@@ -47,6 +50,7 @@ struct Scene {
   double progress_interval = 5;   ///< seconds of wall time between progress lines; 0: none
   double checkpoint_interval = 0; ///< simulated seconds between checkpoints; 0: none
   PetscInt checkpoint_keep = 2;   ///< newest checkpoints kept
+  bool realtime = false;          ///< dynamic: simulated time paced to the wall clock
 
   bool HasDamping() const { return damping_mass != 0 || damping_stiffness != 0; }
   bool HasConstraints() const;
@@ -55,6 +59,9 @@ struct Scene {
 /// Reads the scene from the options database (after the scene file has been inserted).
 /// Invalid values raise PETSC_ERR_USER_INPUT with a message naming the option.
 PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene);
+
+/// Reads the tools (`tools`, `tool_NAME_*`) and `realtime`, after the problem kind.
+PetscErrorCode ReadToolOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene);
 
 /// Inserts a YAML scene file into the options database; a missing or unreadable file is an
 /// input error naming it.

@@ -33,6 +33,26 @@ std::string Quote(const std::string &text) {
 std::string Vector(const Eigen::Vector3d &v) {
   return "[" + Number(v.x()) + ", " + Number(v.y()) + ", " + Number(v.z()) + "]";
 }
+std::string Statistics(const std::array<double, 3> &v) {
+  return "{\"median\": " + Number(v[0]) + ", \"p99\": " + Number(v[1]) + ", \"max\": " + Number(v[2]) + "}";
+}
+void WriteTools(std::ostringstream &out, const RunSummary &s) {
+  if (s.tools.empty()) return;
+  out << "  \"tools\": {\n";
+  for (size_t t = 0; t < s.tools.size(); ++t) {
+    const ToolSummary &tool = s.tools[t];
+    out << "    " << Quote(tool.name) << ": {\"shape\": " << Quote(tool.shape)
+        << ", \"motion\": " << Quote(tool.motion) << ", \"force\": " << Vector(tool.force)
+        << ", \"position\": " << Vector(tool.position) << ", \"contacts\": " << tool.contacts
+        << ", \"stiffness\": " << Number(tool.stiffness) << ", \"friction\": " << Number(tool.friction);
+    if (tool.samples > 0)
+      out << ", \"samples\": " << tool.samples
+          << ", \"sample_wall_seconds\": " << Statistics(tool.sample_seconds)
+          << ", \"sample_compute_seconds\": " << Statistics(tool.compute_seconds);
+    out << "}" << (t + 1 < s.tools.size() ? "," : "") << "\n";
+  }
+  out << "  },\n";
+}
 } // namespace
 
 std::string SummaryJson(const RunSummary &s) {
@@ -74,6 +94,11 @@ std::string SummaryJson(const RunSummary &s) {
       << ", \"ghosts_per_rank_max\": " << s.ghosts_per_rank_max
       << ", \"ghosts_per_rank_mean\": " << Number(s.ghosts_per_rank_mean)
       << ", \"block\": " << s.partition_block << "},\n";
+  WriteTools(out, s);
+  if (s.realtime.enabled)
+    out << "  \"realtime\": {\"lag_maximum\": " << Number(s.realtime.lag_maximum)
+        << ", \"lag_final\": " << Number(s.realtime.lag_final) << ", \"steps\": " << s.realtime.steps
+        << ", \"steps_late\": " << s.realtime.steps_late << "},\n";
   out << "  \"faces\": {\n";
   for (int face = 0; face < face_count; ++face) {
     const FaceSummary &f = s.faces[face];

@@ -21,6 +21,26 @@ struct FaceSummary {
   Eigen::Vector3d reaction = Eigen::Vector3d::Zero();
 };
 
+/// A tool after the last step: what it felt and where it was.
+struct ToolSummary {
+  std::string name, shape, motion;
+  Eigen::Vector3d force = Eigen::Vector3d::Zero(); ///< of the body on the tool (N)
+  Eigen::Vector3d position = Eigen::Vector3d::Zero();
+  GlobalId contacts = 0;
+  double stiffness = 0, friction = 0;
+  /// Live input: wall seconds per sample interval, whole and less the wait for the client
+  /// (median, 99th percentile, largest), and the number of samples.
+  long long samples = 0;
+  std::array<double, 3> sample_seconds = {0, 0, 0}, compute_seconds = {0, 0, 0};
+};
+
+/// realtime true: how far the wall clock got ahead of simulated time.
+struct RealtimeSummary {
+  bool enabled = false;
+  double lag_maximum = 0, lag_final = 0; ///< seconds
+  long long steps = 0, steps_late = 0;
+};
+
 struct RunSummary {
   std::string status = "ok"; ///< "ok" or the reason the run stopped
   std::string problem;
@@ -41,6 +61,8 @@ struct RunSummary {
   PetscInt nonlinear_iterations = 0, linear_iterations = 0, rejected_steps = 0;
   std::vector<std::string> active_terms;
   std::array<FaceSummary, face_count> faces;
+  std::vector<ToolSummary> tools;
+  RealtimeSummary realtime;
   // partition
   GlobalId cells_per_rank_max = 0, ghosts_per_rank_max = 0;
   double cells_per_rank_mean = 0, ghosts_per_rank_mean = 0;

@@ -3,6 +3,7 @@
 // Explicit runs estimate the stable step before starting and refuse a larger one unless forced.
 #include "common/options.hpp"
 #include "simulation/formulation.hpp"
+#include "model/tool_motion.hpp"
 #include "simulation/formulations/verlet_ts.hpp"
 #include "simulation/integrator_choice.hpp"
 #include "simulation/linear_solver.hpp"
@@ -13,6 +14,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace mss {
 
@@ -261,10 +263,14 @@ PetscErrorCode RecordResults(DynamicRun &run, TS ts, TSConvergedReason reason) {
 
 // The monitors of every dynamic run, in the order they are called.
 void AttachMonitors(DynamicRun &run, const Scene &scene) {
-  double loading_end = 0; // when the last displacement ramp ends
+  double loading_end = 0; // when the last displacement ramp ends (tools moving: never)
   for (const FaceCondition &face : scene.faces)
     if (face.kind != FaceKind::free) loading_end = std::max(loading_end, face.ramp);
+  for (const ToolDescription &tool : scene.tools)
+    if (ToolMovesAfter(tool.motion, loading_end)) loading_end = std::numeric_limits<double>::infinity();
   const double start_time = run.simulation->IsRestart() ? run.simulation->RestartHeader().time : 0.0;
+  if (!scene.tools.empty()) run.monitors.push_back(CreateContactMonitor());
+  if (scene.realtime) run.monitors.push_back(CreateRealtimeMonitor(start_time));
   run.monitors.push_back(CreateBlowUpMonitor());
   run.monitors.push_back(CreateInvertedCellMonitor());
   run.monitors.push_back(CreateEnergyGrowthMonitor(loading_end));
@@ -296,8 +302,9 @@ PetscErrorCode RunDynamic(Simulation &s) {
     return SetDefaultLinearSolver(ksp, s, direct_solver_particle_limit_dynamic);
   };
   PetscCall(formulation->Setup(ts, s.Restart(), linear_solver));
-  const double omega = MaximumAngularFrequency(s.Model().Constants(), !formulation->VolumeTermImplicit(),
-                                               formulation->LargestPressure());
+  const double lattice_omega = MaximumAngularFrequency(
+      s.Model().Constants(), !formulation->VolumeTermImplicit(), formulation->LargestPressure());
+  const double omega = std::sqrt(lattice_omega * lattice_omega + s.System().ContactFrequencySquared());
   s.MutableSummary().stable_dt = 2.0 / omega;
   PetscCall(SetDefaults(s, *formulation, 2.0 / omega, ts));
   DynamicRun run;
@@ -323,8 +330,10 @@ PetscErrorCode RunDynamic(Simulation &s) {
                       s.Summary().integrator.c_str(), s.Summary().dt, 2.0 / omega));
 
   AttachMonitors(run, s.GetScene());
+  PetscCall(s.System().Tools().OpenInputs(s.IsRestart()));
   TSConvergedReason reason;
   PetscCall(SolveToEnd(run, ts, &reason));
+  PetscCall(s.System().Tools().CloseInputs());
   PetscCall(RecordResults(run, ts, reason));
   PetscCall(TSDestroy(&ts));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -12,6 +12,10 @@ PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const 
   PetscCall(model_.Setup(lattice, scene.material, scene.gravity));
   PetscCall(conditions_.Setup(lattice, scene, model_.ReferencePositions()));
   constraint_scale_ = 4.0 * model_.Constants().edge_stiffness;
+  const Material &material = scene.material;
+  const double contact_stiffness = // penetration h / 10 under a contact pressure E / (1 - nu^2)
+      10.0 * material.young_modulus * scene.spacing / (1 - material.poisson_ratio * material.poisson_ratio);
+  PetscCall(tools_.Setup(lattice, scene, model_.LumpedMass(), contact_stiffness));
   if (scene.problem == ProblemKind::dynamic) {
     damping_mass_ = scene.damping_mass;
     damping_stiffness_ = scene.damping_stiffness;
@@ -27,6 +31,7 @@ PetscErrorCode MechanicalSystem::ComputeForces(Vec positions, Vec velocity, Vec 
                                                const double *cell_pressure) const {
   PetscFunctionBeginUser;
   PetscCall(model_.ComputeForces(positions, forces, energy, cell_pressure));
+  if (!tools_.Empty()) PetscCall(tools_.AddForces(positions, forces));
   if (velocity) PetscCall(AddDampingForces(velocity, forces));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -76,10 +81,17 @@ PetscErrorCode MechanicalSystem::ApplyMassAndDamping(double mass_shift, Vec v, V
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode MechanicalSystem::AssembleStiffness(Vec positions, Mat matrix) const {
+  PetscFunctionBeginUser;
+  PetscCall(model_.AssembleStiffness(positions, matrix));
+  if (!tools_.Empty()) PetscCall(tools_.AddStiffness(positions, matrix));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode MechanicalSystem::AssembleNewtonMatrix(Vec positions, double mass_shift, double damping_shift,
                                                       Mat matrix) const {
   PetscFunctionBeginUser;
-  PetscCall(model_.AssembleStiffness(positions, matrix));
+  PetscCall(AssembleStiffness(positions, matrix));
   PetscCall(AddMassAndDamping(mass_shift, damping_shift, matrix));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -1,13 +1,16 @@
 // The mechanical system every solver works on: the force model (springs, volume correction,
-// gravity), the boundary conditions, the lumped mass and the Rayleigh damping C = a M + b K0. It
+// gravity), the boundary conditions, the lumped mass, the Rayleigh damping C = a M + b K0 and the
+// contact with the scene's rigid tools (contact/tool_contact.hpp). It
 // offers what the static and dynamic solvers need, each formula once:
 //   - forces F(x) - C v, and the acceleration M^-1 (F - C v) with constrained rows zero;
 //   - the Newton matrix K(x) + mass_shift M + damping_shift C, constrained rows and columns
 //     replaced by the constraint scale on the diagonal (symmetric, as CG needs);
 //   - energies and the measured quantities (volume, faces' reactions and displacements).
-// A new force term (a tool's contact, say) is one more term here, seen by every solver.
+// A new force term is one more term here, seen by every solver. The tools are placed by
+// MoveTools (dynamic, at the time of the next evaluations) or SetLoad (static).
 #pragma once
 
+#include "contact/tool_contact.hpp"
 #include "io/scene.hpp"
 #include "simulation/boundary_conditions.hpp"
 #include "simulation/force_model.hpp"
@@ -46,6 +49,20 @@ public:
   /// The mass-proportional damping coefficient a of C = a M + b K0 (1/s).
   double MassDamping() const { return damping_mass_; }
 
+  /// The rigid tools and their contact with the body.
+  ToolContact &Tools() { return tools_; }
+  const ToolContact &Tools() const { return tools_; }
+  /// Places the tools at `time` for the next evaluations (dynamic).
+  void MoveTools(double time) { tools_.MoveTo(time); }
+  /// Static: scales gravity and places the tools at load fraction `load`.
+  void SetLoad(double load) {
+    model_.SetGravityScale(load);
+    tools_.MoveToLoad(load);
+  }
+  /// The largest squared angular frequency the contact adds to the explicit step (Weyl's bound:
+  /// the contact stiffness over the lightest surface particle's mass).
+  double ContactFrequencySquared() const { return tools_.LargestFrequencySquared(); }
+
   /// forces = F(positions) - C velocity (velocity null: no damping term). positions ghosted.
   /// cell_pressure: see ForceModel::ComputeForces.
   PetscErrorCode ComputeForces(Vec positions, Vec velocity, Vec forces, ModelEnergy *energy = nullptr,
@@ -61,6 +78,8 @@ public:
 
   /// A matrix with the stiffness's layout (bs 3, near-null space). Caller destroys.
   PetscErrorCode CreateMatrix(Mat *matrix) const { return model_.CreateStiffnessMatrix(matrix); }
+  /// matrix = K(positions) with the contact stiffness (no constraints applied).
+  PetscErrorCode AssembleStiffness(Vec positions, Mat matrix) const;
   /// matrix = K(positions) + mass_shift M + damping_shift C, constrained rows and columns set to
   /// the constraint scale on the diagonal.
   PetscErrorCode AssembleNewtonMatrix(Vec positions, double mass_shift, double damping_shift,
@@ -79,6 +98,7 @@ public:
 private:
   ForceModel model_;
   BoundaryConditions conditions_;
+  ToolContact tools_;
   double damping_mass_ = 0, damping_stiffness_ = 0;
   Mat reference_stiffness_ = nullptr; ///< K0, only with stiffness damping
   double constraint_scale_ = 1;

@@ -4,7 +4,9 @@
 #include "common/signals.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
+#include <thread>
 
 namespace mss {
 
@@ -214,8 +216,55 @@ private:
   double interval_, final_time_, start_, next_;
 };
 
+class ContactMonitor : public RunMonitor {
+  PetscErrorCode AfterStep(StepView &step) override {
+    PetscFunctionBeginUser;
+    PetscCall(step.LoadState());
+    MechanicalSystem &system = step.GetSimulation().System();
+    system.MoveTools(step.Time());
+    PetscCall(system.Tools().Commit(step.GetFormulation().Positions(), step.Time()));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+};
+
+// Sleeps while simulated time is ahead of the wall clock; the lag is how far the wall clock is
+// ahead of simulated time after a step (0 when on time).
+class RealtimeMonitor : public RunMonitor {
+public:
+  explicit RealtimeMonitor(double start_time) : start_time_(start_time) {}
+  PetscErrorCode AfterStep(StepView &step) override {
+    PetscFunctionBeginUser;
+    if (start_wall_ < 0) start_wall_ = MPI_Wtime() - (step.Time() - start_time_); // on time after step 1
+    const double ahead = (step.Time() - start_time_) - (MPI_Wtime() - start_wall_);
+    double lag = std::max(0.0, -ahead);
+    PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &lag, 1, MPI_DOUBLE, MPI_MAX, step.GetSimulation().Comm()));
+    RealtimeSummary &record = step.GetSimulation().MutableSummary().realtime;
+    record.enabled = true;
+    record.lag_maximum = std::max(record.lag_maximum, lag);
+    record.lag_final = lag;
+    record.steps_late += lag > 0;
+    record.steps += 1;
+    if (lag == 0 && ahead > 0) {
+      const double until = start_wall_ + (step.Time() - start_time_);
+      while (MPI_Wtime() < until)
+        std::this_thread::sleep_for(
+            std::chrono::microseconds(std::max(1, (int)((until - MPI_Wtime()) * 1e6))));
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
+private:
+  double start_time_, start_wall_ = -1;
+};
+
 } // namespace
 
+std::unique_ptr<RunMonitor> CreateContactMonitor() {
+  return std::make_unique<ContactMonitor>();
+}
+std::unique_ptr<RunMonitor> CreateRealtimeMonitor(double start_time) {
+  return std::make_unique<RealtimeMonitor>(start_time);
+}
 std::unique_ptr<RunMonitor> CreateBlowUpMonitor() {
   return std::make_unique<BlowUpMonitor>();
 }

@@ -48,6 +48,11 @@ public:
   virtual PetscErrorCode AfterStep(StepView &step) = 0;
 };
 
+/// The tools' contact after the step: friction histories, reports, live input (first, so that
+/// the later monitors see the step's tool state).
+std::unique_ptr<RunMonitor> CreateContactMonitor();
+/// Paces simulated time to the wall clock (realtime true) and records the lag into the summary.
+std::unique_ptr<RunMonitor> CreateRealtimeMonitor(double start_time);
 /// Non-finite positions or velocities (checked on check steps: a non-finite state stays so).
 std::unique_ptr<RunMonitor> CreateBlowUpMonitor();
 /// A cell with V/V0 <= 0.

@@ -136,11 +136,16 @@ PetscErrorCode Simulation::SetupState() {
     PetscCall(VecRestoreArray(positions_, &x));
   }
   PetscCall(system_.Conditions().SetPositions(positions_, 0.0, 0.0, scene_.problem == ProblemKind::statics));
-  if (!IsRestart()) PetscFunctionReturn(PETSC_SUCCESS);
+  if (!IsRestart()) {
+    PetscCall(system_.Tools().CheckStart(positions_));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   PetscCall(ReadCheckpointVectors(distributed_, restart_path_, restart_header_, restart_vectors_));
   PetscCheck(Restart().Vector("position") && Restart().Vector("velocity"), comm_, PETSC_ERR_USER_INPUT,
              "the checkpoint '%s' has no position or velocity dataset", restart_path_.c_str());
   PetscCall(VecCopy(Restart().Vector("position"), positions_));
+  if (!system_.Tools().Empty())
+    PetscCall(system_.Tools().RestoreState(restart_vectors_, restart_header_.tool_scalars));
   summary_.time = restart_header_.time;
   summary_.steps = restart_header_.step;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -198,11 +203,49 @@ PetscErrorCode Simulation::RecordSetup() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+namespace {
+// Median, 99th percentile and largest of values (zeros when empty).
+std::array<double, 3> Percentiles(std::vector<double> values) {
+  if (values.empty()) return {0, 0, 0};
+  std::sort(values.begin(), values.end());
+  const auto at = [&](double q) {
+    return values[std::min(values.size() - 1, (size_t)std::floor(q * (values.size() - 1) + 0.5))];
+  };
+  return {at(0.5), at(0.99), values.back()};
+}
+} // namespace
+
+void Simulation::RecordTools() {
+  const ToolContact &tools = system_.Tools();
+  summary_.tools.clear();
+  for (size_t t = 0; t < tools.ToolCount(); ++t) {
+    const ToolDescription &description = tools.Description(t);
+    ToolSummary tool;
+    tool.name = description.name;
+    tool.shape = tool_shape_values[(int)description.shape.kind];
+    tool.motion = ToolMotionName(description.motion.kind);
+    tool.force = tools.Reports()[t].force;
+    tool.position = tools.Reports()[t].position;
+    tool.contacts = tools.Reports()[t].contacts;
+    tool.stiffness = tools.Stiffness(t);
+    tool.friction = description.friction;
+    if (const LiveInput *input = tools.Input(t)) {
+      std::vector<double> compute = input->SampleSeconds();
+      for (size_t n = 0; n < compute.size(); ++n)
+        compute[n] -= input->WaitSeconds()[n];
+      tool.samples = (long long)compute.size();
+      tool.sample_seconds = Percentiles(input->SampleSeconds());
+      tool.compute_seconds = Percentiles(compute);
+    }
+    summary_.tools.push_back(tool);
+  }
+}
+
 bool Simulation::FrameDue(double time) const {
   return frames_ && time >= next_frame_time_ - 1e-9 * scene_.output_interval;
 }
 
-std::vector<std::string> Simulation::HistoryColumns() {
+std::vector<std::string> Simulation::HistoryColumns() const {
   std::vector<std::string> columns = {
       "time",           "volume",         "minimum_volume_ratio", "maximum_spring_strain",
       "energy_elastic", "energy_kinetic", "energy_gravity"};
@@ -210,6 +253,12 @@ std::vector<std::string> Simulation::HistoryColumns() {
     for (const char *quantity : {"reaction", "displacement"})
       for (const char *axis : {"x", "y", "z"})
         columns.push_back(std::string(FaceName(face)) + "_" + quantity + "_" + axis);
+  for (const ToolDescription &tool : scene_.tools) {
+    for (const char *quantity : {"force_", ""})
+      for (const char *axis : {"x", "y", "z"})
+        columns.push_back("tool_" + tool.name + "_" + quantity + axis);
+    columns.push_back("tool_" + tool.name + "_contacts");
+  }
   return columns;
 }
 
@@ -238,6 +287,11 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
   for (const FaceMeasure &face : measure.faces)
     for (const Eigen::Vector3d &v : {face.reaction, face.mean_displacement})
       row.insert(row.end(), {v.x(), v.y(), v.z()});
+  for (const ToolReport &tool : system_.Tools().Reports()) {
+    for (const Eigen::Vector3d &v : {tool.force, tool.position})
+      row.insert(row.end(), {v.x(), v.y(), v.z()});
+    row.push_back((double)tool.contacts);
+  }
   PetscCall(history_.Append(row));
   PetscCall(PetscLogStagePop());
   // the first multiple of the interval after this frame (a closed form: repeated additions of a
@@ -257,6 +311,9 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   header.dt = dt;
   header.previous_time = previous_time;
   header.integrator_scalars = integrator_scalars;
+  std::vector<std::pair<std::string, Vec>> all_vectors = vectors, tool_vectors;
+  PetscCall(system_.Tools().SaveState(tool_vectors, header.tool_scalars));
+  all_vectors.insert(all_vectors.end(), tool_vectors.begin(), tool_vectors.end());
   header.integrator = summary_.integrator;
   char *options;
   PetscCall(PetscOptionsGetAll(nullptr, &options));
@@ -264,10 +321,13 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   PetscCall(PetscFree(options));
   if (frames_) header.frame_times = frames_->Times();
   const double start = MPI_Wtime();
-  PetscCall(mss::WriteCheckpoint(distributed_, scene_.output_dir, header, vectors, scene_.checkpoint_keep,
+  PetscCall(mss::WriteCheckpoint(distributed_, scene_.output_dir, header, all_vectors, scene_.checkpoint_keep,
                                  own_checkpoints_, path));
+  for (auto &entry : tool_vectors)
+    PetscCall(VecDestroy(&entry.second));
   const double seconds = MPI_Wtime() - start;
-  const double megabytes = (double)distributed_.GlobalParticleCount() * (8.0 + 24.0 * vectors.size()) / 1e6;
+  const double megabytes =
+      (double)distributed_.GlobalParticleCount() * (8.0 + 24.0 * all_vectors.size()) / 1e6;
   PetscCall(Print("mss: checkpoint %s: step %lld, t = %.6g, %.1f MB in %.3f s (%.0f MB/s)\n", path.c_str(),
                   (long long)step, time, megabytes, seconds, megabytes / seconds));
   PetscCall(PetscLogStagePop());
@@ -328,6 +388,7 @@ PetscErrorCode Simulation::Finish() {
     for (int face = 0; face < face_count; ++face)
       summary_.faces[face].condition = FaceKindName(scene_.faces[face].kind);
   }
+  RecordTools();
   summary_.wall_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(WriteSummary(comm_, scene_.output_dir, summary_));
   ReleaseOutputDirectory(comm_, scene_.output_dir);

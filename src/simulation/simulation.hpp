@@ -89,7 +89,9 @@ private:
   PetscErrorCode SetupFrames();
   PetscErrorCode RecordSetup();
   /// The columns of history.csv.
-  static std::vector<std::string> HistoryColumns();
+  std::vector<std::string> HistoryColumns() const;
+  /// The tools' part of the summary.
+  void RecordTools();
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   Scene scene_;

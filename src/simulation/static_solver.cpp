@@ -28,8 +28,8 @@ PetscErrorCode StaticResidual(SNES, Vec x, Vec residual, void *context) {
   Simulation &s = *c->simulation;
   PetscFunctionBeginUser;
   PetscCall(VecCopy(x, c->work));
-  s.Model().SetGravityScale(c->load);
-  PetscCall(s.Model().ComputeForces(c->work, s.Forces(), nullptr));
+  s.System().SetLoad(c->load);
+  PetscCall(s.System().ComputeForces(c->work, nullptr, s.Forces()));
   PetscCall(VecAXPBY(residual, -1.0, 0.0, s.Forces()));
   PetscCall(
       s.Conditions().SetConstraintResidual(x, 0.0, c->load, true, s.System().ConstraintScale(), residual));
@@ -40,6 +40,7 @@ PetscErrorCode StaticJacobian(SNES, Vec x, Mat jacobian, Mat preconditioner, voi
   StaticContext *c = (StaticContext *)context;
   PetscFunctionBeginUser;
   PetscCall(VecCopy(x, c->work));
+  c->simulation->System().SetLoad(c->load);
   PetscCall(c->simulation->System().AssembleNewtonMatrix(c->work, 0.0, 0.0, preconditioner));
   if (jacobian != preconditioner) {
     PetscCall(MatAssemblyBegin(jacobian, MAT_FINAL_ASSEMBLY));
@@ -59,11 +60,11 @@ PetscErrorCode Predict(StaticContext &c, SNES snes, Mat stiffness, Vec previous,
   PetscCall(VecCopy(previous, x));
   PetscCall(s.Conditions().SetPositions(x, 0.0, c.load, true));
   PetscCall(VecWAXPY(increment, -1.0, previous, x)); // d: non-zero on constrained coordinates only
-  PetscCall(s.Model().AssembleStiffness(previous, stiffness));
-  PetscCall(MatMult(stiffness, increment, right_hand_side));
-  s.Model().SetGravityScale(c.load);
+  s.System().SetLoad(c.load);
   PetscCall(VecCopy(previous, c.work));
-  PetscCall(s.Model().ComputeForces(c.work, s.Forces(), nullptr));
+  PetscCall(s.System().AssembleStiffness(c.work, stiffness));
+  PetscCall(MatMult(stiffness, increment, right_hand_side));
+  PetscCall(s.System().ComputeForces(c.work, nullptr, s.Forces()));
   PetscCall(VecAYPX(right_hand_side, -1.0, s.Forces())); // F - K d
   PetscCall(s.Conditions().SetConstrained(right_hand_side, 0.0));
   PetscCall(s.System().ConstrainMatrix(stiffness));
@@ -192,6 +193,7 @@ PetscErrorCode StepLoads(StaticContext &c, SNES snes, Mat stiffness) {
     if (reason > 0) {
       load = c.load;
       ++steps;
+      PetscCall(s.System().Tools().Commit(s.Positions(), load));
       PetscCall(s.Print("mss: load %.4g converged in %d Newton iterations (%s)\n", load, (int)iterations,
                         SNESConvergedReasons[reason]));
       PetscCall(s.WriteFrame(load, s.Positions(), nullptr)); // static frames: one per load step

@@ -32,6 +32,7 @@ private:
     auto &f = FormulationOf<FirstOrderExplicitFormulation>(context);
     PetscFunctionBeginUser;
     PetscCall(f.Unpack(state, f.positions_, f.velocity_));
+    f.system_.MoveTools(time);
     PetscCall(f.system_.ComputeAcceleration(f.positions_, f.velocity_, f.forces_, f.acceleration_));
     PetscCall(f.system_.Conditions().SetVelocities(f.velocity_, time)); // dx/dt of constrained = ramp rate
     PetscCall(f.Pack(f.velocity_, f.acceleration_, rate));

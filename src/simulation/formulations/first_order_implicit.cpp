@@ -119,6 +119,7 @@ PetscErrorCode FirstOrderImplicitFormulation::Residual(TS, PetscReal time, Vec s
   PetscCall(VecWAXPY(gx, -1.0, f.velocity_, rate_x));
   PetscCall(f.Unpack(state, f.positions_, f.velocity_)); // restore v
   // G_v = M dv/dt + C v - F(x) (constrained: M dv/dt)
+  f.system_.MoveTools(time);
   PetscCall(system.ComputeForces(f.positions_, f.velocity_, f.forces_));
   PetscCall(VecPointwiseMult(inertia, system.LumpedMass(), rate_v));
   PetscCall(VecWAXPY(gv, -1.0, f.forces_, inertia));
@@ -127,13 +128,14 @@ PetscErrorCode FirstOrderImplicitFormulation::Residual(TS, PetscReal time, Vec s
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode FirstOrderImplicitFormulation::Jacobian(TS, PetscReal, Vec state, Vec, PetscReal shift,
+PetscErrorCode FirstOrderImplicitFormulation::Jacobian(TS, PetscReal time, Vec state, Vec, PetscReal shift,
                                                        Mat jacobian, Mat, void *context) {
   auto &f = FormulationOf<FirstOrderImplicitFormulation>(context);
   PetscFunctionBeginUser;
   f.shift_ = shift;
   PetscCall(f.Unpack(state, f.positions_, f.velocity_));
-  PetscCall(f.system_.Model().AssembleStiffness(f.positions_, f.stiffness_));
+  f.system_.MoveTools(time);
+  PetscCall(f.system_.AssembleStiffness(f.positions_, f.stiffness_));
   PetscCall(MatCopy(f.stiffness_, f.schur_, SAME_NONZERO_PATTERN));
   PetscCall(f.system_.AddMassAndDamping(shift * shift, shift, f.schur_)); // K + s (s M + C)
   PetscCall(KSPSetOperators(f.inner_, f.schur_, f.schur_));

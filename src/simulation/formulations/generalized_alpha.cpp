@@ -100,6 +100,7 @@ private:
     PetscFunctionBeginUser;
     PetscCall(VecCopy(positions, f.positions_));
     PetscCall(system.Conditions().SetPositions(f.positions_, time, 0.0, false));
+    f.system_.MoveTools(time);
     PetscCall(system.ComputeForces(f.positions_, velocity, f.forces_));
     PetscCall(VecPointwiseMult(residual, system.LumpedMass(), acceleration));
     PetscCall(VecAXPY(residual, -1.0, f.forces_));
@@ -115,6 +116,7 @@ private:
     PetscFunctionBeginUser;
     PetscCall(VecCopy(positions, f.positions_));
     PetscCall(f.system_.Conditions().SetPositions(f.positions_, time, 0.0, false));
+    f.system_.MoveTools(time);
     PetscCall(
         f.system_.AssembleNewtonMatrix(f.positions_, shift_acceleration, shift_velocity, preconditioner));
     if (jacobian != preconditioner) {

@@ -93,6 +93,7 @@ private:
     const PetscScalar *p;
     PetscFunctionBeginUser;
     PetscCall(VecGetArrayRead(pressure_.Pressure(), &p));
+    system_.MoveTools(time);
     PetscCall(system_.ComputeForces(positions_, nullptr, start_force_, nullptr, p));
     PetscCall(VecRestoreArrayRead(pressure_.Pressure(), &p));
     PetscCall(system_.AddStiffnessDampingForces(velocity, start_force_));

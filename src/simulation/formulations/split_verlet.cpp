@@ -60,9 +60,10 @@ private:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
-  static PetscErrorCode MomentumRate(TS, PetscReal, Vec positions, Vec rate, void *context) {
+  static PetscErrorCode MomentumRate(TS, PetscReal time, Vec positions, Vec rate, void *context) {
     auto &f = FormulationOf<SplitVerletFormulation>(context);
     PetscFunctionBeginUser;
+    f.system_.MoveTools(time);
     PetscCall(VecCopy(positions, f.positions_));
     PetscCall(f.system_.ComputeAcceleration(
         f.positions_, f.cached_velocity_ ? f.cached_velocity_ : f.velocity_, f.forces_, rate));

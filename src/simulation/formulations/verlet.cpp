@@ -72,6 +72,7 @@ private:
     PetscFunctionBeginUser;
     PetscCall(Midpoint(time, step, state, damped));
     PetscCall(system_.Conditions().SetPositions(positions_, time + half, 0.0, false));
+    system_.MoveTools(time + half);
     PetscCall(system_.ComputeForces(positions_, damped ? velocity_ : nullptr, forces_));
     const PetscScalar *force, *mass;
     PetscScalar *u, *midpoint;

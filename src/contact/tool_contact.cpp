@@ -1,0 +1,344 @@
+// Contact with the rigid tools (tool_contact.hpp).
+#include "contact/tool_contact.hpp"
+
+#include "model/tool_motion.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace mss {
+
+namespace {
+constexpr GlobalId tile_edge = 4; ///< lattice points per tile edge
+
+// Exposed cell faces around particle (i, j, k): each contributes a quarter of its area h^2.
+int ExposedCorners(const Lattice &lattice, GlobalId i, GlobalId j, GlobalId k, int &cells) {
+  int exposed = 0;
+  cells = 0;
+  for (int c = 0; c < 8; ++c) {
+    const GlobalId ci = i - 1 + (c & 1), cj = j - 1 + ((c >> 1) & 1), ck = k - 1 + ((c >> 2) & 1);
+    if (!lattice.CellExists(ci, cj, ck)) continue;
+    ++cells;
+    // the three faces of the cell through the particle, and the cells across them
+    const GlobalId across[3][3] = {{ci + (c & 1 ? -1 : 1), cj, ck},
+                                   {ci, cj + ((c >> 1) & 1 ? -1 : 1), ck},
+                                   {ci, cj, ck + ((c >> 2) & 1 ? -1 : 1)}};
+    for (const auto &n : across)
+      exposed += !lattice.CellExists(n[0], n[1], n[2]);
+  }
+  return exposed;
+}
+} // namespace
+
+PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene &scene, Vec mass,
+                                  double default_stiffness) {
+  PetscFunctionBeginUser;
+  lattice_ = &lattice;
+  statics_ = scene.problem == ProblemKind::statics;
+  if (scene.tools.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  const Lattice &global = lattice.GetLattice();
+  const double h = global.Spacing();
+  // owned surface particles, sorted by tile
+  std::vector<std::pair<GlobalId, PetscInt>> keyed;
+  std::vector<double> area_of(lattice.OwnedCount(), 0.0);
+  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
+    const auto index = global.ParticleIndex(lattice.ParticleIds()[p]);
+    int cells;
+    const int exposed = ExposedCorners(global, index[0], index[1], index[2], cells);
+    if (cells == 8 || exposed == 0) continue;
+    area_of[p] = 0.25 * exposed * h * h;
+    const std::array<GlobalId, 3> tiles = {global.Cells()[0] / tile_edge + 1,
+                                           global.Cells()[1] / tile_edge + 1,
+                                           global.Cells()[2] / tile_edge + 1};
+    const GlobalId tile =
+        index[0] / tile_edge + tiles[0] * (index[1] / tile_edge + tiles[1] * (index[2] / tile_edge));
+    keyed.push_back({tile, p});
+  }
+  std::sort(keyed.begin(), keyed.end());
+  for (size_t n = 0; n < keyed.size(); ++n) {
+    if (n == 0 || keyed[n].first != keyed[n - 1].first) tile_start_.push_back((PetscInt)n);
+    surface_.push_back(keyed[n].second);
+    surface_area_.push_back(area_of[keyed[n].second]);
+  }
+  tile_start_.push_back((PetscInt)keyed.size());
+  tile_bounds_.resize(tile_start_.size() - 1);
+  // the lightest surface particle bounds the contact's stable step
+  const PetscScalar *m;
+  double lightest = std::numeric_limits<double>::infinity();
+  PetscCall(VecGetArrayRead(mass, &m));
+  for (PetscInt p : surface_)
+    lightest = std::min(lightest, (double)m[3 * p]);
+  PetscCall(VecRestoreArrayRead(mass, &m));
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &lightest, 1, MPI_DOUBLE, MPI_MIN, lattice.Comm()));
+  for (const ToolDescription &description : scene.tools) {
+    Tool tool;
+    tool.description = description;
+    const double k = description.stiffness > 0 ? description.stiffness : default_stiffness;
+    tool.law = {k, k, description.friction};
+    tool.center = description.motion.start;
+    if (description.friction > 0) tool.history.resize(surface_.size());
+    largest_frequency_squared_ = std::max(largest_frequency_squared_, k / lightest);
+    tools_.push_back(std::move(tool));
+  }
+  reports_.resize(tools_.size());
+  for (size_t t = 0; t < tools_.size(); ++t)
+    reports_[t].position = tools_[t].center;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void ToolContact::MoveTo(double time) {
+  for (Tool &tool : tools_)
+    if (tool.description.motion.kind != ToolMotionKind::input)
+      tool.center = ToolCenter(tool.description.motion, time, 0.0, false);
+    else // towards the target, reached after one sample interval
+      tool.center =
+          tool.sample_center +
+          std::min(time - tool.sample_time, 1.0 / tool.description.motion.input_rate) * tool.sample_velocity;
+}
+
+void ToolContact::StartSample(Tool &tool, double time, const Eigen::Vector3d &target) {
+  const double rate = tool.description.motion.input_rate;
+  tool.sample_center = tool.center;
+  tool.sample_velocity = (target - tool.center) * rate;
+  tool.sample_time = time;
+  tool.next_sample = time + 1.0 / rate;
+}
+
+PetscErrorCode ToolContact::OpenInputs(bool restart) {
+  PetscFunctionBeginUser;
+  for (Tool &tool : tools_) {
+    const ToolMotion &motion = tool.description.motion;
+    if (motion.kind != ToolMotionKind::input) continue;
+    tool.input = std::make_unique<LiveInput>();
+    Eigen::Vector3d target;
+    PetscCall(
+        tool.input->Open(lattice_->Comm(), motion.input, motion.input_timeout, motion.input_wait, target));
+    if (!restart) StartSample(tool, 0.0, target);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void ToolContact::MoveToLoad(double load) {
+  for (Tool &tool : tools_)
+    tool.center = ToolCenter(tool.description.motion, 0.0, load, true);
+}
+
+void ToolContact::ComputeTileBounds(const PetscScalar *x) const {
+  for (size_t t = 0; t + 1 < tile_start_.size(); ++t) {
+    BoundingBox &box = tile_bounds_[t];
+    box.lower.setConstant(std::numeric_limits<double>::infinity());
+    box.upper.setConstant(-std::numeric_limits<double>::infinity());
+    for (PetscInt s = tile_start_[t]; s < tile_start_[t + 1]; ++s) {
+      const Eigen::Map<const Eigen::Vector3d> position(x + 3 * surface_[s]);
+      box.lower = box.lower.cwiseMin(position);
+      box.upper = box.upper.cwiseMax(position);
+    }
+  }
+}
+
+template <typename Visit> void ToolContact::ForEachContact(const PetscScalar *x, Visit &&visit) const {
+  if (surface_.empty()) return;
+  ComputeTileBounds(x);
+  static const ContactHistory none;
+  for (size_t t = 0; t < tools_.size(); ++t) {
+    const Tool &tool = tools_[t];
+    const BoundingBox reach = ToolBoundingBox(tool.description.shape, tool.center);
+    for (size_t tile = 0; tile + 1 < tile_start_.size(); ++tile) {
+      if (!tile_bounds_[tile].Overlaps(reach)) continue;
+      for (PetscInt s = tile_start_[tile]; s < tile_start_[tile + 1]; ++s) {
+        const Eigen::Map<const Eigen::Vector3d> position(x + 3 * surface_[s]);
+        const SurfaceDistance distance = DistanceToTool(tool.description.shape, tool.center, position);
+        if (!(distance.gap < 0)) continue;
+        const ContactHistory &previous = tool.history.empty() ? none : tool.history[s];
+        visit(t, s, EvaluateContact(tool.law, distance, position - tool.center, previous));
+      }
+    }
+  }
+}
+
+PetscErrorCode ToolContact::CheckStart(Vec positions) const {
+  const PetscScalar *x;
+  PetscFunctionBeginUser;
+  if (tools_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<int> inside(tools_.size(), 0);
+  PetscCall(VecGetArrayRead(positions, &x));
+  const double tolerance =
+      1e-9 * lattice_->GetLattice().Spacing(); // a tool touching the surface is not inside
+  ForEachContact(x, [&](size_t t, PetscInt, const ContactResponse &response) {
+    if (response.normal_force > tolerance * tools_[t].law.normal_stiffness) inside[t] = 1;
+  });
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  PetscCallMPI(
+      MPI_Allreduce(MPI_IN_PLACE, inside.data(), (int)inside.size(), MPI_INT, MPI_MAX, lattice_->Comm()));
+  for (size_t t = 0; t < tools_.size(); ++t) {
+    const Eigen::Vector3d &c = tools_[t].center;
+    PetscCheck(
+        !inside[t], lattice_->Comm(), PETSC_ERR_USER_INPUT,
+        "tool_%s_position = %g,%g,%g starts inside the body: move the tool so that it does not overlap "
+        "the lattice at the start",
+        tools_[t].description.name.c_str(), c.x(), c.y(), c.z());
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::AddForces(Vec positions, Vec forces) const {
+  const PetscScalar *x;
+  PetscScalar *f;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(positions, &x));
+  PetscCall(VecGetArray(forces, &f));
+  ForEachContact(x, [&](size_t, PetscInt s, const ContactResponse &response) {
+    Eigen::Map<Eigen::Vector3d>(f + 3 * surface_[s]) += response.force;
+  });
+  PetscCall(VecRestoreArray(forces, &f));
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::AddStiffness(Vec positions, Mat matrix) const {
+  const PetscScalar *x;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArrayRead(positions, &x));
+  std::vector<std::pair<PetscInt, Eigen::Matrix3d>> blocks;
+  ForEachContact(x, [&](size_t, PetscInt s, const ContactResponse &response) {
+    blocks.push_back({lattice_->OwnedOffset() + surface_[s], response.stiffness});
+  });
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  for (auto &[row, block] : blocks) {
+    const Eigen::Matrix<double, 3, 3, Eigen::RowMajor> values = block;
+    PetscCall(MatSetValuesBlocked(matrix, 1, &row, 1, &row, values.data(), ADD_VALUES));
+  }
+  PetscCall(MatAssemblyBegin(matrix, MAT_FINAL_ASSEMBLY));
+  PetscCall(MatAssemblyEnd(matrix, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::Commit(Vec positions, double time) {
+  const PetscScalar *x;
+  PetscFunctionBeginUser;
+  if (tools_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<double> sums(4 * tools_.size(), 0.0); // force x, y, z and contacts per tool
+  std::vector<std::vector<std::pair<PetscInt, ContactHistory>>> updates(tools_.size());
+  PetscCall(VecGetArrayRead(positions, &x));
+  ForEachContact(x, [&](size_t t, PetscInt s, const ContactResponse &response) {
+    for (int d = 0; d < 3; ++d)
+      sums[4 * t + d] -= response.force[d];
+    sums[4 * t + 3] += 1;
+    if (!tools_[t].history.empty()) updates[t].push_back({s, response.history});
+  });
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  for (size_t t = 0; t < tools_.size(); ++t) {
+    Tool &tool = tools_[t];
+    for (PetscInt s : tool.active)
+      tool.history[s].active = false;
+    tool.active.clear();
+    for (const auto &[s, history] : updates[t])
+      tool.history[s] = history, tool.active.push_back(s);
+  }
+  PetscCallMPI(
+      MPI_Allreduce(MPI_IN_PLACE, sums.data(), (int)sums.size(), MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
+  for (size_t t = 0; t < tools_.size(); ++t) {
+    reports_[t].force = Eigen::Vector3d(sums[4 * t], sums[4 * t + 1], sums[4 * t + 2]);
+    reports_[t].contacts = (GlobalId)sums[4 * t + 3];
+    reports_[t].position = tools_[t].center;
+  }
+  for (size_t t = 0; t < tools_.size(); ++t) {
+    Tool &tool = tools_[t];
+    const double interval = 1.0 / tool.description.motion.input_rate;
+    if (!tool.input || time < tool.next_sample - 1e-9 * interval) continue;
+    Eigen::Vector3d target = tool.sample_center + interval * tool.sample_velocity;
+    PetscCall(
+        tool.input->Exchange(time, reports_[t].force, tool.center, (long long)reports_[t].contacts, target));
+    StartSample(tool, time, target);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::ContactTraction(Vec positions, Vec traction) const {
+  const PetscScalar *x;
+  PetscScalar *p;
+  PetscFunctionBeginUser;
+  PetscCall(VecSet(traction, 0.0));
+  if (tools_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(VecGetArrayRead(positions, &x));
+  PetscCall(VecGetArray(traction, &p));
+  ForEachContact(x, [&](size_t, PetscInt s, const ContactResponse &response) {
+    Eigen::Map<Eigen::Vector3d>(p + 3 * surface_[s]) += response.force / surface_area_[s];
+  });
+  PetscCall(VecRestoreArray(traction, &p));
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::SaveState(std::vector<std::pair<std::string, Vec>> &vectors,
+                                      std::vector<double> &scalars) const {
+  PetscFunctionBeginUser;
+  for (const Tool &tool : tools_) {
+    for (const Eigen::Vector3d *v : {&tool.center, &tool.sample_center, &tool.sample_velocity})
+      scalars.insert(scalars.end(), v->data(), v->data() + 3);
+    scalars.insert(scalars.end(), {tool.sample_time, tool.next_sample});
+    if (tool.history.empty()) continue;
+    Vec anchor, state;
+    PetscCall(lattice_->CreateParticleVector(&anchor));
+    PetscCall(VecDuplicate(anchor, &state));
+    PetscCall(VecSet(anchor, 0.0));
+    PetscCall(VecSet(state, 0.0));
+    PetscScalar *a, *s;
+    PetscCall(VecGetArray(anchor, &a));
+    PetscCall(VecGetArray(state, &s));
+    for (PetscInt n : tool.active) {
+      Eigen::Map<Eigen::Vector3d>(a + 3 * surface_[n]) = tool.history[n].anchor;
+      s[3 * surface_[n]] = 1;
+    }
+    PetscCall(VecRestoreArray(state, &s));
+    PetscCall(VecRestoreArray(anchor, &a));
+    vectors.push_back({"tool_" + tool.description.name + "_anchor", anchor});
+    vectors.push_back({"tool_" + tool.description.name + "_state", state});
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::RestoreState(const std::map<std::string, Vec> &vectors,
+                                         const std::vector<double> &scalars) {
+  PetscFunctionBeginUser;
+  constexpr size_t per_tool = 11;
+  PetscCheck(scalars.size() == per_tool * tools_.size(), lattice_->Comm(), PETSC_ERR_USER_INPUT,
+             "the checkpoint holds the state of %d tools, the scene has %d: restart with the scene's tools",
+             (int)(scalars.size() / per_tool), (int)tools_.size());
+  for (size_t t = 0; t < tools_.size(); ++t) {
+    Tool &tool = tools_[t];
+    const double *v = scalars.data() + per_tool * t;
+    tool.center = Eigen::Vector3d(v[0], v[1], v[2]);
+    tool.sample_center = Eigen::Vector3d(v[3], v[4], v[5]);
+    tool.sample_velocity = Eigen::Vector3d(v[6], v[7], v[8]);
+    tool.sample_time = v[9], tool.next_sample = v[10];
+    reports_[t].position = tool.center;
+    if (tool.history.empty()) continue;
+    const std::string name = "tool_" + tool.description.name;
+    const auto anchor = vectors.find(name + "_anchor"), state = vectors.find(name + "_state");
+    PetscCheck(anchor != vectors.end() && state != vectors.end(), lattice_->Comm(), PETSC_ERR_USER_INPUT,
+               "the checkpoint has no friction state of tool %s", tool.description.name.c_str());
+    const PetscScalar *a, *s;
+    PetscCall(VecGetArrayRead(anchor->second, &a));
+    PetscCall(VecGetArrayRead(state->second, &s));
+    tool.active.clear();
+    for (PetscInt n = 0; n < (PetscInt)surface_.size(); ++n) {
+      tool.history[n].active = s[3 * surface_[n]] != 0;
+      tool.history[n].anchor = Eigen::Map<const Eigen::Vector3d>(a + 3 * surface_[n]);
+      if (tool.history[n].active) tool.active.push_back(n);
+    }
+    PetscCall(VecRestoreArrayRead(state->second, &s));
+    PetscCall(VecRestoreArrayRead(anchor->second, &a));
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::CloseInputs() {
+  PetscFunctionBeginUser;
+  for (Tool &tool : tools_)
+    if (tool.input) PetscCall(tool.input->Close());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

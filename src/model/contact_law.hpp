@@ -1,0 +1,65 @@
+// Penalty contact of one particle with a rigid tool, with Coulomb friction by return mapping.
+// Normal: f_n = k (-gap) n for gap < 0 (energy k gap^2 / 2). Friction: a tangential spring of
+// stiffness k_t from the particle's stick point (its anchor, kept in the tool's frame), capped
+// at mu |f_n|: below the cap the particle sticks, at the cap it slips and the anchor follows it.
+// The stiffness returned is the Hessian of the normal energy (exact) plus the tangential spring's
+// (sticking) or the symmetric part of the sliding force's derivative (slipping). Pure function.
+#pragma once
+
+#include "model/tool_geometry.hpp"
+
+namespace mss {
+
+struct ContactLaw {
+  double normal_stiffness = 0;     ///< k (N/m)
+  double tangential_stiffness = 0; ///< k_t (N/m)
+  double friction = 0;             ///< mu
+};
+
+/// A particle's contact state that lasts from step to step (friction only).
+struct ContactHistory {
+  Eigen::Vector3d anchor = Eigen::Vector3d::Zero(); ///< stick point relative to the tool's centre
+  bool active = false;
+};
+
+struct ContactResponse {
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();     ///< on the particle
+  Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero(); ///< - d force / dx (symmetric)
+  double normal_force = 0;                             ///< |f_n| >= 0
+  bool slipping = false;
+  ContactHistory history; ///< the state after this contact
+};
+
+/// The response of a particle at `relative` = x - tool centre, with distance `distance`
+/// (gap < 0), given the state of the last accepted step.
+inline ContactResponse EvaluateContact(const ContactLaw &law, const SurfaceDistance &distance,
+                                       const Eigen::Vector3d &relative, const ContactHistory &previous) {
+  ContactResponse response;
+  const Eigen::Vector3d &n = distance.normal;
+  const double k = law.normal_stiffness;
+  response.normal_force = -k * distance.gap;
+  response.force = response.normal_force * n;
+  response.stiffness = k * (n * n.transpose() + distance.gap * distance.curvature);
+  response.history.active = true;
+  response.history.anchor = relative;
+  if (law.friction <= 0) return response;
+  const Eigen::Vector3d anchor = previous.active ? previous.anchor : relative;
+  const Eigen::Matrix3d tangent = Eigen::Matrix3d::Identity() - n * n.transpose();
+  const Eigen::Vector3d slip = tangent * (relative - anchor);
+  const double kt = law.tangential_stiffness, limit = law.friction * response.normal_force;
+  const double trial = kt * slip.norm();
+  if (trial <= limit) { // stick
+    response.force -= kt * slip;
+    response.stiffness += kt * tangent;
+    response.history.anchor = relative - slip;
+    return response;
+  }
+  const Eigen::Vector3d direction = slip / slip.norm();
+  response.slipping = true;
+  response.force -= limit * direction;
+  response.stiffness += (limit / slip.norm()) * (tangent - direction * direction.transpose());
+  response.history.anchor = relative - (limit / kt) * direction;
+  return response;
+}
+
+} // namespace mss
