@@ -88,12 +88,16 @@ bool LiveInput::Receive(bool block, Eigen::Vector3d &target, std::string &error)
     buffer[bytes] = 0;
     std::istringstream line(buffer);
     Eigen::Vector3d value;
-    if (!(line >> value[0] >> value[1] >> value[2]) || !value.allFinite()) {
-      error = std::string("the client sent '") + buffer + "', not a target 'x y z'";
+    double answered;
+    if (!(line >> answered >> value[0] >> value[1] >> value[2]) || !value.allFinite()) {
+      error = std::string("the client sent '") + buffer + "', not a target 'n x y z'";
       return false;
     }
+    const std::string from = sender_length > sizeof(sa_family_t) ? sender.sun_path : "";
+    if (has_client_ && from != client_) continue; // one client: the first one
+    if (!from.empty()) client_ = from, has_client_ = true;
+    if (wait_ && (long long)answered < sent_) continue; // an answer to an earlier state
     target = value, received = true;
-    if (sender_length > sizeof(sa_family_t)) client_ = sender.sun_path, has_client_ = true;
   }
 }
 
@@ -112,6 +116,7 @@ PetscErrorCode LiveInput::Exchange(double time, const Eigen::Vector3d &force, co
       address.sun_family = AF_UNIX;
       std::strncpy(address.sun_path, client_.c_str(), sizeof(address.sun_path) - 1);
       sendto(socket_, text, (size_t)length, MSG_DONTWAIT, (sockaddr *)&address, sizeof(address));
+      ++sent_;
     }
     const double start = MPI_Wtime();
     if (!Receive(wait_, target, error) && wait_ && error.empty())

@@ -2,13 +2,16 @@
 // sample (tool_NAME_input_rate per simulated second), sends the client the tool's state and takes
 // the client's newest target position, which every rank receives. Protocol (one ASCII line per
 // datagram, numbers in SI units):
-//   client -> mss:  "x y z"                                 the target of the tool's centre
+//   client -> mss:  "n x y z"                               the target of the tool's centre, n
+//                                                            the number of states received so far
 //   mss -> client:  "t fx fy fz cx cy cz contacts"           time, force of the body on the tool,
 //                                                            centre, particles in contact
 //                   "end"                                    the run is over
-// mss waits for the client's first datagram (its address) at t = 0; with input_wait (the
-// default) it also waits for a target after every state it sends (lockstep: a reproducible
-// run), else it uses the newest target that has arrived. Waiting longer than input_timeout
+// mss waits for the client's first datagram (its address; datagrams from other addresses are
+// ignored) at t = 0; with input_wait (the
+// default) it also waits for the answer to every state it sends (the target with n equal to
+// the states sent; older ones are dropped: a reproducible run), else it uses the newest target
+// that has arrived. Waiting longer than input_timeout
 // wall seconds is an error naming the socket. The tool moves from its position at a sample to
 // the target in a straight line over one sample interval.
 #pragma once
@@ -45,6 +48,7 @@ public:
 private:
   /// Rank 0: the newest datagram (waiting up to the timeout when `block`); false when none came.
   bool Receive(bool block, Eigen::Vector3d &target, std::string &error);
+  long long sent_ = 0; ///< states sent
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   int rank_ = 0, socket_ = -1;

@@ -227,15 +227,16 @@ PetscErrorCode ToolContact::Commit(Vec positions, double time) {
     sums[4 * t + 3] += 1;
     if (!tools_[t].history.empty()) updates[t].push_back({s, response.history});
   });
-  PetscCall(VecRestoreArrayRead(positions, &x));
   for (size_t t = 0; t < tools_.size(); ++t) {
     Tool &tool = tools_[t];
-    for (PetscInt s : tool.active)
-      tool.history[s].active = false;
+    if (tool.history.empty()) continue;
+    for (size_t s = 0; s < surface_.size(); ++s) // out of contact: where the particle is now
+      tool.history[s] = {Eigen::Map<const Eigen::Vector3d>(x + 3 * surface_[s]) - tool.center, false, true};
     tool.active.clear();
     for (const auto &[s, history] : updates[t])
       tool.history[s] = history, tool.active.push_back(s);
   }
+  PetscCall(VecRestoreArrayRead(positions, &x));
   PetscCallMPI(
       MPI_Allreduce(MPI_IN_PLACE, sums.data(), (int)sums.size(), MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
   for (size_t t = 0; t < tools_.size(); ++t) {
@@ -287,9 +288,9 @@ PetscErrorCode ToolContact::SaveState(std::vector<std::pair<std::string, Vec>> &
     PetscScalar *a, *s;
     PetscCall(VecGetArray(anchor, &a));
     PetscCall(VecGetArray(state, &s));
-    for (PetscInt n : tool.active) {
+    for (size_t n = 0; n < surface_.size(); ++n) { // state: 0 unknown, 1 known, 2 in contact
       Eigen::Map<Eigen::Vector3d>(a + 3 * surface_[n]) = tool.history[n].anchor;
-      s[3 * surface_[n]] = 1;
+      s[3 * surface_[n]] = tool.history[n].active ? 2 : tool.history[n].known ? 1 : 0;
     }
     PetscCall(VecRestoreArray(state, &s));
     PetscCall(VecRestoreArray(anchor, &a));
@@ -324,7 +325,8 @@ PetscErrorCode ToolContact::RestoreState(const std::map<std::string, Vec> &vecto
     PetscCall(VecGetArrayRead(state->second, &s));
     tool.active.clear();
     for (PetscInt n = 0; n < (PetscInt)surface_.size(); ++n) {
-      tool.history[n].active = s[3 * surface_[n]] != 0;
+      tool.history[n].active = s[3 * surface_[n]] == 2;
+      tool.history[n].known = s[3 * surface_[n]] != 0;
       tool.history[n].anchor = Eigen::Map<const Eigen::Vector3d>(a + 3 * surface_[n]);
       if (tool.history[n].active) tool.active.push_back(n);
     }

@@ -16,10 +16,13 @@ struct ContactLaw {
   double friction = 0;             ///< mu
 };
 
-/// A particle's contact state that lasts from step to step (friction only).
+/// A particle's contact state that lasts from step to step (friction only): in contact, its
+/// stick point; out of contact, where it was at the last accepted step (a contact that starts
+/// during a step sticks from there), both relative to the tool's centre.
 struct ContactHistory {
-  Eigen::Vector3d anchor = Eigen::Vector3d::Zero(); ///< stick point relative to the tool's centre
+  Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
   bool active = false;
+  bool known = false; ///< anchor holds a position (false: the particle's current one is taken)
 };
 
 struct ContactResponse {
@@ -40,10 +43,10 @@ inline ContactResponse EvaluateContact(const ContactLaw &law, const SurfaceDista
   response.normal_force = -k * distance.gap;
   response.force = response.normal_force * n;
   response.stiffness = k * (n * n.transpose() + distance.gap * distance.curvature);
-  response.history.active = true;
+  response.history.active = response.history.known = true;
   response.history.anchor = relative;
   if (law.friction <= 0) return response;
-  const Eigen::Vector3d anchor = previous.active ? previous.anchor : relative;
+  const Eigen::Vector3d anchor = previous.known ? previous.anchor : relative;
   const Eigen::Matrix3d tangent = Eigen::Matrix3d::Identity() - n * n.transpose();
   const Eigen::Vector3d slip = tangent * (relative - anchor);
   const double kt = law.tangential_stiffness, limit = law.friction * response.normal_force;

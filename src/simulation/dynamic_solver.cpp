@@ -134,6 +134,11 @@ PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double
   const double fraction =
       formulation.VolumeTermImplicit() ? implicit_volume_step_fraction : verlet_step_fraction;
   if (!dt_given) dt = formulation.IsExplicit() ? fraction * stable_limit : max_time / 200;
+  for (const ToolDescription &tool : scene.tools) // a live input's samples fall on step ends
+    if (tool.motion.kind == ToolMotionKind::input && !dt_given) {
+      const double interval = 1.0 / tool.motion.input_rate;
+      dt = interval / std::ceil(interval / dt * (1 - 1e-12));
+    }
   PetscCall(TSSetTimeStep(ts, dt));
   if (s.IsRestart()) {
     PetscCall(TSSetTime(ts, s.RestartHeader().time));

@@ -138,6 +138,7 @@ PetscErrorCode Simulation::SetupState() {
   PetscCall(system_.Conditions().SetPositions(positions_, 0.0, 0.0, scene_.problem == ProblemKind::statics));
   if (!IsRestart()) {
     PetscCall(system_.Tools().CheckStart(positions_));
+    PetscCall(system_.Tools().Commit(positions_, 0.0)); // the friction histories' starting positions
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   PetscCall(ReadCheckpointVectors(distributed_, restart_path_, restart_header_, restart_vectors_));
