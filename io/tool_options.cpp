@@ -3,6 +3,7 @@
 #include "common/options.hpp"
 #include "io/scene.hpp"
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <sstream>
@@ -58,15 +59,17 @@ PetscErrorCode ParsePath(MPI_Comm comm, const std::string &name, const std::stri
   std::stringstream points(text);
   std::string point;
   while (std::getline(points, point, ';')) {
-    if (point.find_first_not_of(" \t") == std::string::npos) continue;
+    if (point.find_first_not_of(" \t,") == std::string::npos) continue;
+    std::replace(point.begin(), point.end(), ',', ' '); // "t,x,y,z" too
     std::istringstream values(point);
     double t;
     Eigen::Vector3d x;
     std::string rest;
     const bool read = (bool)(values >> t >> x[0] >> x[1] >> x[2]) && !(values >> rest);
-    PetscCheck(read && std::isfinite(t) && x.allFinite(), comm, PETSC_ERR_USER_INPUT,
-               "%s: '%s' is not a point 't x y z' (four finite numbers; points separated by ';')",
-               name.c_str(), point.c_str());
+    PetscCheck(
+        read && std::isfinite(t) && x.allFinite(), comm, PETSC_ERR_USER_INPUT,
+        "%s: '%s' is not a point 't x y z' or 't,x,y,z' (four finite numbers; points separated by ';')",
+        name.c_str(), point.c_str());
     PetscCheck(motion.path_times.empty() || t > motion.path_times.back(), comm, PETSC_ERR_USER_INPUT,
                "%s: the times must increase (%s after %s)", name.c_str(), ValueText(t).c_str(),
                ValueText(motion.path_times.back()).c_str());
@@ -112,10 +115,9 @@ PetscErrorCode ReadShape(const ToolOptionReader &r, ToolShape &shape) {
 PetscErrorCode ReadMotion(const ToolOptionReader &r, ProblemKind problem, ToolMotion &motion) {
   PetscFunctionBeginUser;
   PetscOptionItems *PetscOptionsObject = r.PetscOptionsObject;
-  bool given[4] = {false, false, false, false};
-  PetscCall(r.Vector("position", "starting centre x,y,z (m); a point of a plane", motion.start, &given[0]));
-  PetscCheck(given[0], r.comm, PETSC_ERR_USER_INPUT, "%sposition is missing: give the tool's centre x,y,z",
-             r.prefix.c_str() + 1);
+  bool given[4] = {false, false, false, false}, position_given;
+  PetscCall(
+      r.Vector("position", "starting centre x,y,z (m); a point of a plane", motion.start, &position_given));
   PetscCall(r.Vector("velocity", "dynamic: constant velocity vx,vy,vz (m/s)", motion.velocity, &given[0]));
   PetscCall(r.Vector("displacement", "displacement dx,dy,dz (m) over the load steps (static) or the ramp",
                      motion.displacement, &given[1]));
@@ -150,6 +152,11 @@ PetscErrorCode ReadMotion(const ToolOptionReader &r, ProblemKind problem, ToolMo
   for (int n = 0; n < 4; ++n)
     if (given[n]) motion.kind = chosen[n];
   if (motion.kind == ToolMotionKind::path) motion.start = motion.path_points.front();
+  PetscCheck(position_given || motion.kind == ToolMotionKind::path, r.comm, PETSC_ERR_USER_INPUT,
+             "%sposition is missing: give the tool's centre x,y,z", r.prefix.c_str() + 1);
+  PetscCheck(!position_given || motion.kind != ToolMotionKind::path, r.comm, PETSC_ERR_USER_INPUT,
+             "%sposition and %spath are both given: the path's first point is where the tool starts",
+             r.prefix.c_str() + 1, r.prefix.c_str() + 1);
   PetscCheck(problem == ProblemKind::dynamic || motion.kind == ToolMotionKind::fixed ||
                  motion.kind == ToolMotionKind::displacement,
              r.comm, PETSC_ERR_USER_INPUT,

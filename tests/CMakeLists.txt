@@ -87,6 +87,12 @@ add_test(NAME implicit_volume
          COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/implicit_volume_check.py "${MSS_MPIEXEC_STRING}"
                  $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/implicit-volume)
 set_tests_properties(rank_independence.implicit_volume implicit_volume PROPERTIES PROCESSORS 2)
+# Rigid tools: Hertz indentation (reduced), friction stick and slip, the live loop at 1 and 2
+# ranks, restart and rank independence with friction, bad tool options.
+add_test(NAME tool_contact
+         COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tool_contact_check.py "${MSS_MPIEXEC_STRING}"
+                 $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/tool-contact)
+set_tests_properties(tool_contact PROPERTIES PROCESSORS 2 TIMEOUT 600)
 add_test(NAME verlet_agreement.damped_gravity
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} verlet-agreement "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/verlet-damped ${PROJECT_SOURCE_DIR}/tests/scenes/checkpoint_block.yaml

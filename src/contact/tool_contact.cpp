@@ -165,9 +165,11 @@ PetscErrorCode ToolContact::CheckStart(Vec positions) const {
   PetscCall(VecGetArrayRead(positions, &x));
   const double tolerance =
       1e-9 * lattice_->GetLattice().Spacing(); // a tool touching the surface is not inside
-  ForEachContact(x, [&](size_t t, PetscInt, const ContactResponse &response) {
-    if (response.normal_force > tolerance * tools_[t].law.normal_stiffness) inside[t] = 1;
-  });
+  for (size_t t = 0; t < tools_.size(); ++t)   // every particle: a tool may start wholly inside
+    for (PetscInt p = 0; p < lattice_->OwnedCount() && !inside[t]; ++p)
+      inside[t] = DistanceToTool(tools_[t].description.shape, tools_[t].center,
+                                 Eigen::Map<const Eigen::Vector3d>(x + 3 * p))
+                      .gap < -tolerance;
   PetscCall(VecRestoreArrayRead(positions, &x));
   PetscCallMPI(
       MPI_Allreduce(MPI_IN_PLACE, inside.data(), (int)inside.size(), MPI_INT, MPI_MAX, lattice_->Comm()));
