@@ -124,8 +124,33 @@ std::string FrameWriter::GridText(size_t frame, GlobalId particles, GlobalId cel
   for (const std::string &field : field_names_)
     xdmf << "    <Attribute Name=\"" << field << "\" AttributeType=\"Scalar\" Center=\"Cell\">"
          << DataItem(cell_count, "Float", path + ":/" + field) << "</Attribute>\n";
+  for (const auto &[field, scalar] : particle_fields_)
+    xdmf << "    <Attribute Name=\"" << field << "\" AttributeType=\"" << (scalar ? "Scalar" : "Vector")
+         << "\" Center=\"Node\">"
+         << DataItem(std::to_string(particles) + (scalar ? "" : " 3"), "Float", path + ":/" + field)
+         << "</Attribute>\n";
   xdmf << "   </Grid>\n";
-  return xdmf.str();
+  if (surface_names_.empty()) return xdmf.str();
+  // with surfaces (tools): the body and each surface, a spatial collection at this time
+  std::string body = xdmf.str();
+  body.replace(body.find("    <Time Value"), body.find("/>\n") + 3 - body.find("    <Time Value"), "");
+  std::ostringstream collection;
+  collection.precision(17);
+  collection << "   <Grid Name=\"frame-" << frame << "-all\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+             << "    <Time Value=\"" << times_[frame] << "\"/>\n"
+             << body;
+  for (size_t s = 0; s < surface_names_.size(); ++s) {
+    const std::string &name = surface_names_[s];
+    collection << "   <Grid Name=\"" << name << "\" GridType=\"Uniform\">\n"
+               << "    <Topology TopologyType=\"Triangle\" NumberOfElements=\"" << surface_sizes_[s][1] << "\">"
+               << DataItem(std::to_string(surface_sizes_[s][1]) + " 3", "Int", path + ":/" + name + "_triangles")
+               << "</Topology>\n"
+               << "    <Geometry GeometryType=\"XYZ\">"
+               << DataItem(std::to_string(surface_sizes_[s][0]) + " 3", "Float", path + ":/" + name + "_points")
+               << "</Geometry>\n   </Grid>\n";
+  }
+  collection << "   </Grid>\n";
+  return collection.str();
 }
 
 // The first time (and after a restart) the whole index through a temporary file; then each frame
@@ -151,7 +176,9 @@ bool FrameWriter::UpdateIndex(GlobalId particles, GlobalId cells) {
   return ok;
 }
 
-PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<CellField> &cell_fields) {
+PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<CellField> &cell_fields,
+                                  const std::vector<ParticleField> &particle_fields,
+                                  const std::vector<FrameSurface> &surfaces) {
   PetscFunctionBeginUser;
   const DistributedLattice &lattice = *lattice_;
   const PetscInt frame = (PetscInt)times_.size();
@@ -161,6 +188,17 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<
   field_names_.clear();
   for (const CellField &field : cell_fields)
     field_names_.push_back(field.name);
+  particle_fields_.clear();
+  for (const ParticleField &field : particle_fields)
+    particle_fields_.push_back({field.name, field.scalar});
+  surface_names_.clear();
+  surface_sizes_.clear();
+  for (const FrameSurface &surface : surfaces) {
+    surface_names_.push_back(surface.name);
+    surface_sizes_.push_back({surface.points.size() / 3, surface.triangles.size() / 3});
+  }
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
   const GlobalId particles = lattice.GlobalParticleCount(), local = (GlobalId)lattice.NaturalIds().size();
   const GlobalId cells = lattice.GlobalCellCount(), local_cells = (GlobalId)lattice.NaturalCellIds().size();
   PetscCall(WriteHdf5Atomically(lattice.Comm(), directory_ + "/" + name, [&](hid_t file) -> PetscErrorCode {
@@ -189,12 +227,28 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<
                                    local_cells, natural));
       PetscCall(VecRestoreArrayRead(natural_cell_values_, &natural));
     }
+    for (const ParticleField &field : particle_fields) {
+      PetscCall(lattice.ToNatural(field.values, natural_positions_));
+      const PetscScalar *v;
+      PetscCall(VecGetArrayRead(natural_positions_, &v));
+      std::vector<double> first(field.scalar ? local : 0);
+      for (size_t n = 0; n < first.size(); ++n)
+        first[n] = v[3 * n];
+      PetscCall(WriteDoubleDataset(file, field.name.c_str(), particles, field.scalar ? 1 : 3, lattice.NaturalOffset(),
+                                   local, field.scalar ? first.data() : v));
+      PetscCall(VecRestoreArrayRead(natural_positions_, &v));
+    }
+    for (const FrameSurface &surface : surfaces) { // rank 0 writes them
+      const GlobalId points = (GlobalId)surface.points.size() / 3, triangles = (GlobalId)surface.triangles.size() / 3;
+      PetscCall(WriteDoubleDataset(file, (surface.name + "_points").c_str(), points, 3, 0, rank == 0 ? points : 0,
+                                   surface.points.data()));
+      PetscCall(WriteInt64Dataset(file, (surface.name + "_triangles").c_str(), triangles, 3, 0,
+                                  rank == 0 ? triangles : 0, surface.triangles.data()));
+    }
     PetscFunctionReturn(PETSC_SUCCESS);
   }));
   times_.push_back(time);
 
-  PetscMPIInt rank;
-  PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
   int written = 1;
   if (rank == 0) written = UpdateIndex(particles, cells);
   PetscCallMPI(MPI_Bcast(&written, 1, MPI_INT, 0, lattice.Comm()));

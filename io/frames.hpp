@@ -9,7 +9,10 @@
 
 #include "partition/distributed_lattice.hpp"
 
+#include <array>
+#include <cstdint>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mss {
@@ -18,6 +21,20 @@ namespace mss {
 struct CellField {
   std::string name;
   std::vector<double> values;
+};
+
+/// A particle vector (bs 3), written under `name` as a vector, or its first component as a scalar.
+struct ParticleField {
+  std::string name;
+  Vec values;
+  bool scalar = false;
+};
+
+/// A triangulated surface beside the body (a tool), its own grid in each frame.
+struct FrameSurface {
+  std::string name;
+  std::vector<double> points;          ///< x, y, z per point
+  std::vector<std::int64_t> triangles; ///< three point indices per triangle
 };
 
 class FrameWriter {
@@ -31,7 +48,9 @@ public:
   PetscErrorCode Setup(const DistributedLattice &lattice, Vec reference, const std::string &directory);
   /// Writes one frame at `time` (positions and displacements, and the cell fields, the same
   /// names at every frame) and updates frames.xdmf. Collective.
-  PetscErrorCode Write(double time, Vec positions, const std::vector<CellField> &cell_fields);
+  PetscErrorCode Write(double time, Vec positions, const std::vector<CellField> &cell_fields,
+                       const std::vector<ParticleField> &particle_fields = {},
+                       const std::vector<FrameSurface> &surfaces = {});
   PetscInt FrameCount() const { return (PetscInt)times_.size(); }
   const std::vector<double> &Times() const { return times_; }
   /// After a restart: the frames already written (their files stay).
@@ -51,6 +70,9 @@ private:
   std::string directory_;
   std::vector<double> times_;
   std::vector<std::string> field_names_; ///< the cell fields of the frames written so far
+  std::vector<std::pair<std::string, bool>> particle_fields_; ///< name, scalar
+  std::vector<std::array<std::size_t, 2>> surface_sizes_;     ///< points, triangles
+  std::vector<std::string> surface_names_;
   Vec natural_positions_ = nullptr, natural_reference_ = nullptr, cell_values_ = nullptr,
       natural_cell_values_ = nullptr;
 };

@@ -16,7 +16,10 @@
    agree within 1e-9 relative (the lockstep protocol makes the run reproducible).
 4. Checkpoints: a frictional capsule dragged along a path, restarted from its mid-run checkpoint,
    ends bitwise where the continuous run ends (same rank count), and within 1e-10 at 1 vs 2 ranks.
-5. Bad tool options get one line naming the option and a non-zero exit.
+5. Frames: each frame holds the contact traction and pressure per particle and the tool's own
+   grid (frames.xdmf: a spatial collection per time), the tool's points centred where history.csv
+   puts the tool.
+6. Bad tool options get one line naming the option and a non-zero exit.
 """
 import csv
 import json
@@ -160,6 +163,27 @@ def check_restart(mpiexec, mss, work):
         fail("the frictional slide depends on the rank count")
 
 
+def check_frames(mpiexec, mss, work):
+    directory = os.path.join(work, "frames")
+    run(mpiexec, mss, 2, os.path.join(TOOLS, "sliding_probe.yaml"), directory, ["-output_interval", "0.05"])
+    index = open(os.path.join(directory, "frames.xdmf")).read()
+    rows = list(csv.DictReader(open(os.path.join(directory, "history.csv"))))
+    if index.count('<Grid Name="tool_probe"') != len(rows) or 'CollectionType="Spatial"' not in index:
+        fail("frames.xdmf has no tool grid in every frame")
+    largest = 0
+    for frame, row in enumerate(rows):
+        with h5py.File(os.path.join(directory, "frames", "frame-%06d.h5" % frame), "r") as f:
+            pressure, points = f["contact_pressure"][...], f["tool_probe_points"][...]
+            largest = max(largest, pressure.max())
+        centre = np.array([float(row["tool_probe_" + a]) for a in "xyz"])
+        # the capsule's mesh is symmetric about its centre
+        if np.abs(points.mean(axis=0) - centre).max() > 1e-9:
+            fail("frame %d: the tool's grid is not where history.csv puts the tool" % frame)
+    print("frames: %d frames with the tool's grid, largest contact pressure %.4g Pa" % (len(rows), largest))
+    if not largest > 0:
+        fail("no contact pressure in the frames")
+
+
 BAD = [
     (["-tool_probe_shape", "cone"], "tool_probe_shape"),
     (["-tool_probe_radius", "0"], "tool_probe_radius"),
@@ -189,6 +213,7 @@ def main():
     check_friction(mpiexec, mss, work)
     check_live_loop(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)
+    check_frames(mpiexec, mss, work)
     check_bad_input(mpiexec, mss, work)
     shutil.rmtree(work, ignore_errors=True)
     print("tool contact checks passed")

@@ -1,6 +1,7 @@
 // Contact with the rigid tools (tool_contact.hpp).
 #include "contact/tool_contact.hpp"
 
+#include "model/tool_mesh.hpp"
 #include "model/tool_motion.hpp"
 
 #include <algorithm>
@@ -258,20 +259,33 @@ PetscErrorCode ToolContact::Commit(Vec positions, double time) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode ToolContact::ContactTraction(Vec positions, Vec traction) const {
+PetscErrorCode ToolContact::ContactTraction(Vec positions, Vec traction, Vec pressure) const {
   const PetscScalar *x;
-  PetscScalar *p;
+  PetscScalar *p, *normal;
   PetscFunctionBeginUser;
   PetscCall(VecSet(traction, 0.0));
+  PetscCall(VecSet(pressure, 0.0));
   if (tools_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCall(VecGetArrayRead(positions, &x));
   PetscCall(VecGetArray(traction, &p));
+  PetscCall(VecGetArray(pressure, &normal));
   ForEachContact(x, [&](size_t, PetscInt s, const ContactResponse &response) {
     Eigen::Map<Eigen::Vector3d>(p + 3 * surface_[s]) += response.force / surface_area_[s];
+    normal[3 * surface_[s]] += response.normal_force / surface_area_[s];
   });
+  PetscCall(VecRestoreArray(pressure, &normal));
   PetscCall(VecRestoreArray(traction, &p));
   PetscCall(VecRestoreArrayRead(positions, &x));
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::vector<FrameSurface> ToolContact::Surfaces(double plane_size) const {
+  std::vector<FrameSurface> surfaces;
+  for (const Tool &tool : tools_) {
+    const SurfaceMesh mesh = ToolSurfaceMesh(tool.description.shape, tool.center, plane_size);
+    surfaces.push_back({"tool_" + tool.description.name, mesh.points, mesh.triangles});
+  }
+  return surfaces;
 }
 
 PetscErrorCode ToolContact::SaveState(std::vector<std::pair<std::string, Vec>> &vectors,

@@ -9,6 +9,7 @@
 #pragma once
 
 #include "contact/live_input.hpp"
+#include "io/frames.hpp"
 #include "io/scene.hpp"
 #include "partition/distributed_lattice.hpp"
 
@@ -63,8 +64,11 @@ public:
   /// reports, and the live input's exchange when a sample is due. Collective.
   PetscErrorCode Commit(Vec positions, double time);
   const std::vector<ToolReport> &Reports() const { return reports_; }
-  /// Per particle: the contact force over the particle's surface area (Pa), all tools.
-  PetscErrorCode ContactTraction(Vec positions, Vec traction) const;
+  /// Per particle, all tools: the contact force over the particle's surface area (Pa), and in
+  /// the first component of pressure its normal part.
+  PetscErrorCode ContactTraction(Vec positions, Vec traction, Vec pressure) const;
+  /// The tools' surfaces where they are now, for the frames; a plane drawn `plane_size` wide.
+  std::vector<FrameSurface> Surfaces(double plane_size) const;
 
   /// Checkpoint: the friction histories as particle vectors (names tool_NAME_anchor,
   /// tool_NAME_state) and the live inputs' state as scalars. Caller destroys the vectors.

@@ -269,7 +269,20 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
   PetscCall(PetscLogStagePush(stages_.output));
   std::vector<CellField> fields = {{"volume_ratio", {}}, {"spring_strain", {}}};
   PetscCall(system_.Model().ComputeCellFields(positions, fields[0].values, fields[1].values));
-  PetscCall(frames_->Write(time, positions, fields));
+  if (system_.Tools().Empty())
+    PetscCall(frames_->Write(time, positions, fields));
+  else { // the contact traction and pressure per particle, and the tools as their own grids
+    std::vector<ParticleField> particle_fields = {{"contact_traction", nullptr, false},
+                                                  {"contact_pressure", nullptr, true}};
+    for (ParticleField &field : particle_fields)
+      PetscCall(distributed_.CreateParticleVector(&field.values));
+    PetscCall(system_.Tools().ContactTraction(positions, particle_fields[0].values, particle_fields[1].values));
+    const auto &cells = lattice_.Cells();
+    const double size = 2 * lattice_.Spacing() * std::max({cells[0], cells[1], cells[2]});
+    PetscCall(frames_->Write(time, positions, fields, particle_fields, system_.Tools().Surfaces(size)));
+    for (ParticleField &field : particle_fields)
+      PetscCall(VecDestroy(&field.values));
+  }
   Vec work_positions, work_forces;
   PetscCall(VecDuplicate(positions_, &work_positions));
   PetscCall(VecDuplicate(forces_, &work_forces));
