@@ -83,6 +83,9 @@ add_test(NAME rank_independence.implicit_volume
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/rank-implicit-volume ${PROJECT_SOURCE_DIR}/tests/scenes/checkpoint_block.yaml
                  -ts_type implicit_volume -checkpoint_interval 0)
+add_test(NAME rank_independence.implicit_volume_masked
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/rank-implicit-volume-masked ${MSS_RUNS}/organ.yaml -ts_type implicit_volume)
 add_test(NAME implicit_volume
          COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/implicit_volume_check.py "${MSS_MPIEXEC_STRING}"
                  $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/implicit-volume)

@@ -106,10 +106,20 @@ PetscErrorCode VolumePressure::BuildPattern() {
   PetscCall(VecRestoreArrayRead(local, &weight));
   PetscCall(VecGhostRestoreLocalForm(inverse_mass_, &local));
 
-  // Natural cell ids of the neighbours to PETSc cell indices.
+  // Natural cell ids of the neighbours to PETSc cell indices, through the rank of each existing
+  // cell among the existing ones (an AO needs a permutation of 0..N-1; a shaped or masked lattice
+  // leaves gaps in the box's cell ids).
+  std::vector<PetscInt> compact(grid.BoxCellCount(), -1);
+  PetscInt existing_cells = 0;
+  for (GlobalId k = 0; k < grid.Cells()[2]; ++k)
+    for (GlobalId j = 0; j < grid.Cells()[1]; ++j)
+      for (GlobalId i = 0; i < grid.Cells()[0]; ++i)
+        if (grid.CellExists(i, j, k)) compact[grid.CellId(i, j, k)] = existing_cells++;
+  for (PetscInt &column : columns_)
+    if (column >= 0) column = compact[column];
   std::vector<PetscInt> natural(cells), petsc(cells);
   for (PetscInt c = 0; c < cells; ++c)
-    natural[c] = (PetscInt)lattice.CellIds()[c], petsc[c] = first + c;
+    natural[c] = compact[lattice.CellIds()[c]], petsc[c] = first + c;
   AO ordering;
   PetscCall(AOCreateMemoryScalable(lattice.Comm(), cells, natural.data(), petsc.data(), &ordering));
   std::vector<PetscInt> existing;
