@@ -19,7 +19,9 @@
 5. Frames: each frame holds the contact traction and pressure per particle and the tool's own
    grid (frames.xdmf: a spatial collection per time), the tool's points centred where history.csv
    puts the tool.
-6. Bad tool options get one line naming the option and a non-zero exit.
+6. Grasp and pull (runs/tools/grasp.yaml): at mu = 0.5 the capsules lift the ellipsoid off the
+   floor and hold it; at mu = 0.05 it slips out and lies on the floor at the end.
+7. Bad tool options get one line naming the option and a non-zero exit.
 """
 import csv
 import json
@@ -184,6 +186,22 @@ def check_frames(mpiexec, mss, work):
         fail("no contact pressure in the frames")
 
 
+def check_grasp(mpiexec, mss, work):
+    for mu, held in [(0.5, True), (0.05, False)]:
+        directory = os.path.join(work, "grasp-%g" % mu)
+        run(mpiexec, mss, 2, os.path.join(TOOLS, "grasp.yaml"), directory,
+            ["-tool_left_friction", str(mu), "-tool_right_friction", str(mu), "-output_interval", "0"])
+        tools = summary(directory)["tools"]
+        lowest = final_state(directory)[0][:, 2].min()
+        carried = -(tools["left"]["force"][2] + tools["right"]["force"][2])
+        print("grasp at mu %g: lowest point %.4f m, the capsules carry %.3f N, the floor %.3f N (%d contacts)" %
+              (mu, lowest, carried, -tools["floor"]["force"][2], tools["floor"]["contacts"]))
+        if held and (lowest < 0.01 or tools["floor"]["contacts"] != 0):
+            fail("the grasp at mu = 0.5 did not hold the body off the floor")
+        if not held and (lowest > 0.002 or tools["floor"]["contacts"] == 0):
+            fail("the body did not slip out of the grasp at mu = 0.05")
+
+
 BAD = [
     (["-tool_probe_shape", "cone"], "tool_probe_shape"),
     (["-tool_probe_radius", "0"], "tool_probe_radius"),
@@ -214,6 +232,7 @@ def main():
     check_live_loop(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)
     check_frames(mpiexec, mss, work)
+    check_grasp(mpiexec, mss, work)
     check_bad_input(mpiexec, mss, work)
     shutil.rmtree(work, ignore_errors=True)
     print("tool contact checks passed")

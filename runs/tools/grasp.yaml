@@ -1,8 +1,11 @@
-# Grasp and pull: a soft ellipsoid rests on a frictionless floor; two capsules close on it from
-# the sides, lift it 3 cm against gravity and hold it. With tool_left_friction and
-# tool_right_friction 0.5 it is held; at 0.05 it slips out and falls back.
+# Grasp and pull: a soft ellipsoid (6 x 6 x 10 cm, E = 20 kPa, nu = 0.45) rests on a frictionless
+# floor; two capsules close on it from the sides in 0.3 s, lift it 3 cm in 0.4 s against gravity
+# and hold it. At friction 0.5 (the default here) it is held off the floor; at 0.05 it slips out
+# and falls back:
 #   mpirun -n 2 build/mss run runs/tools/grasp.yaml -output_dir grasp
-lattice: {cells: "8,6,6", spacing: 0.01, shape: ellipsoid}
+#   mpirun -n 2 build/mss run runs/tools/grasp.yaml -output_dir grasp-slip \
+#       -tool_left_friction 0.05 -tool_right_friction 0.05
+lattice: {cells: "12,12,20", spacing: 0.005, shape: ellipsoid}
 material: {E: 20000, nu: 0.45, density: 1000}
 gravity: 0,0,-9.81
 damping_mass: 5
@@ -17,14 +20,14 @@ tool:
     radius: 0.01
     length: 0.08
     axis: 0,1,0
-    path: "0,-0.0101,0.03,0.03;0.2,-0.0021,0.03,0.03;0.5,-0.0021,0.03,0.06;0.8,-0.0021,0.03,0.06"
+    path: "0,-0.0101,0.03,0.05;0.3,-0.0005,0.03,0.05;0.7,-0.0005,0.03,0.08;1.0,-0.0005,0.03,0.08"
     friction: 0.5
   right:
     shape: capsule
     radius: 0.01
     length: 0.08
     axis: 0,1,0
-    path: "0,0.0901,0.03,0.03;0.2,0.0821,0.03,0.03;0.5,0.0821,0.03,0.06;0.8,0.0821,0.03,0.06"
+    path: "0,0.0701,0.03,0.05;0.3,0.0605,0.03,0.05;0.7,0.0605,0.03,0.08;1.0,0.0605,0.03,0.08"
     friction: 0.5
-ts_max_time: 0.8
+ts_max_time: 1.0
 output_interval: 0.02

@@ -131,8 +131,12 @@ PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double
              "ts_dt = %s is invalid: the time step must be a finite number > 0", ValueText(dt).c_str());
   PetscCheck(std::isfinite(max_time) && max_time > 0, s.Comm(), PETSC_ERR_USER_INPUT,
              "ts_max_time = %s is invalid: it must be a finite number > 0", ValueText(max_time).c_str());
-  const double fraction =
-      formulation.VolumeTermImplicit() ? implicit_volume_step_fraction : verlet_step_fraction;
+  bool friction = false;
+  for (const ToolDescription &tool : scene.tools)
+    friction = friction || tool.friction > 0;
+  const double fraction = !formulation.VolumeTermImplicit() ? verlet_step_fraction
+                          : friction                        ? implicit_volume_friction_step_fraction
+                                                            : implicit_volume_step_fraction;
   if (!dt_given) dt = formulation.IsExplicit() ? fraction * stable_limit : max_time / 200;
   for (const ToolDescription &tool : scene.tools) // a live input's samples fall on step ends
     if (tool.motion.kind == ToolMotionKind::input && !dt_given) {

@@ -19,6 +19,9 @@ namespace mss {
 /// 0.5, implicit_volume 0.9 (its measured limit is above 1.35 times the estimate at nu = 0.4999).
 constexpr double verlet_step_fraction = 0.5;
 constexpr double implicit_volume_step_fraction = 0.9;
+/// implicit_volume with a frictional tool: the grasp scene (runs/tools/grasp.yaml) is stable at
+/// 0.83 of the estimate and not at 0.9 (the stick springs and the pressure projection together).
+constexpr double implicit_volume_friction_step_fraction = 0.75;
 /// The step ratio from which implicit_volume is the default.
 constexpr double implicit_volume_step_ratio = 3.0;
 /// A displacement ramp shorter than this many pressure-wave crossings of the body keeps Verlet.
