@@ -15,7 +15,9 @@
    2 ranks; every sample is answered, the probe touches the tissue, and the two runs' forces
    agree within 1e-9 relative (the lockstep protocol makes the run reproducible).
 4. Checkpoints: a frictional capsule dragged along a path, restarted from its mid-run checkpoint,
-   ends bitwise where the continuous run ends (same rank count), and within 1e-10 at 1 vs 2 ranks.
+   ends bitwise where the continuous run ends (same rank count), and within 1e-10 at 1 and 4 vs 2
+   ranks. The same slide with alpha2 (the contact in the Newton matrix) ends "ok" in contact, and
+   with realtime true it takes at least its simulated time and records the lag.
 5. Frames: each frame holds the contact traction and pressure per particle and the tool's own
    grid (frames.xdmf: a spatial collection per time), the tool's points centred where history.csv
    puts the tool.
@@ -156,13 +158,28 @@ def check_restart(mpiexec, mss, work):
         fail("the restarted run does not end bitwise where the continuous one does")
     if summary(continuous)["tools"]["probe"] != summary(restarted)["tools"]["probe"]:
         fail("the restarted run's tool summary differs")
-    one = os.path.join(work, "slide-1")
-    run(mpiexec, mss, 1, scene, one, [])
-    c = final_state(one)
-    difference = np.abs(c[0] - a[0]).max() / np.abs(a[0]).max()
-    print("ranks: 1 vs 2 ranks, positions differ by %.3g relative" % difference)
-    if difference > 1e-10:
-        fail("the frictional slide depends on the rank count")
+    for ranks in (1, 4):
+        other = os.path.join(work, "slide-%d" % ranks)
+        run(mpiexec, mss, ranks, scene, other, [])
+        c = final_state(other)
+        difference = np.abs(c[0] - a[0]).max() / np.abs(a[0]).max()
+        print("ranks: %d vs 2 ranks, positions differ by %.3g relative" % (ranks, difference))
+        if difference > 1e-10:
+            fail("the frictional slide depends on the rank count")
+    implicit = os.path.join(work, "slide-alpha2")
+    run(mpiexec, mss, 2, scene, implicit, ["-ts_type", "alpha2", "-ts_dt", "0.01", "-ts_max_time", "0.1"])
+    s = summary(implicit)
+    print("alpha2: %s, %d contacts, %d Newton iterations in %d steps" %
+          (s["status"], s["tools"]["probe"]["contacts"], s["solver"]["nonlinear_iterations"], s["steps"]))
+    if s["status"] != "ok" or s["tools"]["probe"]["contacts"] == 0:
+        fail("alpha2 with a frictional tool did not end in contact")
+    paced = os.path.join(work, "slide-realtime")
+    run(mpiexec, mss, 2, scene, paced, ["-realtime", "true", "-ts_max_time", "0.1"])
+    s = summary(paced)
+    print("realtime: 0.1 s simulated in %.3f s of loop, largest lag %.3g s over %d steps" %
+          (s["loop_seconds"], s["realtime"]["lag_maximum"], s["realtime"]["steps"]))
+    if s["loop_seconds"] < 0.1 * (1 - 0.02) or s["realtime"]["steps"] != s["steps"]:
+        fail("realtime true did not pace the run to the wall clock")
 
 
 def check_frames(mpiexec, mss, work):
