@@ -24,6 +24,7 @@ def main():
     parser.add_argument("--seconds", type=float, default=2.0, help="simulated seconds")
     parser.add_argument("--ranks", default="1,2")
     parser.add_argument("--work", default="/tmp/mss-interactive")
+    parser.add_argument("--options", default="", help="more mss options, e.g. \"-pressure_iterations 1\"")
     args = parser.parse_args()
     print("| ranks | samples | wall per 1 ms: median | p99 | max | less the client: median | p99 | dt (s) |")
     print("|---|---|---|---|---|---|---|---|")
@@ -37,7 +38,7 @@ def main():
                                                os.path.join(ROOT, "runs", "tools", "live_probe.yaml"),
                                                "-tool_probe_input", socket_path, "-ts_max_time", str(args.seconds),
                                                "-output_dir", directory, "-output_overwrite", "true",
-                                               "-progress_interval", "0"]
+                                               "-progress_interval", "0"] + shlex.split(args.options)
         result = subprocess.run(command, capture_output=True, text=True)
         client.wait(timeout=60)
         if result.returncode != 0:
