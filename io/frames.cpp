@@ -136,17 +136,21 @@ std::string FrameWriter::GridText(size_t frame, GlobalId particles, GlobalId cel
   body.replace(body.find("    <Time Value"), body.find("/>\n") + 3 - body.find("    <Time Value"), "");
   std::ostringstream collection;
   collection.precision(17);
-  collection << "   <Grid Name=\"frame-" << frame << "-all\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
+  collection << "   <Grid Name=\"frame-" << frame
+             << "-all\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
              << "    <Time Value=\"" << times_[frame] << "\"/>\n"
              << body;
   for (size_t s = 0; s < surface_names_.size(); ++s) {
     const std::string &name = surface_names_[s];
     collection << "   <Grid Name=\"" << name << "\" GridType=\"Uniform\">\n"
-               << "    <Topology TopologyType=\"Triangle\" NumberOfElements=\"" << surface_sizes_[s][1] << "\">"
-               << DataItem(std::to_string(surface_sizes_[s][1]) + " 3", "Int", path + ":/" + name + "_triangles")
+               << "    <Topology TopologyType=\"Triangle\" NumberOfElements=\"" << surface_sizes_[s][1]
+               << "\">"
+               << DataItem(std::to_string(surface_sizes_[s][1]) + " 3", "Int",
+                           path + ":/" + name + "_triangles")
                << "</Topology>\n"
                << "    <Geometry GeometryType=\"XYZ\">"
-               << DataItem(std::to_string(surface_sizes_[s][0]) + " 3", "Float", path + ":/" + name + "_points")
+               << DataItem(std::to_string(surface_sizes_[s][0]) + " 3", "Float",
+                           path + ":/" + name + "_points")
                << "</Geometry>\n   </Grid>\n";
   }
   collection << "   </Grid>\n";
@@ -234,14 +238,15 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<
       std::vector<double> first(field.scalar ? local : 0);
       for (size_t n = 0; n < first.size(); ++n)
         first[n] = v[3 * n];
-      PetscCall(WriteDoubleDataset(file, field.name.c_str(), particles, field.scalar ? 1 : 3, lattice.NaturalOffset(),
-                                   local, field.scalar ? first.data() : v));
+      PetscCall(WriteDoubleDataset(file, field.name.c_str(), particles, field.scalar ? 1 : 3,
+                                   lattice.NaturalOffset(), local, field.scalar ? first.data() : v));
       PetscCall(VecRestoreArrayRead(natural_positions_, &v));
     }
     for (const FrameSurface &surface : surfaces) { // rank 0 writes them
-      const GlobalId points = (GlobalId)surface.points.size() / 3, triangles = (GlobalId)surface.triangles.size() / 3;
-      PetscCall(WriteDoubleDataset(file, (surface.name + "_points").c_str(), points, 3, 0, rank == 0 ? points : 0,
-                                   surface.points.data()));
+      const GlobalId points = (GlobalId)surface.points.size() / 3,
+                     triangles = (GlobalId)surface.triangles.size() / 3;
+      PetscCall(WriteDoubleDataset(file, (surface.name + "_points").c_str(), points, 3, 0,
+                                   rank == 0 ? points : 0, surface.points.data()));
       PetscCall(WriteInt64Dataset(file, (surface.name + "_triangles").c_str(), triangles, 3, 0,
                                   rank == 0 ? triangles : 0, surface.triangles.data()));
     }

@@ -18,11 +18,14 @@ struct SurfaceMesh {
 namespace tool_mesh_detail {
 // Two unit vectors perpendicular to axis and to each other.
 inline void Tangents(const Eigen::Vector3d &axis, Eigen::Vector3d &u, Eigen::Vector3d &v) {
-  u = (std::abs(axis.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY()).cross(axis).normalized();
+  u = (std::abs(axis.x()) < 0.9 ? Eigen::Vector3d::UnitX() : Eigen::Vector3d::UnitY())
+          .cross(axis)
+          .normalized();
   v = axis.cross(u);
 }
 // A latitude-longitude sphere of radius r around the axis, its two halves shifted by +-shift.
-inline SurfaceMesh Sphere(const Eigen::Vector3d &center, const Eigen::Vector3d &axis, double r, double shift) {
+inline SurfaceMesh Sphere(const Eigen::Vector3d &center, const Eigen::Vector3d &axis, double r,
+                          double shift) {
   constexpr int rings = 12, sectors = 24;
   const double pi = 3.14159265358979323846;
   Eigen::Vector3d u, v;
@@ -33,14 +36,16 @@ inline SurfaceMesh Sphere(const Eigen::Vector3d &center, const Eigen::Vector3d &
     const double polar = pi * row / rings, z = std::cos(polar), ring = std::sin(polar);
     for (int j = 0; j < sectors; ++j) {
       const double azimuth = 2 * pi * j / sectors;
-      const Eigen::Vector3d p = center + r * (z * axis + ring * (std::cos(azimuth) * u + std::sin(azimuth) * v)) +
+      const Eigen::Vector3d p = center +
+                                r * (z * axis + ring * (std::cos(azimuth) * u + std::sin(azimuth) * v)) +
                                 (i <= rings / 2 ? shift : -shift) * axis;
       mesh.points.insert(mesh.points.end(), {p.x(), p.y(), p.z()});
     }
   }
   for (int i = 0; i <= rings; ++i)
     for (int j = 0; j < sectors; ++j) {
-      const std::int64_t a = i * sectors + j, b = i * sectors + (j + 1) % sectors, c = a + sectors, d = b + sectors;
+      const std::int64_t a = i * sectors + j, b = i * sectors + (j + 1) % sectors, c = a + sectors,
+                         d = b + sectors;
       mesh.triangles.insert(mesh.triangles.end(), {a, c, b, b, c, d});
     }
   return mesh;
@@ -50,8 +55,10 @@ inline SurfaceMesh Sphere(const Eigen::Vector3d &center, const Eigen::Vector3d &
 inline SurfaceMesh ToolSurfaceMesh(const ToolShape &shape, const Eigen::Vector3d &center, double plane_size) {
   SurfaceMesh mesh;
   switch (shape.kind) {
-  case ToolShapeKind::sphere: return tool_mesh_detail::Sphere(center, Eigen::Vector3d::UnitZ(), shape.radius, 0);
-  case ToolShapeKind::capsule: return tool_mesh_detail::Sphere(center, shape.axis, shape.radius, 0.5 * shape.length);
+  case ToolShapeKind::sphere:
+    return tool_mesh_detail::Sphere(center, Eigen::Vector3d::UnitZ(), shape.radius, 0);
+  case ToolShapeKind::capsule:
+    return tool_mesh_detail::Sphere(center, shape.axis, shape.radius, 0.5 * shape.length);
   case ToolShapeKind::box:
     for (int corner = 0; corner < 8; ++corner) {
       const Eigen::Vector3d sign((corner & 1) ? 1 : -1, (corner & 2) ? 1 : -1, (corner & 4) ? 1 : -1);

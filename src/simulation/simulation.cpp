@@ -276,7 +276,8 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
                                                   {"contact_pressure", nullptr, true}};
     for (ParticleField &field : particle_fields)
       PetscCall(distributed_.CreateParticleVector(&field.values));
-    PetscCall(system_.Tools().ContactTraction(positions, particle_fields[0].values, particle_fields[1].values));
+    PetscCall(
+        system_.Tools().ContactTraction(positions, particle_fields[0].values, particle_fields[1].values));
     const auto &cells = lattice_.Cells();
     const double size = 2 * lattice_.Spacing() * std::max({cells[0], cells[1], cells[2]});
     PetscCall(frames_->Write(time, positions, fields, particle_fields, system_.Tools().Surfaces(size)));
