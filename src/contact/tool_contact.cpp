@@ -13,8 +13,20 @@ namespace mss {
 namespace {
 constexpr GlobalId tile_edge = 4; ///< lattice points per tile edge
 
-// Exposed cell faces around particle (i, j, k): each contributes a quarter of its area h^2.
-int ExposedCorners(const Lattice &lattice, GlobalId i, GlobalId j, GlobalId k, int &cells) {
+// The face of the bounding box that a cell index outside the box lies beyond, or -1 (inside).
+int BoxFaceBeyond(const Lattice &lattice, const GlobalId (&cell)[3]) {
+  for (int axis = 0; axis < 3; ++axis) {
+    if (cell[axis] < 0) return 2 * axis;
+    if (cell[axis] >= lattice.Cells()[axis]) return 2 * axis + 1;
+  }
+  return -1;
+}
+
+// Exposed cell faces around particle (i, j, k): each contributes a quarter of its area h^2. A
+// cell face on a face of the bounding box with a boundary condition is a support (a symmetry
+// plane, a wall), not exposed.
+int ExposedCorners(const Lattice &lattice, const Scene &scene, GlobalId i, GlobalId j, GlobalId k,
+                   int &cells) {
   int exposed = 0;
   cells = 0;
   for (int c = 0; c < 8; ++c) {
@@ -25,8 +37,11 @@ int ExposedCorners(const Lattice &lattice, GlobalId i, GlobalId j, GlobalId k, i
     const GlobalId across[3][3] = {{ci + (c & 1 ? -1 : 1), cj, ck},
                                    {ci, cj + ((c >> 1) & 1 ? -1 : 1), ck},
                                    {ci, cj, ck + ((c >> 2) & 1 ? -1 : 1)}};
-    for (const auto &n : across)
-      exposed += !lattice.CellExists(n[0], n[1], n[2]);
+    for (const auto &n : across) {
+      const int face = BoxFaceBeyond(lattice, n);
+      exposed +=
+          !lattice.CellExists(n[0], n[1], n[2]) && (face < 0 || scene.faces[face].kind == FaceKind::free);
+    }
   }
   return exposed;
 }
@@ -36,7 +51,6 @@ PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene
                                   double default_stiffness) {
   PetscFunctionBeginUser;
   lattice_ = &lattice;
-  statics_ = scene.problem == ProblemKind::statics;
   if (scene.tools.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   const Lattice &global = lattice.GetLattice();
   const double h = global.Spacing();
@@ -46,7 +60,7 @@ PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene
   for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
     const auto index = global.ParticleIndex(lattice.ParticleIds()[p]);
     int cells;
-    const int exposed = ExposedCorners(global, index[0], index[1], index[2], cells);
+    const int exposed = ExposedCorners(global, scene, index[0], index[1], index[2], cells);
     if (cells == 8 || exposed == 0) continue;
     area_of[p] = 0.25 * exposed * h * h;
     const std::array<GlobalId, 3> tiles = {global.Cells()[0] / tile_edge + 1,

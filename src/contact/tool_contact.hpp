@@ -1,5 +1,6 @@
 // The contact of the body with the scene's rigid tools: one more term of the mechanical system.
-// Each rank treats the surface particles it owns (particles with fewer than 8 cells around them):
+// Each rank treats the surface particles it owns (particles with an exposed cell face around them;
+// a face on a box face with a boundary condition is a support, not exposed):
 // penalty contact with Coulomb friction (model/contact_law.hpp) against each tool's signed
 // distance (model/tool_geometry.hpp). Detection: the surface particles are grouped in tiles of
 // 4^3 lattice points; one pass per evaluation bounds each tile's current positions (shared by all
@@ -108,7 +109,6 @@ private:
   mutable std::vector<BoundingBox> tile_bounds_;
   std::vector<ToolReport> reports_;
   double largest_frequency_squared_ = 0;
-  bool statics_ = false;
 };
 
 } // namespace mss
