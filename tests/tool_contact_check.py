@@ -7,7 +7,9 @@
    (contact radius about 2 h): at depths 0.4-0.8 mm the force is within 25 % of Hertz's
    4/3 E/(1 - nu^2) R^1/2 d^3/2 (the coarse contact and the finite block stiffen it), the fitted
    exponent of F(d) is 1.5 +- 0.25, and every load step converges within 20 Newton iterations
-   (3 where the set of particles in contact does not change; more where it does).
+   (3 where the set of particles in contact does not change; more where it does). Quasi-static
+   dynamics (Verlet, the sphere pressed over 0.3 s, mass-damped, 0.2 s to settle) ends with the
+   static force within 1e-3.
 2. Friction: the pressed block moved sideways slides with a tangential force within 3 % of mu N,
    and, moved less, sticks (tangential force below mu N, its bottom face moving under 3 % of the
    top).
@@ -74,6 +76,14 @@ def check_hertz(mpiexec, mss, work):
         fail("force-depth exponent %.3f is not 1.5 +- 0.25" % exponent)
     if len(iterations) != 4 or max(iterations) > 20:
         fail("Newton needed %s iterations per load step (more than 20)" % iterations)
+    dynamic = os.path.join(work, "hertz-dynamic")
+    run(mpiexec, mss, 2, os.path.join(TOOLS, "hertz_indentation.yaml"), dynamic,
+        ["-problem", "dynamic", "-ts_max_time", "0.5", "-tool_probe_ramp", "0.3", "-damping_mass", "30",
+         "-output_interval", "0"])
+    quasi_static = 4 * summary(dynamic)["tools"]["probe"]["force"][2]
+    print("hertz: quasi-static dynamic force %.6e N, static %.6e N" % (quasi_static, forces[-1]))
+    if abs(quasi_static / forces[-1] - 1) > 1e-3:
+        fail("the quasi-static indentation does not end at the static force")
 
 
 def check_friction(mpiexec, mss, work):
