@@ -62,8 +62,8 @@ PetscErrorCode LiveInput::Open(MPI_Comm comm, const std::string &path, double ti
   error.resize((size_t)length);
   PetscCallMPI(MPI_Bcast(error.data(), length, MPI_CHAR, 0, comm));
   PetscCheck(error.empty(), comm, PETSC_ERR_USER_INPUT,
-             "tool input socket '%s': %s (start the client, e.g. runs/tool_client.py, or raise the tool's "
-             "input_timeout)",
+             "tool input socket '%s': %s (give tool_NAME_input a path in a writable directory, start the "
+             "client, e.g. runs/tools/tool_client.py, or raise tool_NAME_input_timeout)",
              path.c_str(), error.c_str());
   PetscCallMPI(MPI_Bcast(target.data(), 3, MPI_DOUBLE, 0, comm));
   last_sample_wall_ = MPI_Wtime();
