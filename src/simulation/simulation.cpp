@@ -181,6 +181,12 @@ PetscErrorCode Simulation::RecordSetup() {
   summary_.active_terms = model.ActiveTerms();
   if (system_.HasDamping()) summary_.active_terms.push_back("damping");
   if (scene_.HasConstraints()) summary_.active_terms.push_back("boundary_conditions");
+  if (!scene_.tools.empty()) summary_.active_terms.push_back("tool_contact");
+  for (const ToolDescription &tool : scene_.tools)
+    if (tool.friction > 0) {
+      summary_.active_terms.push_back("tool_friction");
+      break;
+    }
   summary_.cells_per_rank_max = quality.cells_max;
   summary_.cells_per_rank_mean = quality.cells_mean;
   summary_.ghosts_per_rank_max = quality.ghosts_max;
