@@ -22,7 +22,8 @@
    with realtime true it takes at least its simulated time and records the lag.
 5. Frames: each frame holds the contact traction and pressure per particle and the tool's own
    grid (frames.xdmf: a spatial collection per time), the tool's points centred where history.csv
-   puts the tool.
+   puts the tool; where pvpython is installed, ParaView reads the body and the tool as two blocks
+   with the contact fields.
 6. Grasp and pull (runs/tools/grasp.yaml): at mu = 0.5 the capsules lift the ellipsoid off the
    floor and hold it; at mu = 0.05 it slips out and lies on the floor at the end.
 7. Bad tool options get one line naming the option and a non-zero exit.
@@ -211,6 +212,39 @@ def check_frames(mpiexec, mss, work):
     print("frames: %d frames with the tool's grid, largest contact pressure %.4g Pa" % (len(rows), largest))
     if not largest > 0:
         fail("no contact pressure in the frames")
+    if shutil.which("pvpython"):
+        check_frames_in_paraview(os.path.join(directory, "frames.xdmf"), len(rows), largest)
+
+
+PARAVIEW_SCRIPT = """
+import sys
+from paraview.simple import XDMFReader, servermanager
+reader = XDMFReader(FileNames=[sys.argv[1]])
+reader.UpdatePipeline(reader.TimestepValues[-1])
+data = servermanager.Fetch(reader)
+names = [data.GetMetaData(i).Get(data.NAME()) for i in range(data.GetNumberOfBlocks())]
+body = data.GetBlock(0)
+pressure = body.GetPointData().GetArray("contact_pressure")
+traction = body.GetPointData().GetArray("contact_traction")
+print(len(reader.TimestepValues), data.GetNumberOfBlocks(), names[1], data.GetBlock(1).GetNumberOfCells(),
+      pressure.GetRange()[1] if pressure else -1, traction.GetNumberOfComponents() if traction else -1)
+"""
+
+
+def check_frames_in_paraview(index, frames, largest):
+    script = os.path.join(os.path.dirname(index), "read_frames.py")
+    with open(script, "w") as f:
+        f.write(PARAVIEW_SCRIPT)
+    result = subprocess.run(["pvpython", script, index], capture_output=True, text=True, timeout=300)
+    lines = [line for line in result.stdout.splitlines() if line.strip()]
+    if result.returncode != 0 or not lines:
+        fail("pvpython could not read %s: %s" % (index, result.stderr[-2000:]))
+    times, blocks, name, triangles, pressure, components = lines[-1].split()
+    print("paraview: %s times, %s blocks (body, %s with %s triangles), largest contact pressure %s Pa" %
+          (times, blocks, name, triangles, pressure))
+    if int(times) != frames or int(blocks) != 2 or not name.startswith("tool_probe") or int(triangles) <= 0 \
+            or float(pressure) <= 0 or int(components) != 3:
+        fail("ParaView does not show the body with its contact fields and the tool's grid")
 
 
 def check_grasp(mpiexec, mss, work):
