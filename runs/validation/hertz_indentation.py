@@ -7,7 +7,9 @@ F_Hertz = 4/3 E/(1 - nu^2) R^1/2 d^3/2 (a half-space), and of F / F_layer, Hertz
 layer of thickness t bonded to a rigid base (Dimitriadis et al., Biophys. J. 82, 2002, eq. 12:
 a series in chi = sqrt(R d) / t; the block's finite width is in neither reference), and the
 exponent of F(d) fitted over the deeper half; writes docs/images/hertz_indentation.png.
---reuse takes the histories of an earlier run in --work instead of running mss again.
+--reuse takes the histories of an earlier run in --work instead of running mss again; --scale S
+makes the block S times wider and thicker (the finite-size part of the difference to Hertz), and
+--nu picks the Poisson's ratios.
 
   runs/validation/hertz_indentation.py --mss build/mss --mpiexec "mpirun -n 2" --work /tmp/hertz
 """
@@ -36,9 +38,10 @@ def bonded_layer_factor(nu, chi):
 
 def run(args, nu, refinement):
     h = R / refinement
-    cells = [round(2.4 * refinement), round(2.4 * refinement), round(1.6 * refinement)]
+    cells = [round(2.4 * args.scale * refinement), round(2.4 * args.scale * refinement),
+             round(1.6 * args.scale * refinement)]
     top = cells[2] * h
-    directory = os.path.join(args.work, "nu%g-h%d" % (nu, refinement))
+    directory = os.path.join(args.work, "nu%g-h%d" % (nu, refinement) + ("-scale%g" % args.scale if args.scale != 1 else ""))
     command = shlex.split(args.mpiexec) + [
         args.mss, "run", "-lattice_cells", ",".join(map(str, cells)), "-lattice_spacing", repr(h),
         "-material_E", repr(E), "-material_nu", repr(nu), "-bc_x0", "roller", "-bc_y0", "roller", "-bc_z0", "fixed",
@@ -74,6 +77,8 @@ def main():
     parser.add_argument("--work", default="/tmp/mss-hertz")
     parser.add_argument("--refinements", default="5,10,15")
     parser.add_argument("--reuse", action="store_true")
+    parser.add_argument("--scale", type=float, default=1.0)
+    parser.add_argument("--nu", default="0.3,0.49")
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "..", "docs", "images",
                                                          "hertz_indentation.png"))
     args = parser.parse_args()
@@ -81,7 +86,7 @@ def main():
     print("| nu | R/h | F/F_Hertz at d = R/40 | R/20 | 3R/40 | R/10 | F/F_layer at R/40 | R/20 | 3R/40 | R/10 | "
           "exponent | Newton iterations per load step |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
-    for nu in (0.3, 0.49):
+    for nu in [float(v) for v in args.nu.split(",")]:
         for refinement in [int(r) for r in args.refinements.split(",")]:
             depth, force, hertz, layer, exponent, iterations = run(args, nu, refinement)
             results[(nu, refinement)] = (depth, force, hertz)
@@ -93,6 +98,8 @@ def main():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     figure, axes = plt.subplots(1, 2, figsize=(10, 4))
+    if args.scale != 1:
+        return
     for axis, nu in zip(axes, (0.3, 0.49)):
         for (n, refinement), (depth, force, hertz) in results.items():
             if n == nu:
