@@ -23,6 +23,11 @@ find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 set(HDF5_PREFER_PARALLEL TRUE)
 pkg_check_modules(HDF5 REQUIRED IMPORTED_TARGET hdf5-openmpi)
 pkg_check_modules(YAML REQUIRED IMPORTED_TARGET yaml-0.1)
+# Debian libnifti2-dev: NIfTI-1 and NIfTI-2 label images (its CMake package names files outside the
+# multiarch directory, so the library is found directly)
+find_path(NIFTI_INCLUDE_DIR nifti2_io.h PATH_SUFFIXES nifti REQUIRED)
+find_library(NIFTI_LIBRARY nifti2 REQUIRED)
+find_library(ZNZ_LIBRARY znz REQUIRED)
 find_path(METIS_INCLUDE_DIR metis.h REQUIRED)
 find_library(METIS_LIBRARY metis REQUIRED)
 
@@ -52,7 +57,10 @@ mss_layer(lattice src/lattice SOURCES lattice.cpp faces.cpp components.cpp LINKS
 mss_layer(partition partition SOURCES block_partition.cpp distributed_lattice.cpp assembly_rounds.cpp LINKS mss_lattice ${METIS_LIBRARY})
 target_include_directories(mss_partition PRIVATE ${METIS_INCLUDE_DIR})
 mss_layer(io io SOURCES scene.cpp scene_file.cpp mask_file.cpp output_directory.cpp state_file.cpp summary.cpp frames.cpp
-          history_file.cpp checkpoint.cpp tool_options.cpp LINKS mss_partition PkgConfig::HDF5 PkgConfig::YAML)
+          history_file.cpp checkpoint.cpp tool_options.cpp label_image.cpp label_options.cpp
+          LINKS mss_partition PkgConfig::HDF5 PkgConfig::YAML)
+target_include_directories(mss_io PRIVATE ${NIFTI_INCLUDE_DIR})
+target_link_libraries(mss_io PRIVATE ${NIFTI_LIBRARY} ${ZNZ_LIBRARY} z m)
 mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp line_patch_smoother.cpp
           cell_multigrid.cpp LINKS mss_io)
 mss_layer(contact src/contact SOURCES tool_contact.cpp live_input.cpp LINKS mss_io)

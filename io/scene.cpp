@@ -2,6 +2,7 @@
 #include "io/scene.hpp"
 
 #include "common/options.hpp"
+#include "io/label_image.hpp"
 #include "io/scene_file.hpp"
 
 #include <petscviewer.h>
@@ -61,10 +62,19 @@ static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, M
                ValueText(cells[0]).c_str(), ValueText(cells[1]).c_str(), ValueText(cells[2]).c_str());
     scene.cells[d] = (GlobalId)cells[d];
   }
+  PetscBool spacing_given = PETSC_FALSE;
   PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing,
-                             &scene.spacing, nullptr));
+                             &scene.spacing, &spacing_given));
+  scene.spacing_given = spacing_given;
+  PetscCall(PetscOptionsString("-lattice_labels",
+                               "label map: HDF5 (dataset 'labels', uint8/uint16) or NIfTI (.nii, .nii.gz)", nullptr,
+                               "", text, sizeof(text), &set));
+  if (set) scene.labels_file = text, scene.shape = LatticeShape::labels;
+  // a NIfTI image brings its own voxel size: lattice_spacing 0 (or none) takes it
+  const bool image_spacing = set && IsNiftiFileName(scene.labels_file) && (!spacing_given || scene.spacing == 0);
+  if (image_spacing) scene.spacing = 0;
   PetscCheck(
-      scene.spacing > 0 && std::isfinite(scene.spacing * scene.spacing * scene.spacing) &&
+      image_spacing || scene.spacing > 0 && std::isfinite(scene.spacing * scene.spacing * scene.spacing) &&
           scene.spacing * scene.spacing * scene.spacing > 0 && scene.spacing <= 1e6,
       comm, PETSC_ERR_USER_INPUT,
       "lattice_spacing = %s is invalid: it must be > 0 and at most 1e6 m, with a representable cell volume",
@@ -74,7 +84,11 @@ static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, M
                            scene.shape));
   PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)",
                                nullptr, "", text, sizeof(text), &set));
-  if (set) scene.mask_file = text, scene.shape = LatticeShape::mask;
+  if (set) {
+    PetscCheck(scene.labels_file.empty(), comm, PETSC_ERR_USER_INPUT,
+               "lattice_mask and lattice_labels are both given: a mask is a label map with one label, give one");
+    scene.mask_file = text, scene.shape = LatticeShape::mask;
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -218,6 +232,7 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscOptionsBegin(comm, nullptr, "mss scene options", "mss");
   PetscCall(ReadLatticeOptions(PetscOptionsObject, comm, scene));
   PetscCall(ReadMaterialOptions(PetscOptionsObject, comm, scene));
+  PetscCall(ReadLabelMaterialOptions(PetscOptionsObject, comm, scene));
   PetscCall(ReadLoadingOptions(PetscOptionsObject, comm, scene));
   PetscCall(ReadProblemOptions(PetscOptionsObject, comm, scene));
   PetscCall(ReadOutputOptions(PetscOptionsObject, comm, scene));

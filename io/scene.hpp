@@ -26,8 +26,17 @@ struct Scene {
   double spacing = 0.01;
   LatticeShape shape = LatticeShape::box;
   std::string mask_file;
+  std::string labels_file; ///< lattice_labels: a label map (io/label_image.hpp)
+  bool spacing_given = false;
   // model
-  Material material;
+  Material material; ///< material_*: every cell's, or the default of each label's
+  /// material_label_L_*: the labels given materials of their own, increasing, each complete (the
+  /// values not given are material_*'s); `given` lists the options the label set itself.
+  struct LabelMaterial {
+    CellLabel label = 1;
+    Material material;
+  };
+  std::vector<LabelMaterial> label_materials;
   Eigen::Vector3d gravity = Eigen::Vector3d::Zero();
   std::array<FaceCondition, face_count> faces;
   double damping_mass = 0, damping_stiffness = 0;
@@ -59,6 +68,15 @@ struct Scene {
 /// Reads the scene from the options database (after the scene file has been inserted).
 /// Invalid values raise PETSC_ERR_USER_INPUT with a message naming the option.
 PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene);
+
+/// Reads the per-label materials `material_label_L_*` (io/label_options.cpp), after material_*.
+PetscErrorCode ReadLabelMaterialOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene);
+
+/// The material of each label of the lattice, in the order of lattice.Labels(): its own or
+/// material_*. An input error when some labels have materials of their own and a label present
+/// has none; a warning line on stderr for a material whose label the lattice lacks.
+PetscErrorCode ResolveLabelMaterials(MPI_Comm comm, const Scene &scene, const Lattice &lattice,
+                                     std::vector<Material> &materials);
 
 /// Reads the tools (`tools`, `tool_NAME_*`) and `realtime`, after the problem kind.
 PetscErrorCode ReadToolOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene);

@@ -55,6 +55,7 @@ target_link_libraries(parallel_force_test PRIVATE mss_simulation)
 add_mpi_test(parallel_forces_box parallel_force_test RANKS 1 2 3 4 ARGS -shape box -cells 7,5,6)
 add_mpi_test(parallel_forces_rows parallel_force_test RANKS 1 2 3 4 ARGS -shape box -cells 21,12,10 -row_batches)
 add_mpi_test(parallel_forces_sphere parallel_force_test RANKS 1 2 3 4 ARGS -shape sphere -cells 9,9,9 -max_blocks 20)
+add_mpi_test(parallel_forces_labels parallel_force_test RANKS 1 2 3 4 ARGS -shape box -cells 21,12,10 -labels -row_batches)
 
 add_executable(homogenization_test homogenization_test.cpp)
 target_link_libraries(homogenization_test PRIVATE mss_simulation)

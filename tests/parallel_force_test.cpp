@@ -1,6 +1,9 @@
 // The global force vector, energy and stiffness action for one randomly perturbed state,
 // computed on the METIS-partitioned lattice at any rank count, equal a serial loop over all
-// cells (relative difference below 1e-12). Run under mpirun at 1, 2, 3 and 4 ranks.
+// cells (relative difference below 1e-12). Run under mpirun at 1, 2, 3 and 4 ranks. With -labels,
+// the cells carry three materials (different E, nu on both sides of 1/4, density) in slabs and a
+// block, so that every cell class (interior, boundary, interface) and every row kind is exercised
+// against the serial loop of each cell with its own material.
 #include "model/gravity_element.hpp"
 #include "model/spring_element.hpp"
 #include "model/volume_element.hpp"
@@ -48,8 +51,21 @@ static PetscErrorCode RunTest(int &failures) {
   PetscCall(PetscOptionsGetIntArray(nullptr, nullptr, "-cells", cells, &count, nullptr));
   PetscCall(PetscOptionsGetInt(nullptr, nullptr, "-max_blocks", &max_blocks, nullptr));
   PetscCall(PetscOptionsGetReal(nullptr, nullptr, "-nu", &nu, nullptr));
+  PetscBool with_labels = PETSC_FALSE;
+  PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-labels", &with_labels, nullptr));
   const LatticeShape shape = !std::strcmp(shape_name, "sphere") ? LatticeShape::sphere : LatticeShape::box;
-  const Lattice lattice = Lattice::Shape(shape, {cells[0], cells[1], cells[2]}, spacing);
+  Lattice lattice = Lattice::Shape(shape, {cells[0], cells[1], cells[2]}, spacing);
+  if (with_labels) { // slabs along z of labels 2 and 5, a block of label 9 inside
+    std::vector<CellLabel> labels(lattice.BoxCellCount(), 0);
+    for (GlobalId k = 0; k < cells[2]; ++k)
+      for (GlobalId j = 0; j < cells[1]; ++j)
+        for (GlobalId i = 0; i < cells[0]; ++i) {
+          if (!lattice.CellExists(i, j, k)) continue;
+          const bool block = i >= cells[0] / 3 && i < cells[0] / 3 + 3 && j >= 1 && j < 4 && k >= 1 && k < 3;
+          labels[lattice.CellId(i, j, k)] = block ? 9 : (2 * k < cells[2] ? 2 : 5);
+        }
+    lattice = Lattice::Labeled({cells[0], cells[1], cells[2]}, spacing, std::move(labels));
+  }
 
   DistributedLattice distributed;
   PetscCall(distributed.Setup(PETSC_COMM_WORLD, lattice, max_blocks));
@@ -65,17 +81,23 @@ static PetscErrorCode RunTest(int &failures) {
 
   Material material;
   material.poisson_ratio = nu;
+  std::vector<Material> materials(lattice.Labels().size(), material);
+  if (with_labels) {
+    materials.at(1).young_modulus = 7 * material.young_modulus, materials.at(1).density = 3000;
+    materials.at(2).poisson_ratio = 0.2, materials.at(2).young_modulus = 0.4 * material.young_modulus;
+  }
   ForceModel model;
   const Eigen::Vector3d gravity(0.3, -1.0, -9.81);
-  PetscCall(model.Setup(distributed, material, gravity));
+  PetscCall(model.Setup(distributed, materials, gravity));
   // The contiguous row layout of the force kernel must be exercised where asked (-row_batches).
   PetscBool require_rows = PETSC_FALSE;
   PetscCall(PetscOptionsGetBool(nullptr, nullptr, "-row_batches", &require_rows, nullptr));
-  const std::array<size_t, 2> local_rows = model.RowBatchCounts();
-  unsigned long rows[2] = {local_rows[0], local_rows[1]};
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, rows, 2, MPI_UNSIGNED_LONG, MPI_SUM, PETSC_COMM_WORLD));
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "row batches: %lu interior, %lu boundary\n", rows[0], rows[1]));
-  const int missing_rows = require_rows && (rows[0] == 0 || rows[1] == 0);
+  const std::array<size_t, 3> local_rows = model.RowBatchCounts();
+  unsigned long rows[3] = {local_rows[0], local_rows[1], local_rows[2]};
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, rows, 3, MPI_UNSIGNED_LONG, MPI_SUM, PETSC_COMM_WORLD));
+  PetscCall(PetscPrintf(PETSC_COMM_WORLD, "row batches: %lu interior, %lu boundary, %lu interface\n", rows[0],
+                        rows[1], rows[2]));
+  const int missing_rows = require_rows && (rows[0] == 0 || rows[1] == 0 || (with_labels && rows[2] == 0));
   Vec positions, forces, direction, product, natural_forces, natural_product, natural_positions,
       natural_direction;
   PetscCall(distributed.CreateParticleVector(&positions));
@@ -133,11 +155,16 @@ static PetscErrorCode RunTest(int &failures) {
       PetscCall(VecGetArrayRead(gathered[3], &v));
       std::vector<double> reference_force(ids.size() * 3, 0.0), reference_product(ids.size() * 3, 0.0);
       double reference_energy = 0;
-      const ElementConstants &constants = model.Constants();
+      std::vector<ElementConstants> material_constants;
+      for (const Material &m : materials)
+        material_constants.push_back(ComputeElementConstants(m, spacing));
       for (GlobalId k = 0; k < n[2]; ++k)
         for (GlobalId j = 0; j < n[1]; ++j)
           for (GlobalId i = 0; i < n[0]; ++i) {
             if (!lattice.CellExists(i, j, k)) continue;
+            const CellLabel label = lattice.Label(i, j, k);
+            const ElementConstants &constants = material_constants.at(
+                std::lower_bound(lattice.Labels().begin(), lattice.Labels().end(), label) - lattice.Labels().begin());
             size_t slot[8];
             ElementVectors element, element_forces = ElementVectors::Zero();
             Eigen::Matrix<double, 24, 1> element_direction;

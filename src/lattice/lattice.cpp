@@ -17,6 +17,8 @@ const char *LatticeShapeName(LatticeShape shape) {
     return "cylinder";
   case LatticeShape::ellipsoid:
     return "ellipsoid";
+  case LatticeShape::labels:
+    return "labels";
   default:
     return "mask";
   }
@@ -28,6 +30,7 @@ Lattice Lattice::Box(std::array<GlobalId, 3> cells, double spacing) {
   lattice.spacing_ = spacing;
   lattice.shape_ = LatticeShape::box;
   lattice.existing_cells_ = (cells[0] > 0 && cells[1] > 0 && cells[2] > 0) ? lattice.BoxCellCount() : 0;
+  lattice.label_cell_counts_ = {lattice.existing_cells_};
   return lattice;
 }
 
@@ -55,6 +58,7 @@ Lattice Lattice::Shape(LatticeShape shape, std::array<GlobalId, 3> cells, double
         count += inside;
       }
   lattice.existing_cells_ = count;
+  lattice.label_cell_counts_ = {count};
   return lattice;
 }
 
@@ -78,7 +82,39 @@ Lattice Lattice::Masked(std::array<GlobalId, 3> cells, double spacing, std::vect
   }
   lattice.mask_ = std::move(mask);
   lattice.existing_cells_ = count;
+  lattice.label_cell_counts_ = {count};
   return lattice;
+}
+
+Lattice Lattice::Labeled(std::array<GlobalId, 3> cells, double spacing, std::vector<CellLabel> labels) {
+  Lattice lattice = Box(cells, spacing);
+  lattice.shape_ = LatticeShape::labels;
+  if (static_cast<GlobalId>(labels.size()) != lattice.BoxCellCount()) {
+    lattice.mask_error_ = "the label map has " + std::to_string(labels.size()) + " values, expected " +
+                          std::to_string(lattice.BoxCellCount());
+    lattice.existing_cells_ = 0;
+    return lattice;
+  }
+  lattice.mask_.resize(labels.size());
+  for (size_t c = 0; c < labels.size(); ++c)
+    lattice.mask_[c] = labels[c] != 0;
+  lattice.labels_ = std::move(labels);
+  lattice.CountLabels();
+  return lattice;
+}
+
+void Lattice::CountLabels() {
+  std::vector<GlobalId> counts(65536, 0);
+  for (const CellLabel label : labels_)
+    ++counts[label];
+  labels_present_.clear(), label_cell_counts_.clear();
+  existing_cells_ = 0;
+  for (size_t label = 1; label < counts.size(); ++label)
+    if (counts[label] > 0) {
+      labels_present_.push_back((CellLabel)label);
+      label_cell_counts_.push_back(counts[label]);
+      existing_cells_ += counts[label];
+    }
 }
 
 std::string Lattice::Validate() const {

@@ -1,5 +1,6 @@
 // The cubic lattice: a bounding box of nx*ny*nz cells of spacing h, of which a subset exists
-// (the whole box, an analytic shape, or a voxel mask). Global ids are the natural lattice
+// (the whole box, an analytic shape, a voxel mask or a label map) and carries a label (its
+// material: 1 unless a label map gives others). Global ids are the natural lattice
 // indices of the bounding box, so that anything keyed by them is independent of the partition.
 // Pure C++, no MPI.
 #pragma once
@@ -14,7 +15,10 @@ namespace mss {
 using GlobalId = std::int64_t;
 
 /// Which cells of the bounding box exist.
-enum class LatticeShape { box, sphere, cylinder, ellipsoid, mask };
+enum class LatticeShape { box, sphere, cylinder, ellipsoid, mask, labels };
+
+/// A cell's label: 0 is no cell, 1..65535 a material.
+using CellLabel = std::uint16_t;
 
 const char *LatticeShapeName(LatticeShape shape);
 
@@ -27,6 +31,8 @@ public:
   static Lattice Shape(LatticeShape shape, std::array<GlobalId, 3> cells, double spacing);
   /// Cells where mask[i + nx (j + ny k)] == 1.
   static Lattice Masked(std::array<GlobalId, 3> cells, double spacing, std::vector<std::uint8_t> mask);
+  /// Cells where labels[i + nx (j + ny k)] != 0, each with its label.
+  static Lattice Labeled(std::array<GlobalId, 3> cells, double spacing, std::vector<CellLabel> labels);
 
   /// Empty when the lattice is usable, else a message naming what to change.
   std::string Validate() const;
@@ -51,6 +57,18 @@ public:
     if (i < 0 || j < 0 || k < 0 || i >= cells_[0] || j >= cells_[1] || k >= cells_[2]) return false;
     return mask_.empty() || mask_[CellId(i, j, k)] != 0;
   }
+  /// Label of cell (i, j, k): 0 where no cell exists, 1 everywhere without a label map.
+  CellLabel Label(GlobalId i, GlobalId j, GlobalId k) const {
+    if (!CellExists(i, j, k)) return 0;
+    return labels_.empty() ? CellLabel(1) : labels_[CellId(i, j, k)];
+  }
+  CellLabel Label(GlobalId cell) const {
+    const auto index = CellIndex(cell);
+    return Label(index[0], index[1], index[2]);
+  }
+  /// The labels of the existing cells, increasing, and how many cells carry each.
+  const std::vector<CellLabel> &Labels() const { return labels_present_; }
+  const std::vector<GlobalId> &LabelCellCounts() const { return label_cell_counts_; }
   /// Reference position of particle (i, j, k): origin at the box corner.
   std::array<double, 3> ParticlePosition(GlobalId i, GlobalId j, GlobalId k) const {
     return {spacing_ * i, spacing_ * j, spacing_ * k};
@@ -63,6 +81,11 @@ private:
   double spacing_ = 0;
   LatticeShape shape_ = LatticeShape::box;
   std::vector<std::uint8_t> mask_; ///< empty: the whole box exists
+  std::vector<CellLabel> labels_;  ///< empty: every existing cell has label 1
+  std::vector<CellLabel> labels_present_ = {1};
+  std::vector<GlobalId> label_cell_counts_ = {0};
+  /// Fills labels_present_ and label_cell_counts_.
+  void CountLabels();
   GlobalId existing_cells_ = 0;
   std::string mask_error_;
 };

@@ -29,7 +29,9 @@ constexpr int cell_batch = 8;
 /// spring: the number of existing cells sharing it, 0 when another cell owns it. The volume term
 /// is per cell as before. This halves the spring work of the hot loop (13 instead of 28 springs
 /// per cell) without changing the sum (spring_element.hpp stays the per-cell reference).
-enum class CellClass { interior, boundary };
+/// Interface cells own a spring that joins cells of different materials: they carry each owned
+/// spring's summed stiffness instead of a multiplicity.
+enum class CellClass { interior, boundary, interface };
 
 /// Where the corners of a batch lie. gathered: cell c of the batch is local cell cells[c], its
 /// corners anywhere. contiguous: the batch is cells[0] .. cells[0] + 7, 8 neighbours in a
@@ -73,11 +75,13 @@ inline std::array<double, 3> RestLengths(const ElementConstants &constants) {
 /// values per local particle. Boundary batches read multiplicity[element_spring_count c + s].
 /// pressure, when not null, holds a pressure per local cell that replaces the volume term's own
 /// scale (V - V0): the force on corner a is then -pressure dV/dP_a (the implicit-volume
-/// integrator's explicit part; energies stay those of the state).
+/// integrator's explicit part; energies stay those of the state). Interface batches read the
+/// stiffness of spring s of cell c at spring_stiffness[element_spring_count c + s] (0: not owned).
 template <CellClass cell_class, bool with_energy, typename Index, BatchLayout layout = BatchLayout::gathered>
 inline void AddBatchForces(const ElementConstants &constants, const double *positions, const Index *corners,
                            const Index *cells, int count, const unsigned char *multiplicity, double *forces,
-                           double energies[2], const double *pressure = nullptr) {
+                           double energies[2], const double *pressure = nullptr,
+                           const double *spring_stiffness = nullptr) {
   constexpr int B = cell_batch;
   alignas(64) double x[3][corner_count][B], f[3][corner_count][B];
   if constexpr (layout == BatchLayout::contiguous) {
@@ -145,9 +149,11 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
       alignas(64) double stiffness[B];
       bool any = false;
       for (int c = 0; c < B; ++c) {
-        const unsigned char m = c < count ? multiplicity[element_spring_count * c + s] : 0;
-        stiffness[c] = m * shares[(int)spring.kind];
-        any |= m != 0;
+        if constexpr (cell_class == CellClass::interface)
+          stiffness[c] = c < count ? spring_stiffness[element_spring_count * c + s] : 0.0;
+        else
+          stiffness[c] = c < count ? multiplicity[element_spring_count * c + s] * shares[(int)spring.kind] : 0.0;
+        any |= stiffness[c] != 0;
       }
       if (any) add_spring(spring, stiffness);
     }

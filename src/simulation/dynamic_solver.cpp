@@ -302,7 +302,9 @@ PetscErrorCode RunDynamic(Simulation &s) {
   else
     std::snprintf(
         type, sizeof(type), "%s",
-        DefaultIntegrator(s.Model().Constants(), s.GetScene(), s.MutableSummary().integrator_choice).c_str());
+        DefaultIntegrator(s.Model().MaterialConstants(), s.Model().Materials(), s.GetScene(),
+                          s.MutableSummary().integrator_choice)
+            .c_str());
   std::unique_ptr<Formulation> formulation;
   PetscCall(CreateFormulation(type, s.System(), {s.Positions(), s.Velocities(), s.Forces()}, formulation));
   TS ts;
@@ -312,7 +314,7 @@ PetscErrorCode RunDynamic(Simulation &s) {
   };
   PetscCall(formulation->Setup(ts, s.Restart(), linear_solver));
   const double lattice_omega = MaximumAngularFrequency(
-      s.Model().Constants(), !formulation->VolumeTermImplicit(), formulation->LargestPressure());
+      s.Model().MaterialConstants(), !formulation->VolumeTermImplicit(), formulation->LargestPressure());
   const double omega = std::sqrt(lattice_omega * lattice_omega + s.System().ContactFrequencySquared());
   s.MutableSummary().stable_dt = 2.0 / omega;
   PetscCall(SetDefaults(s, *formulation, 2.0 / omega, ts));

@@ -10,25 +10,39 @@
 
 #include <petscsys.h>
 
+#include <cstdint>
 #include <vector>
 
 namespace mss {
 
-/// Spring ownership for the explicit hot loop: local cells with all 26 neighbours (interior) and
-/// the others (boundary, with the multiplicity of their 28 springs).
+/// Spring ownership for the explicit hot loop, one list per cell class: interior cells (all 26
+/// neighbours exist and share the cell's material), boundary cells (the others whose springs
+/// each join cells of one material: the multiplicity of their 28 springs) and interface cells (a
+/// spring they own joins cells of different materials: its summed stiffness). Every batch holds
+/// cells of one material, whose constants it uses.
 struct CellBatches {
   std::vector<PetscInt> rows;                  ///< first cell of each contiguous row of 8 cells
-  std::vector<PetscInt> cells;                 ///< the other cells, batched by 8 in this order
+  std::vector<std::uint16_t> row_materials;    ///< material of each row
+  std::vector<PetscInt> cells;                 ///< the other cells, in batches of up to 8
+  std::vector<size_t> batch_starts;            ///< first entry of cells of each batch
+  std::vector<std::uint16_t> batch_materials;  ///< material of each batch
   std::vector<unsigned char> row_multiplicity; ///< boundary: 28 per cell of rows (8 per row)
   std::vector<unsigned char> multiplicity;     ///< boundary: 28 per entry of cells
+  std::vector<double> row_stiffness;           ///< interface: 28 per cell of rows
+  std::vector<double> stiffness;               ///< interface: 28 per entry of cells
+
+  size_t BatchCount() const { return rows.size() + batch_starts.size(); }
+  size_t BatchSize(size_t batch) const {
+    return (batch + 1 < batch_starts.size() ? batch_starts[batch + 1] : cells.size()) - batch_starts[batch];
+  }
 };
 
 /// What one evaluation of the hot loop reads and writes (local arrays, ghosts included).
 struct BatchForceArguments {
-  const ElementConstants *constants = nullptr;
+  const ElementConstants *constants = nullptr; ///< per material
   const double *positions = nullptr;
   const PetscInt *corners = nullptr;
-  const CellBatches *interior = nullptr, *boundary = nullptr;
+  const CellBatches *interior = nullptr, *boundary = nullptr, *interface = nullptr;
   const double *pressure = nullptr; ///< per local cell, or null (see AddBatchForces)
   double *forces = nullptr;
   double *energies = nullptr; ///< spring, volume; null: forces only

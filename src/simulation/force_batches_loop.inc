@@ -10,30 +10,34 @@ namespace mss {
 
 namespace {
 
-template <bool with_energy> void AllBatches(const BatchForceArguments &a) {
-  constexpr CellClass interior = CellClass::interior, boundary = CellClass::boundary;
+// The batches of one cell class: rows, then gathered batches.
+template <CellClass cell_class, bool with_energy>
+void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, double *energies) {
   constexpr BatchLayout row = BatchLayout::contiguous;
-  const ElementConstants &k = *a.constants;
-  const CellBatches &in = *a.interior, &out = *a.boundary;
+  constexpr int springs = element_spring_count;
+  for (size_t r = 0; r < batches.rows.size(); ++r) {
+    const size_t offset = (size_t)springs * cell_batch * r;
+    AddBatchForces<cell_class, with_energy, PetscInt, row>(
+        a.constants[batches.row_materials[r]], a.positions, a.corners, &batches.rows[r], cell_batch,
+        cell_class == CellClass::boundary ? batches.row_multiplicity.data() + offset : nullptr, a.forces, energies,
+        a.pressure, cell_class == CellClass::interface ? batches.row_stiffness.data() + offset : nullptr);
+  }
+  for (size_t b = 0; b < batches.batch_starts.size(); ++b) {
+    const size_t start = batches.batch_starts[b], offset = (size_t)springs * start;
+    AddBatchForces<cell_class, with_energy>(
+        a.constants[batches.batch_materials[b]], a.positions, a.corners, batches.cells.data() + start,
+        (int)batches.BatchSize(b), cell_class == CellClass::boundary ? batches.multiplicity.data() + offset : nullptr,
+        a.forces, energies, a.pressure,
+        cell_class == CellClass::interface ? batches.stiffness.data() + offset : nullptr);
+  }
+}
+
+template <bool with_energy> void AllBatches(const BatchForceArguments &a) {
   double local[2] = {0, 0};
   double *energies = with_energy ? a.energies : local;
-  for (const PetscInt first : in.rows)
-    AddBatchForces<interior, with_energy, PetscInt, row>(k, a.positions, a.corners, &first, cell_batch,
-                                                         nullptr, a.forces, energies, a.pressure);
-  for (size_t r = 0; r < out.rows.size(); ++r)
-    AddBatchForces<boundary, with_energy, PetscInt, row>(
-        k, a.positions, a.corners, &out.rows[r], cell_batch,
-        out.row_multiplicity.data() + element_spring_count * cell_batch * r, a.forces, energies, a.pressure);
-  const size_t interior_count = in.cells.size(), boundary_count = out.cells.size();
-  for (size_t c = 0; c < interior_count; c += cell_batch)
-    AddBatchForces<interior, with_energy>(k, a.positions, a.corners, in.cells.data() + c,
-                                          (int)std::min<size_t>(cell_batch, interior_count - c), nullptr,
-                                          a.forces, energies, a.pressure);
-  for (size_t c = 0; c < boundary_count; c += cell_batch)
-    AddBatchForces<boundary, with_energy>(k, a.positions, a.corners, out.cells.data() + c,
-                                          (int)std::min<size_t>(cell_batch, boundary_count - c),
-                                          out.multiplicity.data() + element_spring_count * c, a.forces,
-                                          energies, a.pressure);
+  ClassBatches<CellClass::interior, with_energy>(a, *a.interior, energies);
+  ClassBatches<CellClass::boundary, with_energy>(a, *a.boundary, energies);
+  ClassBatches<CellClass::interface, with_energy>(a, *a.interface, energies);
 }
 
 } // namespace

@@ -40,12 +40,20 @@ ForceModel::~ForceModel() {
   ISLocalToGlobalMappingDestroy(&local_to_global_);
 }
 
-PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Material &material,
+PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const std::vector<Material> &materials,
                                  const Eigen::Vector3d &gravity) {
   PetscFunctionBeginUser;
+  PetscCheck(materials.size() == lattice.GetLattice().Labels().size() && !materials.empty(), lattice.Comm(),
+             PETSC_ERR_ARG_SIZ, "one material per label of the lattice");
   lattice_ = &lattice;
-  material_ = material;
-  constants_ = ComputeElementConstants(material, lattice.GetLattice().Spacing());
+  materials_ = materials;
+  constants_.clear();
+  for (const Material &material : materials)
+    constants_.push_back(ComputeElementConstants(material, lattice.GetLattice().Spacing()));
+  const std::vector<std::uint16_t> label_materials = LabelMaterials();
+  cell_materials_.resize(lattice.LocalCellCount());
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
+    cell_materials_[c] = label_materials[lattice.GetLattice().Label(lattice.CellIds()[c])];
   gravity_ = gravity;
   scaled_gravity_ = gravity;
   has_gravity_ = gravity.squaredNorm() > 0;
@@ -66,7 +74,8 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
   PetscCall(VecRestoreArray(local, &values));
   PetscCall(VecGhostRestoreLocalForm(reference_, &local));
 
-  // Lumped mass: each cell gives rho l^3 / 8 to each corner; ghost shares go to their owners.
+  // Lumped mass: each cell gives rho l^3 / 8 of its material to each corner; ghost shares go to
+  // their owners.
   PetscCall(lattice.CreateParticleVector(&mass_));
   PetscCall(VecGhostGetLocalForm(mass_, &local));
   PetscCall(VecGetArray(local, &values));
@@ -74,7 +83,7 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
   for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
     for (int a = 0; a < corner_count; ++a)
       for (int d = 0; d < 3; ++d)
-        values[3 * corners[8 * c + a] + d] += constants_.corner_mass;
+        values[3 * corners[8 * c + a] + d] += Constants(c).corner_mass;
   PetscCall(VecRestoreArray(local, &values));
   PetscCall(VecGhostRestoreLocalForm(mass_, &local));
   PetscCall(VecGhostUpdateBegin(mass_, ADD_VALUES, SCATTER_REVERSE));
@@ -83,57 +92,40 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const Materi
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-void ForceModel::ClassifyCells() {
-  const mss::Lattice &grid = lattice_->GetLattice();
-  const auto &ids = lattice_->CellIds();
-  const PetscInt *corners = lattice_->Corners().data();
-  std::vector<PetscInt> interior, boundary;
-  std::vector<std::array<unsigned char, element_spring_count>> multiplicity; // per boundary cell
-  std::vector<std::uint32_t> pattern; // per boundary cell: bit s set when it owns spring s
-  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
-    const auto index = grid.CellIndex(ids[c]);
-    bool is_interior = true;
-    for (int dk = -1; dk <= 1 && is_interior; ++dk)
-      for (int dj = -1; dj <= 1 && is_interior; ++dj)
-        for (int di = -1; di <= 1 && is_interior; ++di)
-          is_interior = grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk);
-    if (is_interior) {
-      interior.push_back(c);
-      continue;
-    }
-    boundary.push_back(c);
-    std::array<unsigned char, element_spring_count> counts{};
-    std::uint32_t owned = 0;
-    for (int s = 0; s < element_spring_count; ++s) {
-      const ElementSpring &spring = element_springs[s];
-      // The cells sharing the spring: offsets 0 or SharingDirection along each axis.
-      const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1),
-                                SharingDirection(spring, 2)};
-      int existing = 0;
-      bool owner = true;
-      for (int ok = 0; ok <= (direction[2] != 0); ++ok)
-        for (int oj = 0; oj <= (direction[1] != 0); ++oj)
-          for (int oi = 0; oi <= (direction[0] != 0); ++oi) {
-            const GlobalId i = index[0] + oi * direction[0], j = index[1] + oj * direction[1],
-                           k = index[2] + ok * direction[2];
-            if (!grid.CellExists(i, j, k)) continue;
-            ++existing;
-            if (grid.CellId(i, j, k) < ids[c]) owner = false;
-          }
-      counts[s] = owner ? (unsigned char)existing : 0;
-      if (counts[s]) owned |= 1u << s;
-    }
-    multiplicity.push_back(counts);
-    pattern.push_back(owned);
-  }
-  // Boundary cells sorted by the springs they own (stably: lattice order within a pattern), so
-  // that the cells of a batch evaluate the same springs and rows along a face stay together.
-  std::vector<size_t> order(boundary.size());
-  std::iota(order.begin(), order.end(), 0);
-  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) { return pattern[a] < pattern[b]; });
+std::vector<std::uint16_t> ForceModel::LabelMaterials() const {
+  std::vector<std::uint16_t> table(65536, 0);
+  const std::vector<CellLabel> &labels = lattice_->GetLattice().Labels();
+  for (size_t n = 0; n < labels.size(); ++n)
+    table[labels[n]] = (std::uint16_t)n;
+  return table;
+}
 
-  // Whether local cells first .. first + 7 are neighbours along i (corner 0 of each is corner 1
-  // of the one before) whose corners are consecutive particles.
+bool ForceModel::HasVolumeCorrection() const {
+  return std::any_of(constants_.begin(), constants_.end(),
+                     [](const ElementConstants &constants) { return constants.has_volume_correction; });
+}
+
+namespace {
+
+/// One cell of a class list: its local index, its sort key (material << 32 | owned springs) and
+/// the index of its spring data.
+struct ClassEntry {
+  PetscInt cell;
+  std::uint64_t key;
+  size_t data;
+};
+
+/// The springs a non-interior cell owns: multiplicity (boundary) or summed stiffness (interface).
+struct OwnedSprings {
+  std::array<unsigned char, element_spring_count> multiplicity{};
+  std::array<double, element_spring_count> stiffness{};
+};
+
+/// Splits a class list (in order) into row batches (8 consecutive entries with consecutive cells,
+/// one key, contiguous corners) and gathered batches of one material for the rest.
+void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<OwnedSprings> &springs,
+                  const PetscInt *corners, CellClass cell_class, CellBatches &batches) {
+  batches = CellBatches{};
   auto contiguous_row = [&](PetscInt first) {
     for (PetscInt c = 1; c < cell_batch; ++c) {
       if (corners[8 * (first + c)] != corners[8 * (first + c - 1) + 1]) return false;
@@ -142,37 +134,117 @@ void ForceModel::ClassifyCells() {
     }
     return true;
   };
-  // Splits a list of cells into row batches (8 consecutive entries with consecutive ids, one
-  // pattern, contiguous corners) and the rest, in order.
-  auto split = [&](const std::vector<PetscInt> &cells, const std::vector<std::uint32_t> &patterns,
-                   CellBatches &batches, const std::vector<size_t> &source) {
-    batches = CellBatches{};
-    for (size_t n = 0; n < cells.size();) {
-      const PetscInt first = cells[n];
-      bool row = n + cell_batch <= cells.size() && cells[n + cell_batch - 1] == first + cell_batch - 1 &&
-                 contiguous_row(first);
-      for (size_t m = 1; row && !patterns.empty() && m < (size_t)cell_batch; ++m)
-        row = patterns[n + m] == patterns[n];
-      const size_t taken = row ? cell_batch : 1;
-      (row ? batches.rows : batches.cells).push_back(first);
-      for (size_t m = n; m < n + taken && !source.empty(); ++m) {
-        auto &target = row ? batches.row_multiplicity : batches.multiplicity;
-        target.insert(target.end(), multiplicity[source[m]].begin(), multiplicity[source[m]].end());
-      }
-      n += taken;
+  auto append = [&](const ClassEntry &entry, bool row) {
+    if (cell_class == CellClass::interior) return;
+    const OwnedSprings &owned = springs[entry.data];
+    if (cell_class == CellClass::boundary) {
+      auto &target = row ? batches.row_multiplicity : batches.multiplicity;
+      target.insert(target.end(), owned.multiplicity.begin(), owned.multiplicity.end());
+    } else {
+      auto &target = row ? batches.row_stiffness : batches.stiffness;
+      target.insert(target.end(), owned.stiffness.begin(), owned.stiffness.end());
     }
   };
-  split(interior, {}, interior_, {});
-  std::vector<PetscInt> sorted(boundary.size());
-  std::vector<std::uint32_t> sorted_pattern(boundary.size());
-  for (size_t n = 0; n < order.size(); ++n)
-    sorted[n] = boundary[order[n]], sorted_pattern[n] = pattern[order[n]];
-  split(sorted, sorted_pattern, boundary_, order);
+  std::vector<ClassEntry> rest;
+  for (size_t n = 0; n < entries.size();) {
+    const PetscInt first = entries[n].cell;
+    bool row = n + cell_batch <= entries.size() && entries[n + cell_batch - 1].cell == first + cell_batch - 1 &&
+               contiguous_row(first);
+    for (size_t m = 1; row && m < (size_t)cell_batch; ++m)
+      row = entries[n + m].key == entries[n].key;
+    if (!row) {
+      rest.push_back(entries[n++]);
+      continue;
+    }
+    batches.rows.push_back(first);
+    batches.row_materials.push_back((std::uint16_t)(entries[n].key >> 32));
+    for (size_t m = n; m < n + cell_batch; ++m)
+      append(entries[m], true);
+    n += cell_batch;
+  }
+  std::stable_sort(rest.begin(), rest.end(),
+                   [](const ClassEntry &a, const ClassEntry &b) { return (a.key >> 32) < (b.key >> 32); });
+  for (size_t n = 0; n < rest.size(); ++n) {
+    const std::uint16_t material = (std::uint16_t)(rest[n].key >> 32);
+    if (batches.batch_starts.empty() || batches.batch_materials.back() != material ||
+        batches.cells.size() - batches.batch_starts.back() == (size_t)cell_batch) {
+      batches.batch_starts.push_back(batches.cells.size());
+      batches.batch_materials.push_back(material);
+    }
+    batches.cells.push_back(rest[n].cell);
+    append(rest[n], false);
+  }
+}
+
+} // namespace
+
+void ForceModel::ClassifyCells() {
+  const mss::Lattice &grid = lattice_->GetLattice();
+  const auto &ids = lattice_->CellIds();
+  const std::vector<std::uint16_t> label_materials = LabelMaterials();
+  std::vector<ClassEntry> interior, boundary, interface;
+  std::vector<OwnedSprings> springs;
+  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
+    const auto index = grid.CellIndex(ids[c]);
+    const CellLabel label = grid.Label(index[0], index[1], index[2]);
+    const std::uint64_t material = cell_materials_[c];
+    bool is_interior = true;
+    for (int dk = -1; dk <= 1 && is_interior; ++dk)
+      for (int dj = -1; dj <= 1 && is_interior; ++dj)
+        for (int di = -1; di <= 1 && is_interior; ++di)
+          is_interior = grid.Label(index[0] + di, index[1] + dj, index[2] + dk) == label;
+    if (is_interior) {
+      interior.push_back({c, material << 32, 0});
+      continue;
+    }
+    OwnedSprings owned;
+    std::uint32_t pattern = 0;
+    bool mixed = false;
+    for (int s = 0; s < element_spring_count; ++s) {
+      const ElementSpring &spring = element_springs[s];
+      // The cells sharing the spring: offsets 0 or SharingDirection along each axis.
+      const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1),
+                                SharingDirection(spring, 2)};
+      int existing = 0;
+      bool owner = true, one_material = true;
+      double stiffness = 0;
+      for (int ok = 0; ok <= (direction[2] != 0); ++ok)
+        for (int oj = 0; oj <= (direction[1] != 0); ++oj)
+          for (int oi = 0; oi <= (direction[0] != 0); ++oi) {
+            const GlobalId i = index[0] + oi * direction[0], j = index[1] + oj * direction[1],
+                           k = index[2] + ok * direction[2];
+            const CellLabel other = grid.Label(i, j, k);
+            if (other == 0) continue;
+            ++existing;
+            stiffness += SpringShares(constants_[label_materials[other]])[(int)spring.kind];
+            one_material &= other == label;
+            if (grid.CellId(i, j, k) < ids[c]) owner = false;
+          }
+      if (!owner) continue;
+      owned.multiplicity[s] = (unsigned char)existing;
+      owned.stiffness[s] = stiffness;
+      if (existing) pattern |= 1u << s;
+      mixed |= !one_material;
+    }
+    springs.push_back(owned);
+    (mixed ? interface : boundary).push_back({c, material << 32 | pattern, springs.size() - 1});
+  }
+  // Non-interior cells sorted by material and the springs they own (stably: lattice order
+  // within a pattern), so that the cells of a batch evaluate the same springs and rows along a
+  // face stay together.
+  for (auto *list : {&boundary, &interface})
+    std::stable_sort(list->begin(), list->end(),
+                     [](const ClassEntry &a, const ClassEntry &b) { return a.key < b.key; });
+  const PetscInt *corners = lattice_->Corners().data();
+  BuildBatches(interior, springs, corners, CellClass::interior, interior_);
+  BuildBatches(boundary, springs, corners, CellClass::boundary, boundary_);
+  BuildBatches(interface, springs, corners, CellClass::interface, interface_);
 }
 
 std::vector<std::string> ForceModel::ActiveTerms() const {
   std::vector<std::string> terms = {"springs"};
-  if (constants_.face_stiffness == 0.0) terms.back() = "springs_without_face_diagonals";
+  if (!materials_.front().face_diagonals)
+    terms.back() = "springs_without_face_diagonals";
   if (HasVolumeCorrection()) terms.push_back("volume_correction");
   if (has_gravity_) terms.push_back("gravity");
   return terms;
@@ -194,11 +266,12 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
   const PetscInt cell_count = lattice_->LocalCellCount();
   double energies[3] = {0, 0, 0};
   BatchForceArguments arguments;
-  arguments.constants = &constants_;
+  arguments.constants = constants_.data();
   arguments.positions = x;
   arguments.corners = lattice_->Corners().data();
   arguments.interior = &interior_;
   arguments.boundary = &boundary_;
+  arguments.interface = &interface_;
   arguments.pressure = cell_pressure;
   arguments.forces = f;
   arguments.energies = energy ? energies : nullptr;
@@ -238,10 +311,11 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
 PetscErrorCode ForceModel::ComputeEnergy(Vec positions, ModelEnergy &energy) const {
   PetscFunctionBeginUser;
   double energies[3] = {0, 0, 0};
-  PetscCall(VisitCells(*lattice_, positions, [&](PetscInt, const ElementVectors &element) {
-    energies[0] += SpringElementEnergy(constants_, element);
-    if (constants_.has_volume_correction) energies[1] += VolumeElementEnergy(constants_, element);
-    if (has_gravity_) energies[2] -= constants_.corner_mass * scaled_gravity_.dot(element.rowwise().sum());
+  PetscCall(VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) {
+    const ElementConstants &constants = Constants(c);
+    energies[0] += SpringElementEnergy(constants, element);
+    if (constants.has_volume_correction) energies[1] += VolumeElementEnergy(constants, element);
+    if (has_gravity_) energies[2] -= constants.corner_mass * scaled_gravity_.dot(element.rowwise().sum());
     return PETSC_SUCCESS;
   }));
   double total[3];

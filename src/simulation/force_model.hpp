@@ -14,6 +14,7 @@
 #include <petscmat.h>
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -34,6 +35,8 @@ struct VolumeStatistics {
   double minimum_ratio = 1;   ///< min V/V0
   GlobalId minimum_cell = -1; ///< natural id of the cell with min V/V0
   double maximum_spring_strain = 0;
+  std::vector<double> material_total;         ///< per material (ForceModel::Materials order)
+  std::vector<double> material_minimum_ratio; ///< per material
 };
 
 class ForceModel {
@@ -43,15 +46,27 @@ public:
   ForceModel &operator=(const ForceModel &) = delete;
   ~ForceModel();
 
-  /// The lattice must outlive the model.
-  PetscErrorCode Setup(const DistributedLattice &lattice, const Material &material,
+  /// The lattice must outlive the model. materials: one per label of the lattice, in the order
+  /// of its Labels(); each cell takes its label's.
+  PetscErrorCode Setup(const DistributedLattice &lattice, const std::vector<Material> &materials,
                        const Eigen::Vector3d &gravity);
+  /// One material for every cell.
+  PetscErrorCode Setup(const DistributedLattice &lattice, const Material &material, const Eigen::Vector3d &gravity) {
+    return Setup(lattice, std::vector<Material>(lattice.GetLattice().Labels().size(), material), gravity);
+  }
 
   const DistributedLattice &Lattice() const { return *lattice_; }
-  const ElementConstants &Constants() const { return constants_; }
+  /// The materials and their element constants (one per label, Lattice().GetLattice().Labels()).
+  const std::vector<Material> &Materials() const { return materials_; }
+  const std::vector<ElementConstants> &MaterialConstants() const { return constants_; }
+  /// Material index of each local cell, and that cell's constants.
+  const std::vector<std::uint16_t> &CellMaterials() const { return cell_materials_; }
+  const ElementConstants &Constants(PetscInt cell) const { return constants_[cell_materials_[cell]]; }
+  /// What depends only on the lattice spacing (rest lengths and volume), the same in every material.
+  const ElementConstants &Geometry() const { return constants_.front(); }
   /// Scales gravity (static load stepping); 1 by default.
   void SetGravityScale(double scale) { scaled_gravity_ = scale * gravity_; }
-  bool HasVolumeCorrection() const { return constants_.has_volume_correction; }
+  bool HasVolumeCorrection() const;
   /// Names of the active force terms, e.g. {"springs", "volume_correction", "gravity"}.
   std::vector<std::string> ActiveTerms() const;
 
@@ -65,8 +80,10 @@ public:
   /// holds one pressure per local cell used by the volume term instead of kappa (V - V0)/V0.
   PetscErrorCode ComputeForces(Vec positions, Vec forces, ModelEnergy *energy,
                                const double *cell_pressure = nullptr) const;
-  /// Number of contiguous row batches (interior, boundary) of this rank's hot loop.
-  std::array<size_t, 2> RowBatchCounts() const { return {interior_.rows.size(), boundary_.rows.size()}; }
+  /// Number of contiguous row batches (interior, boundary, interface) of this rank's hot loop.
+  std::array<size_t, 3> RowBatchCounts() const {
+    return {interior_.rows.size(), boundary_.rows.size(), interface_.rows.size()};
+  }
   /// Energies only.
   PetscErrorCode ComputeEnergy(Vec positions, ModelEnergy &energy) const;
   /// A new stiffness matrix, preallocated for the lattice, bs = 3, with the rigid-body near-null
@@ -92,18 +109,21 @@ private:
   /// assembly round `round`.
   PetscErrorCode AddCellHessians(const PetscScalar *x, const std::vector<PetscInt> &cells, PetscInt round,
                                  Mat stiffness) const;
-  /// Fills interior_ and boundary_.
+  /// Fills interior_, boundary_ and interface_.
   void ClassifyCells();
+  /// Material index of every label (0 for labels absent from the lattice).
+  std::vector<std::uint16_t> LabelMaterials() const;
 
   const DistributedLattice *lattice_ = nullptr;
-  Material material_;
-  ElementConstants constants_;
+  std::vector<Material> materials_;
+  std::vector<ElementConstants> constants_;
+  std::vector<std::uint16_t> cell_materials_;
   Eigen::Vector3d gravity_ = Eigen::Vector3d::Zero(), scaled_gravity_ = Eigen::Vector3d::Zero();
   bool has_gravity_ = false;
   bool positive_semidefinite_ = false; ///< see SetPositiveSemidefiniteHessian
   Vec reference_ = nullptr, mass_ = nullptr;
   // Spring ownership for the explicit hot loop (force_batches.hpp).
-  CellBatches interior_, boundary_;
+  CellBatches interior_, boundary_, interface_;
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
   mutable AssemblyRounds assembly_rounds_;                   ///< computed at the first assembly
 };

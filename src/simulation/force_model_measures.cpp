@@ -21,12 +21,12 @@ PetscErrorCode ForceModel::ComputeCellFields(Vec positions, std::vector<double> 
   volume_ratio.resize(lattice_->LocalCellCount());
   spring_strain.resize(lattice_->LocalCellCount());
   PetscCall(VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) {
-    volume_ratio[c] = ElementVolume(element) / constants_.rest_volume;
+    volume_ratio[c] = ElementVolume(element) / Geometry().rest_volume;
     double strain = 0;
     for (const ElementSpring &spring : element_springs) {
-      const double rest = spring.kind == SpringKind::edge            ? constants_.edge_length
-                          : spring.kind == SpringKind::face_diagonal ? constants_.face_length
-                                                                     : constants_.inner_length;
+      const double rest = spring.kind == SpringKind::edge            ? Geometry().edge_length
+                          : spring.kind == SpringKind::face_diagonal ? Geometry().face_length
+                                                                     : Geometry().inner_length;
       strain = std::max(
           strain, std::abs((element.col(spring.second) - element.col(spring.first)).norm() / rest - 1.0));
     }
@@ -41,14 +41,20 @@ PetscErrorCode ForceModel::ComputeVolumeStatistics(Vec positions, VolumeStatisti
   PetscFunctionBeginUser;
   PetscCall(ComputeCellFields(positions, volume_ratio, spring_strain));
   double local_total = 0, local_strain = 0;
+  const size_t materials = materials_.size();
+  std::vector<double> material_total(materials, 0.0), material_minimum(materials, 1e300);
   struct {
     double value;
     int rank;
   } local_minimum = {1e300, 0}, global_minimum;
   PetscInt minimum_cell = -1;
   for (size_t c = 0; c < volume_ratio.size(); ++c) {
-    local_total += volume_ratio[c] * constants_.rest_volume;
+    local_total += volume_ratio[c] * Geometry().rest_volume;
     local_strain = std::max(local_strain, spring_strain[c]);
+    material_total[cell_materials_[c]] += volume_ratio[c] * Geometry().rest_volume;
+    const double &ratio = volume_ratio[c];
+    double &material_minimum_ratio = material_minimum[cell_materials_[c]];
+    if (!(ratio >= material_minimum_ratio)) material_minimum_ratio = std::isnan(ratio) ? -1e300 : ratio;
     // NaN compares false: make it the minimum so that a blow-up is reported at its cell.
     if (!(volume_ratio[c] >= local_minimum.value))
       local_minimum.value = volume_ratio[c], minimum_cell = (PetscInt)c;
@@ -62,6 +68,12 @@ PetscErrorCode ForceModel::ComputeVolumeStatistics(Vec positions, VolumeStatisti
   PetscCallMPI(MPI_Allreduce(&local_total, &statistics.total, 1, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
   PetscCallMPI(MPI_Allreduce(&local_strain, &statistics.maximum_spring_strain, 1, MPI_DOUBLE, MPI_MAX,
                              lattice_->Comm()));
+  statistics.material_total.assign(materials, 0.0);
+  statistics.material_minimum_ratio.assign(materials, 0.0);
+  PetscCallMPI(MPI_Allreduce(material_total.data(), statistics.material_total.data(), (int)materials, MPI_DOUBLE,
+                             MPI_SUM, lattice_->Comm()));
+  PetscCallMPI(MPI_Allreduce(material_minimum.data(), statistics.material_minimum_ratio.data(), (int)materials,
+                             MPI_DOUBLE, MPI_MIN, lattice_->Comm()));
   statistics.minimum_ratio = global_minimum.value;
   statistics.minimum_cell = cell;
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -108,9 +108,9 @@ PetscErrorCode ForceModel::AddCellHessians(const PetscScalar *x, const std::vect
     if (count == 0) continue;
     GatherCorners(x, cell, element);
     hessian.setZero();
-    AddSpringElementHessian(constants_, element, hessian, positive_semidefinite_);
-    if (constants_.has_volume_correction)
-      AddVolumeElementHessian(constants_, element, hessian, positive_semidefinite_);
+    const ElementConstants &constants = Constants(c);
+    AddSpringElementHessian(constants, element, hessian, positive_semidefinite_);
+    if (constants.has_volume_correction) AddVolumeElementHessian(constants, element, hessian, positive_semidefinite_);
     // The element Hessian is symmetric, so its column-major storage is also row-major: the 3 rows
     // of corner a are the 72 values from 72 a on.
     const double *selected = hessian.data();

@@ -10,11 +10,13 @@
 
 namespace mss {
 
-bool CanTreatVolumeImplicitly(const ElementConstants &constants) {
-  return constants.has_volume_correction && constants.volume_energy_scale > 0;
+bool CanTreatVolumeImplicitly(const std::vector<ElementConstants> &materials) {
+  return std::all_of(materials.begin(), materials.end(), [](const ElementConstants &constants) {
+    return constants.has_volume_correction && constants.volume_energy_scale > 0;
+  });
 }
 
-double ImplicitVolumeStepRatio(const ElementConstants &constants) {
+double ImplicitVolumeStepRatio(const std::vector<ElementConstants> &constants) {
   if (!CanTreatVolumeImplicitly(constants)) return 0;
   const double all = MaximumAngularFrequency(constants, true),
                springs = MaximumAngularFrequency(constants, false);
@@ -35,12 +37,15 @@ double ShortestDisplacementRamp(const Scene &scene) {
 
 } // namespace
 
-std::string DefaultIntegrator(const ElementConstants &constants, const Scene &scene, std::string &reason) {
+std::string DefaultIntegrator(const std::vector<ElementConstants> &constants, const std::vector<Material> &materials,
+                              const Scene &scene, std::string &reason) {
   const double ratio = ImplicitVolumeStepRatio(constants);
   char text[400];
   const double size = scene.spacing * (double)*std::max_element(scene.cells.begin(), scene.cells.end());
-  const Material &m = scene.material;
-  const double crossing = size / std::sqrt((LameLambda(m) + 2 * LameMu(m)) / m.density);
+  double pressure_wave_speed = 0; // of the fastest material
+  for (const Material &m : materials)
+    pressure_wave_speed = std::max(pressure_wave_speed, std::sqrt((LameLambda(m) + 2 * LameMu(m)) / m.density));
+  const double crossing = size / pressure_wave_speed;
   const double ramp = ShortestDisplacementRamp(scene);
   if (ratio >= implicit_volume_step_ratio && ramp >= 0 && ramp < pressure_wave_crossings * crossing) {
     std::snprintf(

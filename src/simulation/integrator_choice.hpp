@@ -12,6 +12,7 @@
 #include "model/material.hpp"
 
 #include <string>
+#include <vector>
 
 namespace mss {
 
@@ -27,14 +28,17 @@ constexpr double implicit_volume_step_ratio = 3.0;
 /// A displacement ramp shorter than this many pressure-wave crossings of the body keeps Verlet.
 constexpr double pressure_wave_crossings = 10.0;
 
-/// Whether the volume term can be treated implicitly (kappa > 0: nu > 1/4, volume correction on).
-bool CanTreatVolumeImplicitly(const ElementConstants &constants);
+/// Whether the volume term can be treated implicitly (kappa > 0: nu > 1/4, volume correction on)
+/// in every material.
+bool CanTreatVolumeImplicitly(const std::vector<ElementConstants> &materials);
 
-/// The ratio of implicit_volume's default step to Verlet's for these constants (0 when the volume
+/// The ratio of implicit_volume's default step to Verlet's for these materials (0 when the volume
 /// term cannot be implicit).
-double ImplicitVolumeStepRatio(const ElementConstants &constants);
+double ImplicitVolumeStepRatio(const std::vector<ElementConstants> &materials);
 
-/// The TS type without -ts_type, and why (for summary.json's integrator_choice).
-std::string DefaultIntegrator(const ElementConstants &constants, const Scene &scene, std::string &reason);
+/// The TS type without -ts_type, and why (for summary.json's integrator_choice). constants and
+/// materials: one per label.
+std::string DefaultIntegrator(const std::vector<ElementConstants> &constants, const std::vector<Material> &materials,
+                              const Scene &scene, std::string &reason);
 
 } // namespace mss

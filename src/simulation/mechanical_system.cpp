@@ -1,20 +1,30 @@
 // The mechanical system: forces, Newton matrices and measures shared by every solver.
 #include "simulation/mechanical_system.hpp"
 
+#include <algorithm>
+
 namespace mss {
 
 MechanicalSystem::~MechanicalSystem() {
   MatDestroy(&reference_stiffness_);
 }
 
-PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const Scene &scene) {
+PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const Scene &scene,
+                                       const std::vector<Material> &materials) {
   PetscFunctionBeginUser;
-  PetscCall(model_.Setup(lattice, scene.material, scene.gravity));
+  PetscCall(model_.Setup(lattice, materials, scene.gravity));
   PetscCall(conditions_.Setup(lattice, scene, model_.ReferencePositions()));
-  constraint_scale_ = 4.0 * model_.Constants().edge_stiffness;
-  const Material &material = scene.material;
-  const double contact_stiffness = // penetration h / 10 under a contact pressure E / (1 - nu^2)
-      10.0 * material.young_modulus * scene.spacing / (1 - material.poisson_ratio * material.poisson_ratio);
+  // scales of the stiffest material: the constraint rows' and the contact penalty (penetration
+  // h / 10 under a contact pressure E / (1 - nu^2))
+  double plane_modulus = 0;
+  constraint_scale_ = 0;
+  for (size_t n = 0; n < materials.size(); ++n) {
+    constraint_scale_ = std::max(constraint_scale_, 4.0 * model_.MaterialConstants()[n].edge_stiffness);
+    const Material &material = materials[n];
+    plane_modulus =
+        std::max(plane_modulus, material.young_modulus / (1 - material.poisson_ratio * material.poisson_ratio));
+  }
+  const double contact_stiffness = 10.0 * plane_modulus * lattice.GetLattice().Spacing();
   PetscCall(tools_.Setup(lattice, scene, model_.LumpedMass(), contact_stiffness));
   if (scene.problem == ProblemKind::dynamic) {
     damping_mass_ = scene.damping_mass;

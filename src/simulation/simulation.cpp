@@ -49,7 +49,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(BuildLattice());
   PetscCall(PrepareOutput());
   PetscCall(distributed_.Setup(comm, lattice_, scene.partition_max_blocks));
-  PetscCall(system_.Setup(distributed_, scene));
+  PetscCall(system_.Setup(distributed_, scene_, materials_));
   PetscCall(SetupState());
   if (scene.output_interval > 0) PetscCall(SetupFrames());
   PetscCall(RecordSetup());
@@ -73,10 +73,13 @@ PetscErrorCode Simulation::RegisterStages() {
 
 PetscErrorCode Simulation::BuildLattice() {
   PetscFunctionBeginUser;
-  if (scene_.shape == LatticeShape::mask)
+  if (!scene_.labels_file.empty())
+    PetscCall(ReadLabelLattice(comm_, scene_.labels_file, scene_.spacing, lattice_, label_image_));
+  else if (scene_.shape == LatticeShape::mask)
     PetscCall(ReadMaskLattice(comm_, scene_.mask_file, scene_.spacing, lattice_));
   else
     lattice_ = mss::Lattice::Shape(scene_.shape, scene_.cells, scene_.spacing);
+  scene_.cells = lattice_.Cells(), scene_.spacing = lattice_.Spacing(); // a mask's or image's own
   // PETSc's indices (32-bit in Debian's build) count coordinates: 3 per particle of the box
   const std::array<GlobalId, 3> &n = lattice_.Cells();
   const double coordinates = 3.0 * (double)(n[0] + 1) * (double)(n[1] + 1) * (double)(n[2] + 1);
@@ -88,6 +91,7 @@ PetscErrorCode Simulation::BuildLattice() {
       (double)PETSC_MAX_INT / 3);
   const std::string lattice_error = lattice_.Validate();
   PetscCheck(lattice_error.empty(), comm_, PETSC_ERR_USER_INPUT, "%s", lattice_error.c_str());
+  PetscCall(ResolveLabelMaterials(comm_, scene_, lattice_, materials_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -4,6 +4,7 @@
 // final.h5.
 #pragma once
 
+#include "io/label_image.hpp"
 #include "io/checkpoint.hpp"
 #include "io/frames.hpp"
 #include "io/history_file.hpp"
@@ -96,6 +97,8 @@ private:
   MPI_Comm comm_ = MPI_COMM_NULL;
   Scene scene_;
   mss::Lattice lattice_;
+  LabelImage label_image_;          ///< lattice_labels: the image's geometry
+  std::vector<Material> materials_; ///< one per label of lattice_
   DistributedLattice distributed_;
   MechanicalSystem system_;
   Vec positions_ = nullptr, forces_ = nullptr, velocities_ = nullptr;

@@ -8,9 +8,17 @@
 
 #include <Eigen/Eigenvalues>
 
+#include <algorithm>
 #include <cmath>
 
 namespace mss {
+
+double MaximumAngularFrequency(const std::vector<ElementConstants> &materials, bool with_volume, double pressure) {
+  double largest = 0;
+  for (const ElementConstants &constants : materials)
+    largest = std::max(largest, MaximumAngularFrequency(constants, with_volume, pressure));
+  return largest;
+}
 
 double MaximumAngularFrequency(const ElementConstants &constants, bool with_volume, double pressure) {
   ElementVectors rest;

@@ -7,6 +7,7 @@
 #include "model/material.hpp"
 
 #include <string>
+#include <vector>
 
 namespace mss {
 
@@ -15,6 +16,11 @@ namespace mss {
 /// method that treats the volume term implicitly) but keeps, for a cell pressure of magnitude
 /// pressure, its geometric part pressure d2V, which such a method still treats explicitly.
 double MaximumAngularFrequency(const ElementConstants &constants, bool with_volume = true,
+                               double pressure = 0);
+
+/// The largest of the materials' bounds (each element has its own material's constants, so the
+/// element inequality takes the stiffest).
+double MaximumAngularFrequency(const std::vector<ElementConstants> &materials, bool with_volume = true,
                                double pressure = 0);
 
 /// Stability bound, in units of 1/omega_max, of an explicit TS type on the imaginary axis

@@ -2,6 +2,7 @@
 #include "simulation/volume_pressure.hpp"
 
 #include "simulation/cell_visitor.hpp"
+#include "simulation/integrator_choice.hpp"
 #include "solvers/direct_solver.hpp"
 
 #include "model/element_topology.hpp"
@@ -29,16 +30,15 @@ VolumePressure::~VolumePressure() {
 }
 
 PetscErrorCode VolumePressure::Setup(const MechanicalSystem &system) {
-  const ElementConstants &constants = system.Model().Constants();
   const DistributedLattice &lattice = system.Lattice();
   PetscFunctionBeginUser;
   system_ = &system;
-  PetscCheck(
-      constants.has_volume_correction && constants.volume_energy_scale > 0, lattice.Comm(),
-      PETSC_ERR_USER_INPUT,
-      "ts_type implicit_volume treats the volume correction implicitly, which needs material_nu > 0.25 "
-      "and material_volume_correction true: use ts_type verlet for this material");
-  compliance_ = 1.0 / constants.volume_energy_scale;
+  PetscCheck(CanTreatVolumeImplicitly(system.Model().MaterialConstants()), lattice.Comm(), PETSC_ERR_USER_INPUT,
+             "ts_type implicit_volume treats the volume correction implicitly, which needs material_nu > 0.25 "
+             "and material_volume_correction true in every material: use ts_type verlet for this scene");
+  compliance_.resize(lattice.LocalCellCount());
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
+    compliance_[c] = 1.0 / system.Model().Constants(c).volume_energy_scale;
   PetscCall(VecCreateMPI(lattice.Comm(), lattice.LocalCellCount(), PETSC_DETERMINE, &pressure_));
   PetscCall(VecSet(pressure_, 0.0));
   gradients_.assign(24 * (size_t)lattice.LocalCellCount(), 0.0);
@@ -152,7 +152,7 @@ PetscErrorCode VolumePressure::AssemblePreconditioner() {
       const size_t k = neighbour_count * (size_t)c + slot;
       if (columns_[k] < 0) continue;
       columns[n] = columns_[k];
-      values[n] = step_ * step_ * couplings_[k] + (columns_[k] == row ? compliance_ : 0.0);
+      values[n] = step_ * step_ * couplings_[k] + (columns_[k] == row ? compliance_[c] : 0.0);
       ++n;
     }
     PetscCall(MatSetValues(preconditioner_, 1, &row, n, columns, values, INSERT_VALUES));
@@ -173,13 +173,13 @@ PetscErrorCode VolumePressure::SetStep(double step) {
 }
 
 PetscErrorCode VolumePressure::SetFromPositions(Vec positions) {
-  const double scale = system_->Model().Constants().volume_energy_scale;
-  const double rest = system_->Model().Constants().rest_volume;
+  const ForceModel &model = system_->Model();
+  const double rest = model.Geometry().rest_volume;
   PetscScalar *p;
   PetscFunctionBeginUser;
   PetscCall(VecGetArray(pressure_, &p));
   PetscCall(VisitCells(system_->Lattice(), positions, [&](PetscInt c, const ElementVectors &element) {
-    p[c] = scale * (ElementVolume(element) - rest);
+    p[c] = model.Constants(c).volume_energy_scale * (ElementVolume(element) - rest);
     return PETSC_SUCCESS;
   }));
   PetscCall(VecRestoreArray(pressure_, &p));
@@ -187,14 +187,14 @@ PetscErrorCode VolumePressure::SetFromPositions(Vec positions) {
 }
 
 PetscErrorCode VolumePressure::Residual(Vec positions, Vec residual) const {
-  const double rest = system_->Model().Constants().rest_volume;
+  const double rest = system_->Model().Geometry().rest_volume;
   const PetscScalar *p;
   PetscScalar *r;
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(pressure_, &p));
   PetscCall(VecGetArray(residual, &r));
   PetscCall(VisitCells(system_->Lattice(), positions, [&](PetscInt c, const ElementVectors &element) {
-    r[c] = ElementVolume(element) - rest - compliance_ * p[c];
+    r[c] = ElementVolume(element) - rest - compliance_[c] * p[c];
     return PETSC_SUCCESS;
   }));
   PetscCall(VecRestoreArray(residual, &r));

@@ -59,7 +59,6 @@ public:
   PetscErrorCode FromParticleVector(Vec particles);
 
   KSP Solver() const { return solver_; }
-  double Compliance() const { return compliance_; }
 
 private:
   PetscErrorCode BuildPattern();
@@ -73,7 +72,7 @@ private:
   std::vector<double> couplings_; ///< 27 per local cell: (G0 W G0^T) entries of the row
   Mat preconditioner_ = nullptr;
   KSP solver_ = nullptr;
-  double compliance_ = 0; ///< 1 / s = V0 / kappa
+  std::vector<double> compliance_; ///< per local cell: 1 / s = V0 / kappa of its material
   double step_ = 0;
 };
 
