@@ -55,6 +55,32 @@ void WriteTools(std::ostringstream &out, const RunSummary &s) {
 }
 } // namespace
 
+// "labels" (per label: cells, material, volumes) and "label_image" (with a label map).
+static void WriteLabels(std::ostream &out, const RunSummary &s) {
+  out << "  \"labels\": {";
+  for (size_t n = 0; n < s.labels.size(); ++n) {
+    const LabelSummary &l = s.labels[n];
+    out << (n ? ",\n" : "\n") << "    \"" << l.label << "\": {\"cells\": " << l.cells
+        << ", \"E\": " << Number(l.young_modulus) << ", \"nu\": " << Number(l.poisson_ratio)
+        << ", \"density\": " << Number(l.density) << ", \"volume_initial\": " << Number(l.volume_initial)
+        << ", \"volume_final\": " << Number(l.volume_final)
+        << ", \"minimum_volume_ratio\": " << Number(l.minimum_volume_ratio) << "}";
+  }
+  out << "\n  },\n";
+  const LabelImageSummary &image = s.label_image;
+  if (image.file.empty()) return;
+  auto triple = [&](const auto &v) {
+    std::ostringstream text;
+    text << "[" << Number(v[0]) << ", " << Number(v[1]) << ", " << Number(v[2]) << "]";
+    return text.str();
+  };
+  out << "  \"label_image\": {\"file\": " << Quote(image.file) << ", \"format\": " << Quote(image.format)
+      << ", \"voxels\": " << triple(image.voxels) << ", \"voxel_size\": " << triple(image.voxel_size)
+      << ", \"axes\": " << Quote(image.axes) << ", \"origin\": " << triple(image.origin)
+      << ", \"resampled\": " << (image.resampled ? "true" : "false") << ", \"spacing\": " << Number(image.spacing)
+      << ", \"cells\": " << triple(image.cells) << "},\n";
+}
+
 std::string SummaryJson(const RunSummary &s) {
   std::ostringstream out;
   out << "{\n";
@@ -95,6 +121,7 @@ std::string SummaryJson(const RunSummary &s) {
       << ", \"ghosts_per_rank_mean\": " << Number(s.ghosts_per_rank_mean)
       << ", \"block\": " << s.partition_block << "},\n";
   WriteTools(out, s);
+  WriteLabels(out, s);
   if (s.realtime.enabled)
     out << "  \"realtime\": {\"lag_maximum\": " << Number(s.realtime.lag_maximum)
         << ", \"lag_final\": " << Number(s.realtime.lag_final) << ", \"steps\": " << s.realtime.steps

@@ -34,6 +34,23 @@ struct ToolSummary {
   std::array<double, 3> sample_seconds = {0, 0, 0}, compute_seconds = {0, 0, 0};
 };
 
+/// The cells of one label (material) and their volume.
+struct LabelSummary {
+  int label = 1;
+  GlobalId cells = 0;
+  double young_modulus = 0, poisson_ratio = 0, density = 0;
+  double volume_initial = 0, volume_final = 0, minimum_volume_ratio = 1;
+};
+
+/// lattice_labels: the label file's geometry.
+struct LabelImageSummary {
+  std::string file, format, axes;
+  std::array<long long, 3> voxels = {0, 0, 0}, cells = {0, 0, 0};
+  std::array<double, 3> voxel_size = {0, 0, 0}, origin = {0, 0, 0};
+  double spacing = 0;
+  bool resampled = false;
+};
+
 /// realtime true: how far the wall clock got ahead of simulated time.
 struct RealtimeSummary {
   bool enabled = false;
@@ -62,6 +79,8 @@ struct RunSummary {
   std::vector<std::string> active_terms;
   std::array<FaceSummary, face_count> faces;
   std::vector<ToolSummary> tools;
+  std::vector<LabelSummary> labels;      ///< one per label (a single label 1 without a label map)
+  LabelImageSummary label_image;         ///< file empty: no label map
   RealtimeSummary realtime;
   // partition
   GlobalId cells_per_rank_max = 0, ghosts_per_rank_max = 0;

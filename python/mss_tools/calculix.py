@@ -69,7 +69,11 @@ class Case:
     compression even at nu = 0.4999)."""
 
     def __init__(self, name, size, E, nu, density=1000.0, faces=None, gravity=(0.0, 0.0, 0.0),
-                 material="neo-hooke"):
+                 material="neo-hooke", element_label=None, label_materials=None):
+        """element_label: None (one material), or a function of the element centres (m, 3) that
+        returns each element's label, with label_materials {label: (E, nu, density)}."""
+        self.element_label = element_label
+        self.label_materials = dict(label_materials or {})
         self.name = name
         self.material = material
         self.size = np.asarray(size, dtype=float)
@@ -120,17 +124,30 @@ def write_input(path, case, elements, increments=10):
         nodes = mesh.face_nodes(face)
         lines.append("*NSET, NSET=N%s" % face.upper())
         lines += [", ".join(map(str, nodes[i:i + 16])) for i in range(0, len(nodes), 16)]
-    lines += ["*MATERIAL, NAME=SOLID"]
-    if case.material == "linear":
-        lines += ["*ELASTIC", "%.12g, %.12g" % (case.E, case.nu)]
-    elif case.material == "neo-hooke":
-        mu = case.E / (2 * (1 + case.nu))
-        bulk = case.E / (3 * (1 - 2 * case.nu))
-        lines += ["*HYPERELASTIC, NEO HOOKE", "%.12g, %.12g" % (mu / 2, 2 / bulk)]
+    if case.element_label is None:
+        sections = {"EALL": (case.E, case.nu, case.density)}
     else:
-        raise ValueError("unknown FEM material %r: use neo-hooke or linear" % case.material)
-    lines += ["*DENSITY", "%.12g" % case.density, "*SOLID SECTION, ELSET=EALL, MATERIAL=SOLID",
-              "*STEP, NLGEOM, INC=1000", "*STATIC", "%.6g, 1.0, 1e-8, %.6g" % (1.0 / increments, 1.0 / increments),
+        centres = mesh.coordinates[mesh.connectivity[:, :8] - 1].mean(axis=1)
+        labels = np.asarray(case.element_label(centres))
+        sections = {}
+        for label in np.unique(labels):
+            name = "ELABEL%d" % label
+            elements = np.flatnonzero(labels == label) + 1
+            lines.append("*ELSET, ELSET=%s" % name)
+            lines += [", ".join(map(str, elements[i:i + 16])) for i in range(0, len(elements), 16)]
+            sections[name] = case.label_materials[int(label)]
+    for n, (elset, (E, nu, density)) in enumerate(sections.items()):
+        lines += ["*MATERIAL, NAME=SOLID%d" % n]
+        if case.material == "linear":
+            lines += ["*ELASTIC", "%.12g, %.12g" % (E, nu)]
+        elif case.material == "neo-hooke":
+            mu = E / (2 * (1 + nu))
+            bulk = E / (3 * (1 - 2 * nu))
+            lines += ["*HYPERELASTIC, NEO HOOKE", "%.12g, %.12g" % (mu / 2, 2 / bulk)]
+        else:
+            raise ValueError("unknown FEM material %r: use neo-hooke or linear" % case.material)
+        lines += ["*DENSITY", "%.12g" % density, "*SOLID SECTION, ELSET=%s, MATERIAL=SOLID%d" % (elset, n)]
+    lines += ["*STEP, NLGEOM, INC=1000", "*STATIC", "%.6g, 1.0, 1e-8, %.6g" % (1.0 / increments, 1.0 / increments),
               "*BOUNDARY"]
     for face, (condition, displacement) in case.faces.items():
         name = "N%s" % face.upper()

@@ -176,6 +176,20 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
   }
 }
 
+/// Whether every existing cell sharing `spring` of cell `index` has the label.
+bool SharingCellsHaveLabel(const Lattice &grid, const std::array<GlobalId, 3> &index, const ElementSpring &spring,
+                           CellLabel label) {
+  const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1), SharingDirection(spring, 2)};
+  for (int ok = 0; ok <= (direction[2] != 0); ++ok)
+    for (int oj = 0; oj <= (direction[1] != 0); ++oj)
+      for (int oi = 0; oi <= (direction[0] != 0); ++oi) {
+        const CellLabel other =
+            grid.Label(index[0] + oi * direction[0], index[1] + oj * direction[1], index[2] + ok * direction[2]);
+        if (other != 0 && other != label) return false;
+      }
+  return true;
+}
+
 } // namespace
 
 void ForceModel::ClassifyCells() {
@@ -188,11 +202,15 @@ void ForceModel::ClassifyCells() {
     const auto index = grid.CellIndex(ids[c]);
     const CellLabel label = grid.Label(index[0], index[1], index[2]);
     const std::uint64_t material = cell_materials_[c];
+    // Interior: all 26 neighbours exist (so the cell owns just interior_springs) and the cells
+    // sharing those springs are of the cell's label (so each has the bulk stiffness of its kind).
     bool is_interior = true;
     for (int dk = -1; dk <= 1 && is_interior; ++dk)
       for (int dj = -1; dj <= 1 && is_interior; ++dj)
         for (int di = -1; di <= 1 && is_interior; ++di)
-          is_interior = grid.Label(index[0] + di, index[1] + dj, index[2] + dk) == label;
+          is_interior = grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk);
+    for (int n = 0; n < (int)interior_springs.size() && is_interior; ++n)
+      is_interior = SharingCellsHaveLabel(grid, index, element_springs[interior_springs[n]], label);
     if (is_interior) {
       interior.push_back({c, material << 32, 0});
       continue;

@@ -199,6 +199,32 @@ PetscErrorCode Simulation::RecordSetup() {
   VolumeStatistics volume;
   PetscCall(model.ComputeVolumeStatistics(model.ReferencePositions(), volume));
   summary_.volume_initial = volume.total;
+  summary_.labels.clear();
+  for (size_t n = 0; n < materials_.size(); ++n) {
+    LabelSummary label;
+    label.label = lattice_.Labels()[n];
+    label.cells = lattice_.LabelCellCounts()[n];
+    label.young_modulus = materials_[n].young_modulus;
+    label.poisson_ratio = materials_[n].poisson_ratio;
+    label.density = materials_[n].density;
+    label.volume_initial = label.volume_final = volume.material_total[n];
+    summary_.labels.push_back(label);
+  }
+  if (!scene_.labels_file.empty()) {
+    LabelImageSummary &image = summary_.label_image;
+    image.file = scene_.labels_file, image.format = label_image_.format, image.axes = label_image_.axes;
+    image.resampled = label_image_.resampled, image.spacing = lattice_.Spacing();
+    for (int d = 0; d < 3; ++d) {
+      image.voxels[d] = label_image_.voxels[d], image.cells[d] = lattice_.Cells()[d];
+      image.voxel_size[d] = label_image_.voxel_size[d], image.origin[d] = label_image_.origin[d];
+    }
+    std::string counts;
+    for (const LabelSummary &label : summary_.labels)
+      counts += (counts.empty() ? "" : ", ") + std::to_string(label.label) + ": " + std::to_string(label.cells);
+    PetscCall(Print("mss: label map %s (%s, %lld x %lld x %lld voxels%s): cells per label %s\n",
+                    scene_.labels_file.c_str(), image.format.c_str(), image.voxels[0], image.voxels[1],
+                    image.voxels[2], image.resampled ? ", resampled" : "", counts.c_str()));
+  }
   PetscCall(Print(
       "mss: %lld cells, %lld particles on %d ranks (cells/rank max %lld mean %.1f, ghosts/rank max %lld "
       "mean %.1f, METIS blocks of %d^3 cells, partition %.3f s, set-up %.3f s)\n",
@@ -270,6 +296,9 @@ std::vector<std::string> Simulation::HistoryColumns() const {
         columns.push_back("tool_" + tool.name + "_" + quantity + axis);
     columns.push_back("tool_" + tool.name + "_contacts");
   }
+  if (!scene_.labels_file.empty())
+    for (const CellLabel label : lattice_.Labels())
+      columns.push_back("volume_label_" + std::to_string(label));
   return columns;
 }
 
@@ -279,6 +308,11 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
   PetscCall(PetscLogStagePush(stages_.output));
   std::vector<CellField> fields = {{"volume_ratio", {}}, {"spring_strain", {}}};
   PetscCall(system_.Model().ComputeCellFields(positions, fields[0].values, fields[1].values));
+  if (lattice_.Labels().size() > 1 || !scene_.labels_file.empty()) { // each cell's label
+    fields.push_back({"label", std::vector<double>(distributed_.LocalCellCount())});
+    for (PetscInt c = 0; c < distributed_.LocalCellCount(); ++c)
+      fields.back().values[c] = lattice_.Label(distributed_.CellIds()[c]);
+  }
   if (system_.Tools().Empty())
     PetscCall(frames_->Write(time, positions, fields));
   else { // the contact traction and pressure per particle, and the tools as their own grids
@@ -317,6 +351,8 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
       row.insert(row.end(), {v.x(), v.y(), v.z()});
     row.push_back((double)tool.contacts);
   }
+  if (!scene_.labels_file.empty())
+    row.insert(row.end(), measure.volume.material_total.begin(), measure.volume.material_total.end());
   PetscCall(history_.Append(row));
   PetscCall(PetscLogStagePop());
   // the first multiple of the interval after this frame (a closed form: repeated additions of a
@@ -386,6 +422,10 @@ PetscErrorCode Simulation::Finish() {
     PetscCall(system_.Measure(positions_, velocities_, forces_, measure));
     summary_.volume_final = measure.volume.total;
     summary_.minimum_volume_ratio = measure.volume.minimum_ratio;
+    for (size_t n = 0; n < summary_.labels.size(); ++n) {
+      summary_.labels[n].volume_final = measure.volume.material_total[n];
+      summary_.labels[n].minimum_volume_ratio = measure.volume.material_minimum_ratio[n];
+    }
     summary_.energy_elastic = measure.energy.Elastic();
     summary_.energy_gravity = measure.energy.gravity;
     if (velocities_) summary_.energy_kinetic = measure.kinetic;
