@@ -8,6 +8,7 @@
 
 #include <cmath>
 #include <cstdint>
+#include <cstdlib>
 #include <cstring>
 #include <vector>
 
@@ -134,8 +135,13 @@ void NiftiAxes(const nifti_image &nim, int axis[3], bool flip[3]) {
 
 std::string ReadNiftiLabels(const std::string &file, Voxels &voxels, LabelImage &image) {
   nifti_set_debug_level(0);
-  if (!is_nifti_file(file.c_str()))
+  int header_version = 0; // 1 or 2, from the header's own size
+  void *header = nifti_read_header(file.c_str(), &header_version, 0);
+  if (!header || (header_version != 1 && header_version != 2)) {
+    free(header);
     return "the label file '" + file + "' is not a NIfTI-1 or NIfTI-2 image (its header is not NIfTI's)";
+  }
+  free(header);
   nifti_image *nim = nifti_image_read(file.c_str(), 1);
   if (!nim || !nim->data) {
     if (nim) nifti_image_free(nim);
@@ -187,7 +193,7 @@ std::string ReadNiftiLabels(const std::string &file, Voxels &voxels, LabelImage 
                                       m.m[r][3])
                             : 0.0;
   }
-  image.format = nim->nifti_type >= NIFTI_FTYPE_NIFTI2_1 ? "nifti2" : "nifti1";
+  image.format = header_version == 2 ? "nifti2" : "nifti1";
   nifti_image_free(nim);
   return error;
 }

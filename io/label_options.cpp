@@ -25,9 +25,10 @@ PetscErrorCode LabelsWithOptions(MPI_Comm comm, std::set<long> &labels) {
     if (p != all && p[-1] != ' ') continue; // a value that happens to hold the text
     char *end = nullptr;
     const long label = std::strtol(p + prefix, &end, 10);
+    const int name_length = (int)std::strcspn(p + 1, " ");
     PetscCheck(end != p + prefix && *end == '_' && label >= 1 && label <= 65535, comm, PETSC_ERR_USER_INPUT,
-               "option %.60s: the label must be a whole number from 1 to 65535, as in material_label_2_E",
-               p + 1);
+               "option %.*s: the label must be a whole number from 1 to 65535, as in material_label_2_E",
+               std::min(name_length, 80), p + 1);
     labels.insert(label);
   }
   PetscCall(PetscFree(all));

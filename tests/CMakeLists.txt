@@ -97,6 +97,12 @@ add_test(NAME tool_contact
          COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tool_contact_check.py "${MSS_MPIEXEC_STRING}"
                  $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/tool-contact)
 set_tests_properties(tool_contact PROPERTIES PROCESSORS 2 TIMEOUT 600)
+# Label maps: CalculiX agreement (stored references), rank independence and restart with three
+# labels, the cell multigrid, outputs, NIfTI axes/units/resampling, bad files, the anatomy scene.
+add_test(NAME labels
+         COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/label_check.py "${MSS_MPIEXEC_STRING}"
+                 $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/labels)
+set_tests_properties(labels PROPERTIES PROCESSORS 2 TIMEOUT 900)
 add_test(NAME verlet_agreement.damped_gravity
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} verlet-agreement "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/verlet-damped ${PROJECT_SOURCE_DIR}/tests/scenes/checkpoint_block.yaml
