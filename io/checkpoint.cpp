@@ -51,6 +51,8 @@ std::uint64_t HeaderChecksum(const CheckpointHeader &h) {
     sum += Term(999, f, Bits(h.integrator_scalars[f]));
   for (size_t f = 0; f < h.tool_scalars.size(); ++f)
     sum += Term(998, f, Bits(h.tool_scalars[f]));
+  for (size_t f = 0; f < h.material_scalars.size(); ++f)
+    sum += Term(997, f, Bits(h.material_scalars[f]));
   for (size_t v = 0; v < h.vectors.size(); ++v)
     for (size_t c = 0; c < h.vectors[v].size(); ++c)
       sum += Term(1003 + v, c, (unsigned char)h.vectors[v][c]);
@@ -172,10 +174,11 @@ std::string ReadHeaderOnRank0(const std::string &path, CheckpointHeader &h, std:
            !ReadString(file, "vectors", names))
     error = "'" + path + "' misses checkpoint attributes: it is corrupted";
   else if (!ReadSmallDataset(file, "frame_times", h.frame_times) ||
-           !ReadSmallDataset(file, "integrator_scalars", h.integrator_scalars) ||
-           (H5Lexists(file, "tool_scalars", H5P_DEFAULT) > 0 &&
-            !ReadSmallDataset(file, "tool_scalars", h.tool_scalars)))
-    error = "'" + path + "' has no readable frame_times, integrator_scalars or tool_scalars: it is corrupted";
+           !ReadSmallDataset(file, "integrator_scalars", h.integrator_scalars))
+    error = "'" + path + "' has no readable frame_times or integrator_scalars: it is corrupted";
+  for (auto &[name, values] : h.OptionalScalars())
+    if (error.empty() && H5Lexists(file, name, H5P_DEFAULT) > 0 && !ReadSmallDataset(file, name, *values))
+      error = "'" + path + "' has no readable " + name + ": it is corrupted";
   H5Fclose(file);
   if (!error.empty()) return error;
   h.format_version = version;
@@ -262,11 +265,11 @@ PetscErrorCode WriteCheckpoint(const DistributedLattice &lattice, const std::str
   const GlobalId scalars = (GlobalId)complete.integrator_scalars.size();
   PetscCall(WriteDoubleDataset(file, "integrator_scalars", scalars, 1, 0, rank == 0 ? scalars : 0,
                                complete.integrator_scalars.data()));
-  if (!complete.tool_scalars.empty()) {
-    const GlobalId tool_scalars = (GlobalId)complete.tool_scalars.size();
-    PetscCall(WriteDoubleDataset(file, "tool_scalars", tool_scalars, 1, 0, rank == 0 ? tool_scalars : 0,
-                                 complete.tool_scalars.data()));
-  }
+  for (auto &[name, values] : complete.OptionalScalars())
+    if (!values->empty()) {
+      const GlobalId count = (GlobalId)values->size();
+      PetscCall(WriteDoubleDataset(file, name, count, 1, 0, rank == 0 ? count : 0, values->data()));
+    }
   PetscCall(WriteStringAttribute(file, "options", complete.options));
   PetscCall(WriteStringAttribute(file, "integrator", complete.integrator));
   PetscCall(WriteStringAttribute(file, "vectors", names));
@@ -317,10 +320,12 @@ PetscErrorCode ReadCheckpointHeader(MPI_Comm comm, const std::string &path, Chec
   PetscCallMPI(MPI_Bcast(&scalars, 1, MPI_INT, 0, comm));
   header.integrator_scalars.resize(scalars);
   PetscCallMPI(MPI_Bcast(header.integrator_scalars.data(), scalars, MPI_DOUBLE, 0, comm));
-  int tool_scalars = (int)header.tool_scalars.size();
-  PetscCallMPI(MPI_Bcast(&tool_scalars, 1, MPI_INT, 0, comm));
-  header.tool_scalars.resize(tool_scalars);
-  PetscCallMPI(MPI_Bcast(header.tool_scalars.data(), tool_scalars, MPI_DOUBLE, 0, comm));
+  for (auto &[name, values] : header.OptionalScalars()) {
+    int count = (int)values->size();
+    PetscCallMPI(MPI_Bcast(&count, 1, MPI_INT, 0, comm));
+    values->resize(count);
+    PetscCallMPI(MPI_Bcast(values->data(), count, MPI_DOUBLE, 0, comm));
+  }
   PetscCall(BroadcastString(comm, header.options));
   PetscCall(BroadcastString(comm, header.integrator));
   std::string names;

@@ -10,6 +10,7 @@
 
 #include <map>
 #include <string>
+#include <utility>
 #include <vector>
 
 namespace mss {
@@ -27,6 +28,12 @@ struct CheckpointHeader {
   std::vector<double> frame_times;        ///< frames written so far (to continue the series)
   std::vector<double> integrator_scalars; ///< scalar state of the integrator (e.g. BDF order and times)
   std::vector<double> tool_scalars;       ///< the tools' state (positions, live input), empty without tools
+  std::vector<double> material_scalars;   ///< the cells' materials (Simulation::MaterialFingerprint)
+
+  /// The optional small datasets: written when not empty, read when present.
+  std::vector<std::pair<const char *, std::vector<double> *>> OptionalScalars() {
+    return {{"tool_scalars", &tool_scalars}, {"material_scalars", &material_scalars}};
+  }
 };
 
 /// Writes a checkpoint of the named particle vectors (bs 3, PETSc particle layout), named

@@ -188,10 +188,10 @@ std::string ReadNiftiLabels(const std::string &file, Voxels &voxels, LabelImage 
     for (int w = 0; w < 3; ++w)
       corner[axis[w]] = flip[w] ? voxels.count[w] - 0.5 : -0.5;
     for (int r = 0; r < 3; ++r)
-      image.origin[r] = (nim->sform_code > 0 || nim->qform_code > 0)
-                            ? unit * (m.m[r][0] * corner[0] + m.m[r][1] * corner[1] + m.m[r][2] * corner[2] +
-                                      m.m[r][3])
-                            : 0.0;
+      image.origin[r] =
+          (nim->sform_code > 0 || nim->qform_code > 0)
+              ? unit * (m.m[r][0] * corner[0] + m.m[r][1] * corner[1] + m.m[r][2] * corner[2] + m.m[r][3])
+              : 0.0;
   }
   image.format = header_version == 2 ? "nifti2" : "nifti1";
   nifti_image_free(nim);
@@ -222,7 +222,8 @@ std::string Resample(const Voxels &voxels, const LabelImage &image, double spaci
   for (int w = 0; w < 3; ++w) {
     map[w].resize(cells[w]);
     for (GlobalId c = 0; c < cells[w]; ++c)
-      map[w][c] = std::min<GlobalId>(voxels.count[w] - 1, (GlobalId)((c + 0.5) * spacing / image.voxel_size[w]));
+      map[w][c] =
+          std::min<GlobalId>(voxels.count[w] - 1, (GlobalId)((c + 0.5) * spacing / image.voxel_size[w]));
   }
   for (GlobalId k = 0; k < cells[2]; ++k)
     for (GlobalId j = 0; j < cells[1]; ++j)
@@ -235,26 +236,31 @@ std::string Resample(const Voxels &voxels, const LabelImage &image, double spaci
 /// Rank 0's part: the file to cells and labels.
 std::string ReadLabels(const std::string &file, double spacing, std::array<GlobalId, 3> &cells,
                        std::vector<CellLabel> &labels, double &cell_spacing, LabelImage &image) {
-  if (access(file.c_str(), R_OK) != 0) return "cannot read the label file '" + file + "': check lattice_labels";
+  if (access(file.c_str(), R_OK) != 0)
+    return "cannot read the label file '" + file + "': check lattice_labels";
   Voxels voxels;
-  std::string error = IsNiftiFileName(file) ? ReadNiftiLabels(file, voxels, image) : ReadHdf5Labels(file, voxels, image);
+  std::string error =
+      IsNiftiFileName(file) ? ReadNiftiLabels(file, voxels, image) : ReadHdf5Labels(file, voxels, image);
   if (!error.empty()) return error;
   if (image.format == "hdf5") { // cells of lattice_spacing
     if (!(spacing > 0))
-      return "lattice_labels '" + file + "' is an HDF5 label map, which has no voxel size: give lattice_spacing";
+      return "lattice_labels '" + file +
+             "' is an HDF5 label map, which has no voxel size: give lattice_spacing";
     image.voxel_size = {spacing, spacing, spacing};
   }
   if (!(error = CheckLabelRange(voxels, file)).empty()) return error;
   image.voxels = voxels.count;
   const double *size = image.voxel_size.data();
-  const bool cubic = std::abs(size[0] - size[1]) <= 1e-6 * size[0] && std::abs(size[0] - size[2]) <= 1e-6 * size[0];
+  const bool cubic =
+      std::abs(size[0] - size[1]) <= 1e-6 * size[0] && std::abs(size[0] - size[2]) <= 1e-6 * size[0];
   if (!(spacing > 0)) {
     if (!cubic) {
       char text[400];
-      std::snprintf(text, sizeof(text),
-                    "the voxels of '%s' are %.6g x %.6g x %.6g m, not cubes: give lattice_spacing to resample "
-                    "the image onto cubic cells",
-                    file.c_str(), size[0], size[1], size[2]);
+      std::snprintf(
+          text, sizeof(text),
+          "the voxels of '%s' are %.6g x %.6g x %.6g m, not cubes: give lattice_spacing to resample "
+          "the image onto cubic cells",
+          file.c_str(), size[0], size[1], size[2]);
       return text;
     }
     spacing = size[0];
@@ -296,7 +302,8 @@ PetscErrorCode ReadLabelLattice(MPI_Comm comm, const std::string &file, double s
   error.resize(length);
   PetscCallMPI(MPI_Bcast(error.data(), length, MPI_CHAR, 0, comm));
   PetscCheck(error.empty(), comm, PETSC_ERR_USER_INPUT, "%s", error.c_str());
-  long long shape[3] = {cells[0], cells[1], cells[2]}, voxels[3] = {image.voxels[0], image.voxels[1], image.voxels[2]};
+  long long shape[3] = {cells[0], cells[1], cells[2]},
+            voxels[3] = {image.voxels[0], image.voxels[1], image.voxels[2]};
   PetscCallMPI(MPI_Bcast(shape, 3, MPI_LONG_LONG, 0, comm));
   PetscCallMPI(MPI_Bcast(voxels, 3, MPI_LONG_LONG, 0, comm));
   PetscCallMPI(MPI_Bcast(&cell_spacing, 1, MPI_DOUBLE, 0, comm));

@@ -63,8 +63,8 @@ PetscErrorCode ReadLabelMaterialOptions(PetscOptionItems *PetscOptionsObject, MP
     PetscCall(ReadSwitchOption(PetscOptionsObject, option("volume_correction"),
                                "volume correction of the label's cells", material.volume_correction));
     const std::string error = ValidateMaterial(material);
-    PetscCheck(error.empty(), comm, PETSC_ERR_USER_INPUT, "label %ld (material_label_%ld_*): %s", label, label,
-               error.c_str());
+    PetscCheck(error.empty(), comm, PETSC_ERR_USER_INPUT, "label %ld (material_label_%ld_*): %s", label,
+               label, error.c_str());
     scene.label_materials.push_back(entry);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -79,8 +79,9 @@ PetscErrorCode ResolveLabelMaterials(MPI_Comm comm, const Scene &scene, const La
   materials.assign(present.size(), scene.material);
   const bool own = !scene.label_materials.empty();
   for (size_t n = 0; n < present.size(); ++n) {
-    const auto found = std::find_if(scene.label_materials.begin(), scene.label_materials.end(),
-                                    [&](const Scene::LabelMaterial &entry) { return entry.label == present[n]; });
+    const auto found =
+        std::find_if(scene.label_materials.begin(), scene.label_materials.end(),
+                     [&](const Scene::LabelMaterial &entry) { return entry.label == present[n]; });
     PetscCheck(!own || found != scene.label_materials.end(), comm, PETSC_ERR_USER_INPUT,
                "label %d is in the lattice (%lld cells) but has no material: give material_label_%d_E (and "
                "_nu, _density as needed; the values not given are material_*'s)",
@@ -89,7 +90,8 @@ PetscErrorCode ResolveLabelMaterials(MPI_Comm comm, const Scene &scene, const La
   }
   for (const Scene::LabelMaterial &entry : scene.label_materials)
     if (!std::binary_search(present.begin(), present.end(), entry.label) && rank == 0)
-      std::fprintf(stderr, "mss: warning: material_label_%d_* is given but no cell of the lattice has label %d\n",
+      std::fprintf(stderr,
+                   "mss: warning: material_label_%d_* is given but no cell of the lattice has label %d\n",
                    (int)entry.label, (int)entry.label);
   PetscFunctionReturn(PETSC_SUCCESS);
 }

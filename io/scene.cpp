@@ -67,15 +67,16 @@ static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, M
                              &scene.spacing, &spacing_given));
   scene.spacing_given = spacing_given;
   PetscCall(PetscOptionsString("-lattice_labels",
-                               "label map: HDF5 (dataset 'labels', uint8/uint16) or NIfTI (.nii, .nii.gz)", nullptr,
-                               "", text, sizeof(text), &set));
+                               "label map: HDF5 (dataset 'labels', uint8/uint16) or NIfTI (.nii, .nii.gz)",
+                               nullptr, "", text, sizeof(text), &set));
   if (set) scene.labels_file = text, scene.shape = LatticeShape::labels;
   // a NIfTI image brings its own voxel size: lattice_spacing 0 (or none) takes it
-  const bool image_spacing = set && IsNiftiFileName(scene.labels_file) && (!spacing_given || scene.spacing == 0);
+  const bool image_spacing =
+      set && IsNiftiFileName(scene.labels_file) && (!spacing_given || scene.spacing == 0);
   if (image_spacing) scene.spacing = 0;
   PetscCheck(
       image_spacing || scene.spacing > 0 && std::isfinite(scene.spacing * scene.spacing * scene.spacing) &&
-          scene.spacing * scene.spacing * scene.spacing > 0 && scene.spacing <= 1e6,
+                           scene.spacing * scene.spacing * scene.spacing > 0 && scene.spacing <= 1e6,
       comm, PETSC_ERR_USER_INPUT,
       "lattice_spacing = %s is invalid: it must be > 0 and at most 1e6 m, with a representable cell volume",
       ValueText(scene.spacing).c_str());
@@ -85,8 +86,9 @@ static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, M
   PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)",
                                nullptr, "", text, sizeof(text), &set));
   if (set) {
-    PetscCheck(scene.labels_file.empty(), comm, PETSC_ERR_USER_INPUT,
-               "lattice_mask and lattice_labels are both given: a mask is a label map with one label, give one");
+    PetscCheck(
+        scene.labels_file.empty(), comm, PETSC_ERR_USER_INPUT,
+        "lattice_mask and lattice_labels are both given: a mask is a label map with one label, give one");
     scene.mask_file = text, scene.shape = LatticeShape::mask;
   }
   PetscFunctionReturn(PETSC_SUCCESS);

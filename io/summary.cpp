@@ -77,8 +77,8 @@ static void WriteLabels(std::ostream &out, const RunSummary &s) {
   out << "  \"label_image\": {\"file\": " << Quote(image.file) << ", \"format\": " << Quote(image.format)
       << ", \"voxels\": " << triple(image.voxels) << ", \"voxel_size\": " << triple(image.voxel_size)
       << ", \"axes\": " << Quote(image.axes) << ", \"origin\": " << triple(image.origin)
-      << ", \"resampled\": " << (image.resampled ? "true" : "false") << ", \"spacing\": " << Number(image.spacing)
-      << ", \"cells\": " << triple(image.cells) << "},\n";
+      << ", \"resampled\": " << (image.resampled ? "true" : "false")
+      << ", \"spacing\": " << Number(image.spacing) << ", \"cells\": " << triple(image.cells) << "},\n";
 }
 
 std::string SummaryJson(const RunSummary &s) {

@@ -79,8 +79,8 @@ struct RunSummary {
   std::vector<std::string> active_terms;
   std::array<FaceSummary, face_count> faces;
   std::vector<ToolSummary> tools;
-  std::vector<LabelSummary> labels;      ///< one per label (a single label 1 without a label map)
-  LabelImageSummary label_image;         ///< file empty: no label map
+  std::vector<LabelSummary> labels; ///< one per label (a single label 1 without a label map)
+  LabelImageSummary label_image;    ///< file empty: no label map
   RealtimeSummary realtime;
   // partition
   GlobalId cells_per_rank_max = 0, ghosts_per_rank_max = 0;

@@ -124,6 +124,20 @@ def parallel(mpiexec, mss, workdir):
         check(same and dx < 1e-10 and dv < 1e-8,
               "%s restart from %s: bitwise at 2 ranks: %s; at 4 ranks positions %.1e, velocities %.1e"
               % (name, os.path.basename(first), same, dx, dv))
+    # a restart refuses other labels or materials than its checkpoint's
+    first = os.path.join(workdir, "restart-verlet-continuous", checkpoints_in(os.path.join(workdir, "restart-verlet-continuous"))[0])
+    changed = restart(mpiexec, mss, 2, first, os.path.join(workdir, "restart-changed"), ["-material_label_7_E", "1e5"],
+                      check=False)
+    other = labels.copy()
+    other[5, 0, 0] = 7
+    with h5py.File(labels_file, "w") as f:
+        f.create_dataset("labels", data=other)
+    relabelled = restart(mpiexec, mss, 2, first, os.path.join(workdir, "restart-relabelled"), check=False)
+    write_block_labels(labels_file)
+    check(changed.returncode == 2 and "changes the physics" in changed.stderr,
+          "a restart with another label material is refused: %s" % changed.stderr.strip().splitlines()[0][:120])
+    check(relabelled.returncode == 2 and "other cell labels or materials" in relabelled.stderr,
+          "a restart after the label file changed is refused: %s" % relabelled.stderr.strip().splitlines()[0][:120])
     # the cell multigrid (Galerkin coarse levels of the per-cell matrix) against LU
     case = heterogeneous.inclusion()
     directory = os.path.join(workdir, "multigrid-direct")

@@ -164,7 +164,8 @@ static PetscErrorCode RunTest(int &failures) {
             if (!lattice.CellExists(i, j, k)) continue;
             const CellLabel label = lattice.Label(i, j, k);
             const ElementConstants &constants = material_constants.at(
-                std::lower_bound(lattice.Labels().begin(), lattice.Labels().end(), label) - lattice.Labels().begin());
+                std::lower_bound(lattice.Labels().begin(), lattice.Labels().end(), label) -
+                lattice.Labels().begin());
             size_t slot[8];
             ElementVectors element, element_forces = ElementVectors::Zero();
             Eigen::Matrix<double, 24, 1> element_direction;

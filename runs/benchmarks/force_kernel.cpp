@@ -26,8 +26,8 @@ static PetscErrorCode Run() {
   char labels_kind[32] = "one";
   PetscCall(PetscOptionsGetString(nullptr, nullptr, "-labels", labels_kind, sizeof(labels_kind), nullptr));
   const std::string kind = labels_kind;
-  PetscCheck(kind == "one" || kind == "inclusion" || kind == "layers", PETSC_COMM_WORLD, PETSC_ERR_ARG_OUTOFRANGE,
-             "-labels must be one, inclusion or layers");
+  PetscCheck(kind == "one" || kind == "inclusion" || kind == "layers", PETSC_COMM_WORLD,
+             PETSC_ERR_ARG_OUTOFRANGE, "-labels must be one, inclusion or layers");
   Lattice lattice = Lattice::Shape(LatticeShape::box, {cells, cells, cells}, 0.001);
   if (kind != "one") {
     std::vector<CellLabel> labels(lattice.BoxCellCount(), 1);

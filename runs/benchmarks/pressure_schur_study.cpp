@@ -488,7 +488,8 @@ PetscErrorCode Run() {
   ForceModel full, springs;
   PetscCall(full.Setup(distributed, material, Eigen::Vector3d::Zero()));
   PetscCall(springs.Setup(distributed, springs_only, Eigen::Vector3d::Zero()));
-  const double k = full.MaterialConstants().front().volume_energy_scale, shift = dt > 0 ? 4.0 / (dt * dt) : 0.0;
+  const double k = full.MaterialConstants().front().volume_energy_scale,
+               shift = dt > 0 ? 4.0 / (dt * dt) : 0.0;
 
   std::vector<PetscInt> rows;
   std::vector<char> constrained(distributed.LocalCount(), 0);
@@ -502,7 +503,8 @@ PetscErrorCode Run() {
         rows.push_back(3 * blocks[p] + d);
   }
   // constrained rows: the mass term's diagonal, or a stiffness-sized one for the static system
-  const double scale = shift > 0 ? shift * full.MaterialConstants().front().corner_mass * 8 : material.young_modulus / n;
+  const double scale =
+      shift > 0 ? shift * full.MaterialConstants().front().corner_mass * 8 : material.young_modulus / n;
   Mat jacobian, springs_matrix, gradient;
   PetscCall(AssembleOperator(full, shift, rows, scale, &jacobian));
   PetscCall(AssembleOperator(springs, shift, rows, scale, &springs_matrix));

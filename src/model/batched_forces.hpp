@@ -152,7 +152,8 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
         if constexpr (cell_class == CellClass::interface)
           stiffness[c] = c < count ? spring_stiffness[element_spring_count * c + s] : 0.0;
         else
-          stiffness[c] = c < count ? multiplicity[element_spring_count * c + s] * shares[(int)spring.kind] : 0.0;
+          stiffness[c] =
+              c < count ? multiplicity[element_spring_count * c + s] * shares[(int)spring.kind] : 0.0;
         any |= stiffness[c] != 0;
       }
       if (any) add_spring(spring, stiffness);

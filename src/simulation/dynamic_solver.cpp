@@ -300,11 +300,10 @@ PetscErrorCode RunDynamic(Simulation &s) {
   if (given)
     s.MutableSummary().integrator_choice = "given (ts_type)";
   else
-    std::snprintf(
-        type, sizeof(type), "%s",
-        DefaultIntegrator(s.Model().MaterialConstants(), s.Model().Materials(), s.GetScene(),
-                          s.MutableSummary().integrator_choice)
-            .c_str());
+    std::snprintf(type, sizeof(type), "%s",
+                  DefaultIntegrator(s.Model().MaterialConstants(), s.Model().Materials(), s.GetScene(),
+                                    s.MutableSummary().integrator_choice)
+                      .c_str());
   std::unique_ptr<Formulation> formulation;
   PetscCall(CreateFormulation(type, s.System(), {s.Positions(), s.Velocities(), s.Forces()}, formulation));
   TS ts;

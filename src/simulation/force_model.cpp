@@ -148,8 +148,8 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
   std::vector<ClassEntry> rest;
   for (size_t n = 0; n < entries.size();) {
     const PetscInt first = entries[n].cell;
-    bool row = n + cell_batch <= entries.size() && entries[n + cell_batch - 1].cell == first + cell_batch - 1 &&
-               contiguous_row(first);
+    bool row = n + cell_batch <= entries.size() &&
+               entries[n + cell_batch - 1].cell == first + cell_batch - 1 && contiguous_row(first);
     for (size_t m = 1; row && m < (size_t)cell_batch; ++m)
       row = entries[n + m].key == entries[n].key;
     if (!row) {
@@ -177,14 +177,15 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
 }
 
 /// Whether every existing cell sharing `spring` of cell `index` has the label.
-bool SharingCellsHaveLabel(const Lattice &grid, const std::array<GlobalId, 3> &index, const ElementSpring &spring,
-                           CellLabel label) {
-  const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1), SharingDirection(spring, 2)};
+bool SharingCellsHaveLabel(const Lattice &grid, const std::array<GlobalId, 3> &index,
+                           const ElementSpring &spring, CellLabel label) {
+  const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1),
+                            SharingDirection(spring, 2)};
   for (int ok = 0; ok <= (direction[2] != 0); ++ok)
     for (int oj = 0; oj <= (direction[1] != 0); ++oj)
       for (int oi = 0; oi <= (direction[0] != 0); ++oi) {
-        const CellLabel other =
-            grid.Label(index[0] + oi * direction[0], index[1] + oj * direction[1], index[2] + ok * direction[2]);
+        const CellLabel other = grid.Label(index[0] + oi * direction[0], index[1] + oj * direction[1],
+                                           index[2] + ok * direction[2]);
         if (other != 0 && other != label) return false;
       }
   return true;
@@ -261,8 +262,7 @@ void ForceModel::ClassifyCells() {
 
 std::vector<std::string> ForceModel::ActiveTerms() const {
   std::vector<std::string> terms = {"springs"};
-  if (!materials_.front().face_diagonals)
-    terms.back() = "springs_without_face_diagonals";
+  if (!materials_.front().face_diagonals) terms.back() = "springs_without_face_diagonals";
   if (HasVolumeCorrection()) terms.push_back("volume_correction");
   if (has_gravity_) terms.push_back("gravity");
   return terms;

@@ -51,7 +51,8 @@ public:
   PetscErrorCode Setup(const DistributedLattice &lattice, const std::vector<Material> &materials,
                        const Eigen::Vector3d &gravity);
   /// One material for every cell.
-  PetscErrorCode Setup(const DistributedLattice &lattice, const Material &material, const Eigen::Vector3d &gravity) {
+  PetscErrorCode Setup(const DistributedLattice &lattice, const Material &material,
+                       const Eigen::Vector3d &gravity) {
     return Setup(lattice, std::vector<Material>(lattice.GetLattice().Labels().size(), material), gravity);
   }
 

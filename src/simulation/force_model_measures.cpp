@@ -70,10 +70,10 @@ PetscErrorCode ForceModel::ComputeVolumeStatistics(Vec positions, VolumeStatisti
                              lattice_->Comm()));
   statistics.material_total.assign(materials, 0.0);
   statistics.material_minimum_ratio.assign(materials, 0.0);
-  PetscCallMPI(MPI_Allreduce(material_total.data(), statistics.material_total.data(), (int)materials, MPI_DOUBLE,
-                             MPI_SUM, lattice_->Comm()));
-  PetscCallMPI(MPI_Allreduce(material_minimum.data(), statistics.material_minimum_ratio.data(), (int)materials,
-                             MPI_DOUBLE, MPI_MIN, lattice_->Comm()));
+  PetscCallMPI(MPI_Allreduce(material_total.data(), statistics.material_total.data(), (int)materials,
+                             MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
+  PetscCallMPI(MPI_Allreduce(material_minimum.data(), statistics.material_minimum_ratio.data(),
+                             (int)materials, MPI_DOUBLE, MPI_MIN, lattice_->Comm()));
   statistics.minimum_ratio = global_minimum.value;
   statistics.minimum_cell = cell;
   PetscFunctionReturn(PETSC_SUCCESS);

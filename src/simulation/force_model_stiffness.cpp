@@ -110,7 +110,8 @@ PetscErrorCode ForceModel::AddCellHessians(const PetscScalar *x, const std::vect
     hessian.setZero();
     const ElementConstants &constants = Constants(c);
     AddSpringElementHessian(constants, element, hessian, positive_semidefinite_);
-    if (constants.has_volume_correction) AddVolumeElementHessian(constants, element, hessian, positive_semidefinite_);
+    if (constants.has_volume_correction)
+      AddVolumeElementHessian(constants, element, hessian, positive_semidefinite_);
     // The element Hessian is symmetric, so its column-major storage is also row-major: the 3 rows
     // of corner a are the 72 values from 72 a on.
     const double *selected = hessian.data();

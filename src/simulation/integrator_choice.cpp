@@ -37,14 +37,16 @@ double ShortestDisplacementRamp(const Scene &scene) {
 
 } // namespace
 
-std::string DefaultIntegrator(const std::vector<ElementConstants> &constants, const std::vector<Material> &materials,
-                              const Scene &scene, std::string &reason) {
+std::string DefaultIntegrator(const std::vector<ElementConstants> &constants,
+                              const std::vector<Material> &materials, const Scene &scene,
+                              std::string &reason) {
   const double ratio = ImplicitVolumeStepRatio(constants);
   char text[400];
   const double size = scene.spacing * (double)*std::max_element(scene.cells.begin(), scene.cells.end());
   double pressure_wave_speed = 0; // of the fastest material
   for (const Material &m : materials)
-    pressure_wave_speed = std::max(pressure_wave_speed, std::sqrt((LameLambda(m) + 2 * LameMu(m)) / m.density));
+    pressure_wave_speed =
+        std::max(pressure_wave_speed, std::sqrt((LameLambda(m) + 2 * LameMu(m)) / m.density));
   const double crossing = size / pressure_wave_speed;
   const double ramp = ShortestDisplacementRamp(scene);
   if (ratio >= implicit_volume_step_ratio && ramp >= 0 && ramp < pressure_wave_crossings * crossing) {

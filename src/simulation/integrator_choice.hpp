@@ -38,7 +38,8 @@ double ImplicitVolumeStepRatio(const std::vector<ElementConstants> &materials);
 
 /// The TS type without -ts_type, and why (for summary.json's integrator_choice). constants and
 /// materials: one per label.
-std::string DefaultIntegrator(const std::vector<ElementConstants> &constants, const std::vector<Material> &materials,
-                              const Scene &scene, std::string &reason);
+std::string DefaultIntegrator(const std::vector<ElementConstants> &constants,
+                              const std::vector<Material> &materials, const Scene &scene,
+                              std::string &reason);
 
 } // namespace mss

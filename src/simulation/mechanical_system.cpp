@@ -21,8 +21,8 @@ PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const 
   for (size_t n = 0; n < materials.size(); ++n) {
     constraint_scale_ = std::max(constraint_scale_, 4.0 * model_.MaterialConstants()[n].edge_stiffness);
     const Material &material = materials[n];
-    plane_modulus =
-        std::max(plane_modulus, material.young_modulus / (1 - material.poisson_ratio * material.poisson_ratio));
+    plane_modulus = std::max(plane_modulus,
+                             material.young_modulus / (1 - material.poisson_ratio * material.poisson_ratio));
   }
   const double contact_stiffness = 10.0 * plane_modulus * lattice.GetLattice().Spacing();
   PetscCall(tools_.Setup(lattice, scene, model_.LumpedMass(), contact_stiffness));

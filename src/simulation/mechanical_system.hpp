@@ -37,7 +37,8 @@ public:
   /// Builds the model and the boundary conditions of the scene on the lattice (which must outlive
   /// the system); the reference stiffness K0 only when the scene has stiffness damping.
   /// materials: one per label of the lattice (ResolveLabelMaterials).
-  PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene, const std::vector<Material> &materials);
+  PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene,
+                       const std::vector<Material> &materials);
 
   ForceModel &Model() { return model_; }
   const ForceModel &Model() const { return model_; }

@@ -15,6 +15,30 @@
 
 namespace mss {
 
+namespace {
+
+// Each label's number, cell count and material, and a hash of every cell's label (FNV-1a, in
+// halves exactly representable as doubles): what a restart must find unchanged.
+std::vector<double> MaterialFingerprint(const Lattice &lattice, const std::vector<Material> &materials) {
+  std::vector<double> fingerprint;
+  for (size_t n = 0; n < materials.size(); ++n) {
+    const Material &m = materials[n];
+    fingerprint.insert(fingerprint.end(),
+                       {(double)lattice.Labels()[n], (double)lattice.LabelCellCounts()[n], m.young_modulus,
+                        m.poisson_ratio, m.density, m.stiffness_ratio, (double)m.volume_correction,
+                        (double)m.face_diagonals, (double)m.calibration});
+  }
+  std::uint64_t hash = 1469598103934665603ull;
+  for (GlobalId cell = 0; cell < lattice.BoxCellCount(); ++cell) {
+    hash = (hash ^ lattice.Label(cell)) * 1099511628211ull;
+  }
+  fingerprint.push_back((double)(hash >> 32));
+  fingerprint.push_back((double)(hash & 0xffffffffull));
+  return fingerprint;
+}
+
+} // namespace
+
 Simulation::~Simulation() {
   if (holds_output_lock_) ReleaseOutputDirectory(comm_, scene_.output_dir, created_output_directory_);
   for (auto &entry : restart_vectors_)
@@ -92,6 +116,7 @@ PetscErrorCode Simulation::BuildLattice() {
   const std::string lattice_error = lattice_.Validate();
   PetscCheck(lattice_error.empty(), comm_, PETSC_ERR_USER_INPUT, "%s", lattice_error.c_str());
   PetscCall(ResolveLabelMaterials(comm_, scene_, lattice_, materials_));
+  material_fingerprint_ = MaterialFingerprint(lattice_, materials_);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -145,6 +170,12 @@ PetscErrorCode Simulation::SetupState() {
     PetscCall(system_.Tools().Commit(positions_, 0.0)); // the friction histories' starting positions
     PetscFunctionReturn(PETSC_SUCCESS);
   }
+  PetscCheck(
+      restart_header_.material_scalars.empty() || restart_header_.material_scalars == material_fingerprint_,
+      comm_, PETSC_ERR_USER_INPUT,
+      "the checkpoint '%s' was written with other cell labels or materials than the scene now gives (the "
+      "label file or material_label_L_* changed): restore them, or start a new run",
+      restart_path_.c_str());
   PetscCall(ReadCheckpointVectors(distributed_, restart_path_, restart_header_, restart_vectors_));
   PetscCheck(Restart().Vector("position") && Restart().Vector("velocity"), comm_, PETSC_ERR_USER_INPUT,
              "the checkpoint '%s' has no position or velocity dataset", restart_path_.c_str());
@@ -220,7 +251,8 @@ PetscErrorCode Simulation::RecordSetup() {
     }
     std::string counts;
     for (const LabelSummary &label : summary_.labels)
-      counts += (counts.empty() ? "" : ", ") + std::to_string(label.label) + ": " + std::to_string(label.cells);
+      counts +=
+          (counts.empty() ? "" : ", ") + std::to_string(label.label) + ": " + std::to_string(label.cells);
     PetscCall(Print("mss: label map %s (%s, %lld x %lld x %lld voxels%s): cells per label %s\n",
                     scene_.labels_file.c_str(), image.format.c_str(), image.voxels[0], image.voxels[1],
                     image.voxels[2], image.resampled ? ", resampled" : "", counts.c_str()));
@@ -374,6 +406,7 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   header.integrator_scalars = integrator_scalars;
   std::vector<std::pair<std::string, Vec>> all_vectors = vectors, tool_vectors;
   PetscCall(system_.Tools().SaveState(tool_vectors, header.tool_scalars));
+  header.material_scalars = material_fingerprint_;
   all_vectors.insert(all_vectors.end(), tool_vectors.begin(), tool_vectors.end());
   header.integrator = summary_.integrator;
   char *options;

@@ -97,8 +97,9 @@ private:
   MPI_Comm comm_ = MPI_COMM_NULL;
   Scene scene_;
   mss::Lattice lattice_;
-  LabelImage label_image_;          ///< lattice_labels: the image's geometry
-  std::vector<Material> materials_; ///< one per label of lattice_
+  LabelImage label_image_;                   ///< lattice_labels: the image's geometry
+  std::vector<Material> materials_;          ///< one per label of lattice_
+  std::vector<double> material_fingerprint_; ///< MaterialFingerprint(), for the checkpoints
   DistributedLattice distributed_;
   MechanicalSystem system_;
   Vec positions_ = nullptr, forces_ = nullptr, velocities_ = nullptr;

@@ -13,7 +13,8 @@
 
 namespace mss {
 
-double MaximumAngularFrequency(const std::vector<ElementConstants> &materials, bool with_volume, double pressure) {
+double MaximumAngularFrequency(const std::vector<ElementConstants> &materials, bool with_volume,
+                               double pressure) {
   double largest = 0;
   for (const ElementConstants &constants : materials)
     largest = std::max(largest, MaximumAngularFrequency(constants, with_volume, pressure));

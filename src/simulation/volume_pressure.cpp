@@ -33,9 +33,10 @@ PetscErrorCode VolumePressure::Setup(const MechanicalSystem &system) {
   const DistributedLattice &lattice = system.Lattice();
   PetscFunctionBeginUser;
   system_ = &system;
-  PetscCheck(CanTreatVolumeImplicitly(system.Model().MaterialConstants()), lattice.Comm(), PETSC_ERR_USER_INPUT,
-             "ts_type implicit_volume treats the volume correction implicitly, which needs material_nu > 0.25 "
-             "and material_volume_correction true in every material: use ts_type verlet for this scene");
+  PetscCheck(
+      CanTreatVolumeImplicitly(system.Model().MaterialConstants()), lattice.Comm(), PETSC_ERR_USER_INPUT,
+      "ts_type implicit_volume treats the volume correction implicitly, which needs material_nu > 0.25 "
+      "and material_volume_correction true in every material: use ts_type verlet for this scene");
   compliance_.resize(lattice.LocalCellCount());
   for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
     compliance_[c] = 1.0 / system.Model().Constants(c).volume_energy_scale;
