@@ -75,8 +75,8 @@ static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, M
       set && IsNiftiFileName(scene.labels_file) && (!spacing_given || scene.spacing == 0);
   if (image_spacing) scene.spacing = 0;
   PetscCheck(
-      image_spacing || scene.spacing > 0 && std::isfinite(scene.spacing * scene.spacing * scene.spacing) &&
-                           scene.spacing * scene.spacing * scene.spacing > 0 && scene.spacing <= 1e6,
+      image_spacing || (scene.spacing > 0 && std::isfinite(scene.spacing * scene.spacing * scene.spacing) &&
+                        scene.spacing * scene.spacing * scene.spacing > 0 && scene.spacing <= 1e6),
       comm, PETSC_ERR_USER_INPUT,
       "lattice_spacing = %s is invalid: it must be > 0 and at most 1e6 m, with a representable cell volume",
       ValueText(scene.spacing).c_str());
