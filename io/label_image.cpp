@@ -23,43 +23,11 @@ struct Voxels {
 };
 
 std::string ReadHdf5Labels(const std::string &file, Voxels &voxels, LabelImage &image) {
+  image.format = "hdf5";
   DisableHdf5Errors();
   if (H5Fis_hdf5(file.c_str()) <= 0)
     return "the label file '" + file + "' is neither an HDF5 file nor named .nii or .nii.gz";
-  hid_t handle = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (handle < 0) return "cannot open the label file '" + file + "'";
-  std::string error;
-  hid_t dataset = H5Dopen2(handle, "labels", H5P_DEFAULT);
-  if (dataset < 0)
-    error = "the label file '" + file + "' has no dataset 'labels'";
-  else {
-    hid_t space = H5Dget_space(dataset), type = H5Dget_type(dataset);
-    hsize_t dims[3] = {0, 0, 0};
-    if (H5Sget_simple_extent_ndims(space) != 3)
-      error = "the dataset 'labels' in '" + file + "' must be 3-D (nx, ny, nz)";
-    else if (H5Tget_class(type) != H5T_INTEGER || H5Tget_size(type) > 2)
-      error = "the dataset 'labels' in '" + file + "' must hold uint8 or uint16 labels";
-    else {
-      H5Sget_simple_extent_dims(space, dims, nullptr);
-      std::vector<std::int64_t> ijk(dims[0] * dims[1] * dims[2]);
-      if (H5Dread(dataset, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ijk.data()) < 0)
-        error = "cannot read the dataset 'labels' in '" + file + "' (truncated or corrupted file?)";
-      else { // (i, j, k) with k fastest in the file -> lattice order with i fastest
-        voxels.count = {(GlobalId)dims[0], (GlobalId)dims[1], (GlobalId)dims[2]};
-        voxels.labels.assign(ijk.size(), 0);
-        for (hsize_t i = 0; i < dims[0]; ++i)
-          for (hsize_t j = 0; j < dims[1]; ++j)
-            for (hsize_t k = 0; k < dims[2]; ++k)
-              voxels.labels[i + dims[0] * (j + dims[1] * k)] = ijk[k + dims[2] * (j + dims[1] * i)];
-      }
-    }
-    H5Tclose(type);
-    H5Sclose(space);
-    H5Dclose(dataset);
-  }
-  H5Fclose(handle);
-  image.format = "hdf5";
-  return error;
+  return ReadHdf5Volume(file, "labels", "label", voxels.count, voxels.labels);
 }
 
 /// Copies the image's values, converted to integers, into values (NIfTI order, i fastest).
@@ -278,6 +246,47 @@ std::string ReadLabels(const std::string &file, double spacing, std::array<Globa
 }
 
 } // namespace
+
+std::string ReadHdf5Volume(const std::string &file, const char *dataset_name, const char *kind,
+                           std::array<GlobalId, 3> &count, std::vector<std::int64_t> &values) {
+  const std::string what = "the " + std::string(kind) + " file '" + file + "'";
+  DisableHdf5Errors();
+  if (H5Fis_hdf5(file.c_str()) <= 0) return what + " is not an HDF5 file";
+  hid_t handle = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
+  if (handle < 0) return "cannot open " + what;
+  const std::string dataset_text = "the dataset '" + std::string(dataset_name) + "' in '" + file + "'";
+  std::string error;
+  hid_t dataset = H5Dopen2(handle, dataset_name, H5P_DEFAULT);
+  if (dataset < 0)
+    error = what + " has no dataset '" + dataset_name + "'";
+  else {
+    hid_t space = H5Dget_space(dataset), type = H5Dget_type(dataset);
+    hsize_t dims[3] = {0, 0, 0};
+    if (H5Sget_simple_extent_ndims(space) != 3)
+      error = dataset_text + " must be 3-D (nx, ny, nz)";
+    else if (H5Tget_class(type) != H5T_INTEGER || H5Tget_size(type) > 2)
+      error = dataset_text + " must hold uint8 or uint16 " + kind + " values";
+    else {
+      H5Sget_simple_extent_dims(space, dims, nullptr);
+      std::vector<std::int64_t> ijk(dims[0] * dims[1] * dims[2]);
+      if (H5Dread(dataset, H5T_NATIVE_INT64, H5S_ALL, H5S_ALL, H5P_DEFAULT, ijk.data()) < 0)
+        error = "cannot read " + dataset_text + " (truncated or corrupted file?)";
+      else { // (i, j, k) with k fastest in the file -> lattice order with i fastest
+        count = {(GlobalId)dims[0], (GlobalId)dims[1], (GlobalId)dims[2]};
+        values.assign(ijk.size(), 0);
+        for (hsize_t i = 0; i < dims[0]; ++i)
+          for (hsize_t j = 0; j < dims[1]; ++j)
+            for (hsize_t k = 0; k < dims[2]; ++k)
+              values[i + dims[0] * (j + dims[1] * k)] = ijk[k + dims[2] * (j + dims[1] * i)];
+      }
+    }
+    H5Tclose(type);
+    H5Sclose(space);
+    H5Dclose(dataset);
+  }
+  H5Fclose(handle);
+  return error;
+}
 
 bool IsNiftiFileName(const std::string &file) {
   auto ends = [&](const char *suffix) {

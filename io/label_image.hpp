@@ -9,7 +9,9 @@
 #include "common/petsc_compat.hpp"
 
 #include <array>
+#include <cstdint>
 #include <string>
+#include <vector>
 
 namespace mss {
 
@@ -28,6 +30,11 @@ struct LabelImage {
 /// image's own voxel size, which must then be a cube.
 PetscErrorCode ReadLabelLattice(MPI_Comm comm, const std::string &file, double spacing, Lattice &lattice,
                                 LabelImage &image);
+
+/// Reads the 3-D integer dataset (uint8 or uint16) of an HDF5 file in lattice order (i fastest);
+/// kind ("mask", "label") names the file in messages. Returns an empty string, or what is wrong.
+std::string ReadHdf5Volume(const std::string &file, const char *dataset, const char *kind,
+                           std::array<GlobalId, 3> &count, std::vector<std::int64_t> &values);
 
 /// Whether the file name says NIfTI (.nii or .nii.gz).
 bool IsNiftiFileName(const std::string &file);

@@ -2,6 +2,7 @@
 #include "io/mask_file.hpp"
 
 #include "io/hdf5_call.hpp"
+#include "io/label_image.hpp"
 
 #include <unistd.h>
 
@@ -12,40 +13,20 @@ namespace mss {
 // Returns an empty string on success, else what is wrong with the file.
 static std::string ReadMask(const std::string &file, hsize_t dims[3], std::vector<std::uint8_t> &values) {
   if (access(file.c_str(), R_OK) != 0) return "cannot read the mask file '" + file + "': check lattice_mask";
-  DisableHdf5Errors();
-  if (H5Fis_hdf5(file.c_str()) <= 0) return "the mask file '" + file + "' is not an HDF5 file";
-  hid_t handle = H5Fopen(file.c_str(), H5F_ACC_RDONLY, H5P_DEFAULT);
-  if (handle < 0) return "cannot open the mask file '" + file + "'";
-  std::string error;
-  hid_t dataset = H5Dopen2(handle, "mask", H5P_DEFAULT);
-  if (dataset < 0)
-    error = "the mask file '" + file + "' has no dataset 'mask'";
-  else {
-    hid_t space = H5Dget_space(dataset);
-    hid_t type = H5Dget_type(dataset);
-    if (H5Sget_simple_extent_ndims(space) != 3)
-      error = "the dataset 'mask' in '" + file + "' must be 3-D (nx, ny, nz)";
-    else if (H5Tget_class(type) != H5T_INTEGER)
-      error = "the dataset 'mask' in '" + file + "' must hold integers (uint8: 0 or 1)";
-    else {
-      H5Sget_simple_extent_dims(space, dims, nullptr);
-      std::vector<std::uint8_t> ijk(dims[0] * dims[1] * dims[2]);
-      if (H5Dread(dataset, H5T_NATIVE_UINT8, H5S_ALL, H5S_ALL, H5P_DEFAULT, ijk.data()) < 0)
-        error = "cannot read the dataset 'mask' in '" + file + "' (truncated or corrupted file?)";
-      else { // (i, j, k) with k fastest in the file -> lattice order with i fastest
-        values.assign(ijk.size(), 0);
-        for (hsize_t i = 0; i < dims[0]; ++i)
-          for (hsize_t j = 0; j < dims[1]; ++j)
-            for (hsize_t k = 0; k < dims[2]; ++k)
-              values[i + dims[0] * (j + dims[1] * k)] = ijk[k + dims[2] * (j + dims[1] * i)];
-      }
-    }
-    H5Tclose(type);
-    H5Sclose(space);
-    H5Dclose(dataset);
+  std::array<GlobalId, 3> count = {0, 0, 0};
+  std::vector<std::int64_t> read;
+  const std::string error = ReadHdf5Volume(file, "mask", "mask", count, read);
+  if (!error.empty()) return error;
+  values.resize(read.size());
+  for (size_t n = 0; n < read.size(); ++n) {
+    if (read[n] != 0 && read[n] != 1)
+      return "the lattice mask holds the value " + std::to_string(read[n]) +
+             ": a mask value must be 0 (no cell) or 1 (cell)";
+    values[n] = (std::uint8_t)read[n];
   }
-  H5Fclose(handle);
-  return error;
+  for (int d = 0; d < 3; ++d)
+    dims[d] = (hsize_t)count[d];
+  return "";
 }
 
 PetscErrorCode ReadMaskLattice(MPI_Comm comm, const std::string &file, double spacing, Lattice &lattice) {
