@@ -176,19 +176,62 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
   }
 }
 
-/// Whether every existing cell sharing `spring` of cell `index` has the label.
-bool SharingCellsHaveLabel(const Lattice &grid, const std::array<GlobalId, 3> &index,
-                           const ElementSpring &spring, CellLabel label) {
+/// Calls visit(i, j, k) for the up to 4 cells that share `spring` of cell `index` (offsets 0 or
+/// SharingDirection along each axis), the cell itself first.
+template <typename Visit>
+void ForEachSharingCell(const std::array<GlobalId, 3> &index, const ElementSpring &spring, Visit &&visit) {
   const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1),
                             SharingDirection(spring, 2)};
   for (int ok = 0; ok <= (direction[2] != 0); ++ok)
     for (int oj = 0; oj <= (direction[1] != 0); ++oj)
-      for (int oi = 0; oi <= (direction[0] != 0); ++oi) {
-        const CellLabel other = grid.Label(index[0] + oi * direction[0], index[1] + oj * direction[1],
-                                           index[2] + ok * direction[2]);
-        if (other != 0 && other != label) return false;
-      }
-  return true;
+      for (int oi = 0; oi <= (direction[0] != 0); ++oi)
+        visit(index[0] + oi * direction[0], index[1] + oj * direction[1], index[2] + ok * direction[2]);
+}
+
+/// Interior: all 26 neighbours exist (so the cell owns just interior_springs) and the cells
+/// sharing those springs have the cell's label (so each spring has the bulk stiffness of its kind).
+bool IsInteriorCell(const Lattice &grid, const std::array<GlobalId, 3> &index, CellLabel label) {
+  for (int dk = -1; dk <= 1; ++dk)
+    for (int dj = -1; dj <= 1; ++dj)
+      for (int di = -1; di <= 1; ++di)
+        if (!grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk)) return false;
+  bool same = true;
+  for (const int s : interior_springs)
+    ForEachSharingCell(index, element_springs[s],
+                       [&](GlobalId i, GlobalId j, GlobalId k) { same &= grid.Label(i, j, k) == label; });
+  return same;
+}
+
+/// The springs a non-interior cell owns (it has the lowest id among the cells sharing them):
+/// their multiplicity and summed stiffness, the bit pattern of the owned springs, and whether an
+/// owned spring joins cells of different labels.
+OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3> &index, GlobalId id,
+                              const std::vector<ElementConstants> &constants,
+                              const std::vector<std::uint16_t> &label_materials, std::uint32_t &pattern,
+                              bool &mixed) {
+  OwnedSprings owned;
+  const CellLabel label = grid.Label(index[0], index[1], index[2]);
+  pattern = 0, mixed = false;
+  for (int s = 0; s < element_spring_count; ++s) {
+    const ElementSpring &spring = element_springs[s];
+    int existing = 0;
+    bool owner = true, one_material = true;
+    double stiffness = 0;
+    ForEachSharingCell(index, spring, [&](GlobalId i, GlobalId j, GlobalId k) {
+      const CellLabel other = grid.Label(i, j, k);
+      if (other == 0) return;
+      ++existing;
+      stiffness += SpringShares(constants[label_materials[other]])[(int)spring.kind];
+      one_material &= other == label;
+      owner &= grid.CellId(i, j, k) >= id;
+    });
+    if (!owner) continue;
+    owned.multiplicity[s] = (unsigned char)existing;
+    owned.stiffness[s] = stiffness;
+    if (existing) pattern |= 1u << s;
+    mixed |= !one_material;
+  }
+  return owned;
 }
 
 } // namespace
@@ -201,51 +244,14 @@ void ForceModel::ClassifyCells() {
   std::vector<OwnedSprings> springs;
   for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
     const auto index = grid.CellIndex(ids[c]);
-    const CellLabel label = grid.Label(index[0], index[1], index[2]);
     const std::uint64_t material = cell_materials_[c];
-    // Interior: all 26 neighbours exist (so the cell owns just interior_springs) and the cells
-    // sharing those springs are of the cell's label (so each has the bulk stiffness of its kind).
-    bool is_interior = true;
-    for (int dk = -1; dk <= 1 && is_interior; ++dk)
-      for (int dj = -1; dj <= 1 && is_interior; ++dj)
-        for (int di = -1; di <= 1 && is_interior; ++di)
-          is_interior = grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk);
-    for (int n = 0; n < (int)interior_springs.size() && is_interior; ++n)
-      is_interior = SharingCellsHaveLabel(grid, index, element_springs[interior_springs[n]], label);
-    if (is_interior) {
+    if (IsInteriorCell(grid, index, grid.Label(index[0], index[1], index[2]))) {
       interior.push_back({c, material << 32, 0});
       continue;
     }
-    OwnedSprings owned;
-    std::uint32_t pattern = 0;
-    bool mixed = false;
-    for (int s = 0; s < element_spring_count; ++s) {
-      const ElementSpring &spring = element_springs[s];
-      // The cells sharing the spring: offsets 0 or SharingDirection along each axis.
-      const int direction[3] = {SharingDirection(spring, 0), SharingDirection(spring, 1),
-                                SharingDirection(spring, 2)};
-      int existing = 0;
-      bool owner = true, one_material = true;
-      double stiffness = 0;
-      for (int ok = 0; ok <= (direction[2] != 0); ++ok)
-        for (int oj = 0; oj <= (direction[1] != 0); ++oj)
-          for (int oi = 0; oi <= (direction[0] != 0); ++oi) {
-            const GlobalId i = index[0] + oi * direction[0], j = index[1] + oj * direction[1],
-                           k = index[2] + ok * direction[2];
-            const CellLabel other = grid.Label(i, j, k);
-            if (other == 0) continue;
-            ++existing;
-            stiffness += SpringShares(constants_[label_materials[other]])[(int)spring.kind];
-            one_material &= other == label;
-            if (grid.CellId(i, j, k) < ids[c]) owner = false;
-          }
-      if (!owner) continue;
-      owned.multiplicity[s] = (unsigned char)existing;
-      owned.stiffness[s] = stiffness;
-      if (existing) pattern |= 1u << s;
-      mixed |= !one_material;
-    }
-    springs.push_back(owned);
+    std::uint32_t pattern;
+    bool mixed;
+    springs.push_back(CellOwnedSprings(grid, index, ids[c], constants_, label_materials, pattern, mixed));
     (mixed ? interface : boundary).push_back({c, material << 32 | pattern, springs.size() - 1});
   }
   // Non-interior cells sorted by material and the springs they own (stably: lattice order
