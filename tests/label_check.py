@@ -124,6 +124,20 @@ def parallel(mpiexec, mss, workdir):
         check(same and dx < 1e-10 and dv < 1e-8,
               "%s restart from %s: bitwise at 2 ranks: %s; at 4 ranks positions %.1e, velocities %.1e"
               % (name, os.path.basename(first), same, dx, dv))
+    # the stable step of the three labels is that of their stiffest material alone
+    steps = {}
+    for name, options in [("labels", base), ("1", ["-material_nu", "0.3"]), ("3", ["-material_E", "60e3",
+                          "-material_density", "1500"]), ("7", ["-material_E", "200e3", "-material_nu", "0.49",
+                          "-material_density", "1200"])]:
+        directory = os.path.join(workdir, "stable-step-" + name)
+        extra = options if name == "labels" else ["-lattice_cells", "6,4,4"] + options
+        scene_options = ["-ts_type", "verlet", "-ts_max_steps", "1", "-checkpoint_interval", "0"] + extra
+        run(mpiexec, mss, 1, SCENE if name == "labels" else os.path.join(HERE, "scenes", "checkpoint_block.yaml"),
+            directory, scene_options)
+        steps[name] = summary_of(directory)["stable_dt"]
+    check(abs(steps["labels"] - min(steps["1"], steps["3"], steps["7"])) <= 1e-12 * steps["labels"],
+          "stable step with three labels %.6e = the smallest of the materials alone (%.6e, %.6e, %.6e)" % (
+              steps["labels"], steps["1"], steps["3"], steps["7"]))
     # a restart refuses other labels or materials than its checkpoint's
     first = os.path.join(workdir, "restart-verlet-continuous", checkpoints_in(os.path.join(workdir, "restart-verlet-continuous"))[0])
     changed = restart(mpiexec, mss, 2, first, os.path.join(workdir, "restart-changed"), ["-material_label_7_E", "1e5"],
