@@ -66,13 +66,21 @@ static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, M
   PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing,
                              &scene.spacing, &spacing_given));
   scene.spacing_given = spacing_given;
+  const char *shapes[] = {"box", "sphere", "cylinder", "ellipsoid", "LatticeShape", "", nullptr};
+  PetscCall(ReadEnumOption(PetscOptionsObject, "-lattice_shape", "which cells of the box exist", shapes,
+                           scene.shape));
   PetscCall(PetscOptionsString("-lattice_labels",
                                "label map: HDF5 (dataset 'labels', uint8/uint16) or NIfTI (.nii, .nii.gz)",
                                nullptr, "", text, sizeof(text), &set));
-  if (set) scene.labels_file = text, scene.shape = LatticeShape::labels;
+  const bool labels_set = set;
+  if (labels_set) {
+    PetscCheck(scene.shape == LatticeShape::box, comm, PETSC_ERR_USER_INPUT,
+               "lattice_shape and lattice_labels are both given: the label map gives the shape, give one");
+    scene.labels_file = text, scene.shape = LatticeShape::labels;
+  }
   // a NIfTI image brings its own voxel size: lattice_spacing 0 (or none) takes it
   const bool image_spacing =
-      set && IsNiftiFileName(scene.labels_file) && (!spacing_given || scene.spacing == 0);
+      labels_set && IsNiftiFileName(scene.labels_file) && (!spacing_given || scene.spacing == 0);
   if (image_spacing) scene.spacing = 0;
   PetscCheck(
       image_spacing || (scene.spacing > 0 && std::isfinite(scene.spacing * scene.spacing * scene.spacing) &&
@@ -80,14 +88,11 @@ static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, M
       comm, PETSC_ERR_USER_INPUT,
       "lattice_spacing = %s is invalid: it must be > 0 and at most 1e6 m, with a representable cell volume",
       ValueText(scene.spacing).c_str());
-  const char *shapes[] = {"box", "sphere", "cylinder", "ellipsoid", "LatticeShape", "", nullptr};
-  PetscCall(ReadEnumOption(PetscOptionsObject, "-lattice_shape", "which cells of the box exist", shapes,
-                           scene.shape));
   PetscCall(PetscOptionsString("-lattice_mask", "HDF5 file with a uint8 dataset 'mask' of shape (nx, ny, nz)",
                                nullptr, "", text, sizeof(text), &set));
   if (set) {
     PetscCheck(
-        scene.labels_file.empty(), comm, PETSC_ERR_USER_INPUT,
+        !labels_set, comm, PETSC_ERR_USER_INPUT,
         "lattice_mask and lattice_labels are both given: a mask is a label map with one label, give one");
     scene.mask_file = text, scene.shape = LatticeShape::mask;
   }

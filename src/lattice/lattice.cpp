@@ -35,7 +35,8 @@ Lattice Lattice::Box(std::array<GlobalId, 3> cells, double spacing) {
 }
 
 Lattice Lattice::Shape(LatticeShape shape, std::array<GlobalId, 3> cells, double spacing) {
-  if (shape == LatticeShape::box || shape == LatticeShape::mask) return Box(cells, spacing);
+  if (shape == LatticeShape::box || shape == LatticeShape::mask || shape == LatticeShape::labels)
+    return Box(cells, spacing);
   Lattice lattice = Box(cells, spacing);
   lattice.shape_ = shape;
   if (lattice.existing_cells_ == 0) return lattice;

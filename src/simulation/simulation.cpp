@@ -97,7 +97,7 @@ PetscErrorCode Simulation::RegisterStages() {
 
 PetscErrorCode Simulation::BuildLattice() {
   PetscFunctionBeginUser;
-  if (!scene_.labels_file.empty())
+  if (scene_.shape == LatticeShape::labels)
     PetscCall(ReadLabelLattice(comm_, scene_.labels_file, scene_.spacing, lattice_, label_image_));
   else if (scene_.shape == LatticeShape::mask)
     PetscCall(ReadMaskLattice(comm_, scene_.mask_file, scene_.spacing, lattice_));
