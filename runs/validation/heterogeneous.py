@@ -18,7 +18,9 @@ solution (reaction on the loaded face, mean x1 face displacement, displacement f
 FEM's own difference between its resolutions; writes OUT/heterogeneous.json.
 
     /usr/bin/python3 runs/validation/heterogeneous.py build/mss [--out output/heterogeneous] [--fine]
-        [--store tests/data]   (also stores the reduced CTest references)
+        [--mss-resolutions 1,2,3] [--reuse] [--store tests/data]
+--store also writes the reduced CTest references; --reuse reads the CalculiX results of an earlier
+run in --out instead of solving again (the 18^3 inclusion mesh of --fine takes 12 minutes here).
 """
 import json
 import os
@@ -104,10 +106,22 @@ def all_cases():
     return [layered_column("layered_same_nu", 0.3), layered_column("layered_nu", 0.45), inclusion()]
 
 
-def run_case(mss, case, out, fem_resolutions, mss_resolutions):
+def fem_solution(case, resolution, directory, reuse):
+    """CalculiX at a FEM resolution; with reuse, the .dat of an earlier run in directory when there is one."""
+    dat = os.path.join(directory, "job.dat")
+    if reuse and os.path.exists(dat):
+        mesh = calculix.Mesh(case.size, case.fem_elements(resolution))
+        displacement, reactions = calculix.read_dat(dat, len(mesh.coordinates))
+        field = calculix.FemField(mesh, displacement, reactions)
+        field.wall_seconds = float("nan")
+        return field
+    return calculix.run(case, case.fem_elements(resolution), directory)
+
+
+def run_case(mss, case, out, fem_resolutions, mss_resolutions, reuse=False):
     fem = {}
     for r in fem_resolutions:
-        fem[r] = calculix.run(case, case.fem_elements(r), os.path.join(out, case.name, "fem_%d" % r))
+        fem[r] = fem_solution(case, r, os.path.join(out, case.name, "fem_%d" % r), reuse)
         print("  CalculiX %s elements: %.1f s, reaction %.6g N" % (
             "x".join(map(str, case.fem_elements(r))), fem[r].wall_seconds, fem[r].reactions[case.reaction[0]][2]))
     finest = fem[max(fem_resolutions)]
@@ -146,18 +160,22 @@ def main():
     parser = cases.study_parser(__doc__, "output/heterogeneous")
     parser.add_argument("--fine", action="store_true", help="FEM resolutions 1, 2, 3 (else 1, 2)")
     parser.add_argument("--store", default="", help="folder for the CTest references (tests/data)")
+    parser.add_argument("--mss-resolutions", default="1,2", help="mss resolutions (cells per voxel edge)")
+    parser.add_argument("--reuse", action="store_true", help="read CalculiX results of an earlier run in --out")
     args = parser.parse_args()
     fem_resolutions = [1, 2, 3] if args.fine else [1, 2]
     results = {}
     for case in all_cases():
         print("%s: voxels %s, labels %s" % (case.name, "x".join(map(str, case.voxels.shape)),
                                            {int(k): int(v) for k, v in zip(*np.unique(case.voxels, return_counts=True))}))
-        record, finest = run_case(args.mss, case, args.out, fem_resolutions, [1, 2])
+        mss_resolutions = [int(r) for r in args.mss_resolutions.split(",")]
+        record, finest = run_case(args.mss, case, args.out, fem_resolutions, mss_resolutions, args.reuse)
         results[case.name] = record
         if case.name == "layered_same_nu":
             record["series_reaction"] = series_reaction(case)
-            print("  uniaxial-stress (Reuss) bound: reaction %.6g N (mss resolution 2: %.6g N, FEM: %.6g N)" % (
-                record["series_reaction"], record["mss"][2]["reaction_mss"], record["mss"][2]["reaction_fem"]))
+            print("  uniaxial-stress (Reuss) bound: reaction %.6g N (finest mss: %.6g N, FEM: %.6g N)" % (
+                record["series_reaction"], record["mss"][mss_resolutions[-1]]["reaction_mss"],
+                record["mss"][mss_resolutions[-1]]["reaction_fem"]))
         for r, m in record["mss"].items():
             print("  mss resolution %d (%s cells, %.2f s): reaction %.3e, x1 displacement %.3e, field L2 %.3e" % (
                 r, "x".join(map(str, case.cells(r))), m["wall_seconds"], m["reaction_error"],
