@@ -63,8 +63,14 @@ PetscErrorCode PostStep(TS ts) {
   PetscCall(TSGetStepNumber(ts, &step));
   PetscCall(TSGetTime(ts, &time));
   PetscCall(run.formulation->AfterStep(ts, time));
-  StepView view(ts, *run.simulation, *run.formulation,
-                step % run.check_interval == 0 || time >= run.final_time);
+  // the last step is always checked: its time may fall short of ts_max_time by round-off (a run of
+  // fixed steps ends at its step cap)
+  PetscReal dt;
+  PetscCall(TSGetTimeStep(ts, &dt));
+  const bool last = time >= run.final_time - 1e-9 * std::abs(dt) ||
+                    (run.step_cap > 0 && step >= run.step_cap) ||
+                    (run.step_limit > 0 && step >= run.step_limit);
+  StepView view(ts, *run.simulation, *run.formulation, step % run.check_interval == 0 || last);
   for (auto &monitor : run.monitors) {
     PetscCall(monitor->AfterStep(view));
     if (view.message.empty()) continue;
