@@ -8,7 +8,9 @@
 #include "model/element_topology.hpp"
 #include "model/volume_element.hpp"
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 
 namespace mss {
 
@@ -24,6 +26,8 @@ int NeighbourSlot(int di, int dj, int dk) {
 
 VolumePressure::~VolumePressure() {
   VecDestroy(&pressure_);
+  VecDestroy(&gradient_scale_);
+  VecDestroy(&scaled_residual_);
   VecDestroy(&inverse_mass_);
   MatDestroy(&preconditioner_);
   KSPDestroy(&solver_);
@@ -42,6 +46,9 @@ PetscErrorCode VolumePressure::Setup(const MechanicalSystem &system) {
     compliance_[c] = 1.0 / system.Model().Constants(c).volume_energy_scale;
   PetscCall(VecCreateMPI(lattice.Comm(), lattice.LocalCellCount(), PETSC_DETERMINE, &pressure_));
   PetscCall(VecSet(pressure_, 0.0));
+  PetscCall(VecDuplicate(pressure_, &gradient_scale_));
+  PetscCall(VecSet(gradient_scale_, 1.0));
+  PetscCall(VecDuplicate(pressure_, &scaled_residual_));
   gradients_.assign(24 * (size_t)lattice.LocalCellCount(), 0.0);
 
   PetscCall(lattice.CreateParticleVector(&inverse_mass_));
@@ -205,7 +212,9 @@ PetscErrorCode VolumePressure::Residual(Vec positions, Vec residual) const {
 
 PetscErrorCode VolumePressure::Solve(Vec residual, Vec correction) {
   PetscFunctionBeginUser;
-  PetscCall(KSPSolve(solver_, residual, correction));
+  PetscCall(VecPointwiseMult(scaled_residual_, residual, gradient_scale_));
+  PetscCall(KSPSolve(solver_, scaled_residual_, correction));
+  PetscCall(VecPointwiseMult(correction, correction, gradient_scale_));
   KSPConvergedReason reason;
   PetscCall(KSPGetConvergedReason(solver_, &reason));
   PetscCheck(
@@ -217,12 +226,18 @@ PetscErrorCode VolumePressure::Solve(Vec residual, Vec correction) {
 }
 
 PetscErrorCode VolumePressure::SetGradients(Vec positions) {
+  const double spacing = system_->Lattice().GetLattice().Spacing();
+  const double rest_norm = std::sqrt(1.5) * spacing * spacing; // |G0| of a rest cube: 24 entries of h^2 / 4
+  PetscScalar *scale;
   PetscFunctionBeginUser;
+  PetscCall(VecGetArray(gradient_scale_, &scale));
   PetscCall(VisitCells(system_->Lattice(), positions, [&](PetscInt c, const ElementVectors &element) {
     const ElementVectors gradient = ElementVolumeGradient(AveragedEdgeVectors(element));
     std::copy(gradient.data(), gradient.data() + 24, gradients_.data() + 24 * (size_t)c);
+    scale[c] = rest_norm / std::max(gradient.norm(), 1e-3 * rest_norm);
     return PETSC_SUCCESS;
   }));
+  PetscCall(VecRestoreArray(gradient_scale_, &scale));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

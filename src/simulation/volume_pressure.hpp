@@ -5,11 +5,15 @@
 //   V(y) - V0 - p / s = 0,   y = y_explicit - dt^2 W G^T p,   s = kappa / V0,
 // where G holds the cells' volume gradients (rows) at the start of the step and W the inverse
 // lumped masses (zero on constrained coordinates). Newton on p with the Jacobian replaced by
-//   P = dt^2 G0 W G0^T + 1/s   (G0: the gradients of the rest cells),
-// the mass-weighted Schur complement of the volume constraints: a cell-centred SPD matrix with the
-// 27-point pattern of cells sharing a particle, assembled once (own rows only, so the assembly is
-// the same at every rank count) and factored once per step size. Every cell is a cube at rest, so
-// G0 is known in closed form on every rank, also for the neighbours of a rank's cells.
+//   S P S,   P = dt^2 G0 W G0^T + 1/s   (G0: the gradients of the rest cells),
+// P the mass-weighted Schur complement of the volume constraints at rest: a cell-centred SPD
+// matrix with the 27-point pattern of cells sharing a particle, assembled once (own rows only, so
+// the assembly is the same at every rank count) and factored once per step size. Every cell is a
+// cube at rest, so G0 is known in closed form on every rank, also for the neighbours of a rank's
+// cells. S = diag(|G_c| / |G0|) carries each cell's present gradient size into it (applied as
+// S^-1 P^-1 S^-1): a stretched cell's volume responds more to its pressure than a rest cell's, and
+// with P alone the iteration overshoots and diverges once cells are strongly stretched (springs
+// at 100 % strain in a soft body sagging under gravity).
 // The KSP (prefix pressure_) applies P^-1: a direct solve up to pressure_direct_cell_limit cells.
 #pragma once
 
@@ -68,6 +72,8 @@ private:
   Vec pressure_ = nullptr;
   Vec inverse_mass_ = nullptr;    ///< ghosted particle vector, 0 on constrained coordinates
   std::vector<double> gradients_; ///< 24 per local cell: dV/dP at the step's start
+  /// per local cell |G0| / |G| (cell vector): P^-1 is applied as S P0^-1 S, S = diag(scale)
+  Vec gradient_scale_ = nullptr, scaled_residual_ = nullptr;
   std::vector<PetscInt> columns_; ///< 27 per local cell: PETSc cell index of each neighbour, -1 if none
   std::vector<double> couplings_; ///< 27 per local cell: (G0 W G0^T) entries of the row
   Mat preconditioner_ = nullptr;
