@@ -54,6 +54,9 @@ CASES = [
     # parts touching at one corner only: a failed run with its summary, not an internal error
     (STATIC + ["-lattice_mask", "CORNER"], 3, "static solve failed"),
     (["-material_nu", "-nan"], 2, "material_nu = nan is invalid"),
+    # a blow-up within the last 20 steps (between two state checks) is caught at the last step
+    (["-ts_type", "verlet", "-force_dt", "true", "-ts_dt", "0.0021213", "-ts_max_time", "0.0275769",
+      "-checkpoint_interval", "0"], 3, "non-finite positions or velocities at step 13"),
 ]
 
 # Scene files that are not usable scenes: (name, content, text in the one line on stderr).

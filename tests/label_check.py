@@ -330,16 +330,15 @@ def anatomy(mpiexec, mss, workdir):
     check(summary["status"] == "ok" and cells == {"1": 16323, "2": 11442} and summary["label_image"]["axes"] == "-i+j+k",
           "anatomy at 2 ranks: %s, cells per label %s, axes %s, %s" % (
               summary["status"], cells, summary["label_image"]["axes"], summary["integrator"]))
-    # much softer tissue blows up under implicit_volume by t = 0.05 s (docs/labels.md); the run's last
-    # step, 0.05 s short by round-off, must still be checked: a failed run, not "ok" with V/V0 = -4e197
+    # much softer tissue (springs stretched by up to 130 %) runs with the default integrator too
     directory = os.path.join(workdir, "anatomy-soft")
-    result = run(mpiexec, mss, 1, os.path.join(ROOT, "runs", "labels", "anatomy.yaml"), directory,
-                 ["-lattice_labels", image, "-material_label_1_E", "1.5e3", "-material_label_2_E", "4e3",
-                  "-ts_max_time", "0.05"], check=False)
+    run(mpiexec, mss, 2, os.path.join(ROOT, "runs", "labels", "anatomy.yaml"), directory,
+        ["-lattice_labels", image, "-material_label_1_E", "1.5e3", "-material_label_2_E", "4e3",
+         "-ts_max_time", "0.08"], check=False)
     summary = summary_of(directory)
-    check(result.returncode == 3 and summary["status"].startswith(("inverted cell", "blow-up")),
-          "a state that blew up between checks is caught at the last step: exit %d, %s" % (
-              result.returncode, summary["status"][:60]))
+    check(summary["status"] == "ok" and summary["minimum_volume_ratio"] > 0.8,
+          "soft anatomy (E 1.5 and 4 kPa) to 0.08 s under %s: %s, minimum V/V0 %.3f" % (
+              summary["integrator"], summary["status"][:60], summary["minimum_volume_ratio"]))
 
 
 def main():
