@@ -87,7 +87,8 @@ fi
 
 # 2. preemption and requeue of a long run
 scene=tests/scenes/checkpoint_block.yaml
-options=(-ts_max_time 3 -checkpoint_interval 0.25 -progress_interval 0)
+# a fixed small step, so that the run lasts about 2 s: the signal must arrive while it runs
+options=(-ts_max_time 3 -ts_dt 5e-5 -checkpoint_interval 0.25 -progress_interval 0)
 $launcher -n 2 "$mss" run "$scene" -output_dir "$work/continuous" "${options[@]}" > /dev/null
 job=$(sbatch --parsable -n 2 -o "$work/long.out" --export=ALL,MSS="$mss",MSS_LAUNCHER="$launcher" \
   cluster/long_run.sbatch "$scene" "$work/long" "${options[@]}")
