@@ -7,5 +7,6 @@ material:
   E: 20e3
   nu: 0.4999
 ts:
+  type: verlet # the explicit step (the default here, implicit_volume, would set up its pressure solver)
   max_steps: 1
 progress_interval: 0

@@ -195,6 +195,7 @@ bool IsInteriorCell(const Lattice &grid, const std::array<GlobalId, 3> &index, C
     for (int dj = -1; dj <= 1; ++dj)
       for (int di = -1; di <= 1; ++di)
         if (!grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk)) return false;
+  if (grid.Labels().size() == 1) return true; // one label: every existing cell has it
   bool same = true;
   for (const int s : interior_springs)
     ForEachSharingCell(index, element_springs[s],
