@@ -10,6 +10,7 @@ bc:
   z0: fixed
 gravity: 0,0,-9.81
 ts:
+  type: verlet # explicit, as said (the default here is implicit_volume)
   max_steps: 6
 checkpoint_interval: 1e-12
 checkpoint_keep: 1
