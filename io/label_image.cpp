@@ -101,6 +101,59 @@ void NiftiAxes(const nifti_image &nim, int axis[3], bool flip[3]) {
   }
 }
 
+/// What is wrong with the image's shape, voxel sizes or scaling for a label map, or "".
+std::string CheckNiftiHeader(const nifti_image &nim, const std::string &file) {
+  const double dims[3] = {nim.dx, nim.dy, nim.dz};
+  if (nim.nx < 1 || nim.ny < 1 || nim.nz < 1 || nim.nt > 1 || nim.nu > 1 || nim.nv > 1 || nim.nw > 1)
+    return "the NIfTI file '" + file + "' has " + std::to_string(nim.ndim) +
+           " dimensions: a label map is one 3-D volume";
+  if (!(dims[0] > 0 && dims[1] > 0 && dims[2] > 0) || !std::isfinite(dims[0] * dims[1] * dims[2]))
+    return "the NIfTI file '" + file + "' has voxel sizes " + std::to_string(dims[0]) + ", " +
+           std::to_string(dims[1]) + ", " + std::to_string(dims[2]) + ": they must be > 0";
+  if (nim.scl_slope != 0 && !(nim.scl_slope == 1 && nim.scl_inter == 0))
+    return "the NIfTI file '" + file + "' scales its values (scl_slope " + std::to_string(nim.scl_slope) +
+           "): a label map must store its labels unscaled";
+  return "";
+}
+
+/// The image's values (NIfTI order) on the lattice's axes (NiftiAxes), with the voxel sizes in
+/// metres, the axes and the world position of the lattice's corner.
+void ReorientNifti(const nifti_image &nim, const std::vector<std::int64_t> &values, Voxels &voxels,
+                   LabelImage &image) {
+  int axis[3];
+  bool flip[3];
+  NiftiAxes(nim, axis, flip);
+  const int64_t size[3] = {nim.nx, nim.ny, nim.nz};
+  const double dims[3] = {nim.dx, nim.dy, nim.dz}, unit = MetresPerUnit(nim.xyz_units);
+  image.axes.clear();
+  for (int w = 0; w < 3; ++w) {
+    voxels.count[w] = size[axis[w]];
+    image.voxel_size[w] = unit * dims[axis[w]];
+    image.axes += std::string(flip[w] ? "-" : "+") + "ijk"[axis[w]];
+  }
+  voxels.labels.assign(values.size(), 0);
+  int64_t lattice[3], source[3];
+  for (lattice[2] = 0; lattice[2] < voxels.count[2]; ++lattice[2])
+    for (lattice[1] = 0; lattice[1] < voxels.count[1]; ++lattice[1])
+      for (lattice[0] = 0; lattice[0] < voxels.count[0]; ++lattice[0]) {
+        for (int w = 0; w < 3; ++w)
+          source[axis[w]] = flip[w] ? voxels.count[w] - 1 - lattice[w] : lattice[w];
+        voxels.labels[lattice[0] + voxels.count[0] * (lattice[1] + voxels.count[1] * lattice[2])] =
+            values[source[0] + size[0] * (source[1] + size[1] * source[2])];
+      }
+  // World position of the lattice's corner: the outer corner of its first voxel.
+  const bool has_affine = nim.sform_code > 0 || nim.qform_code > 0;
+  const nifti_dmat44 &m = nim.sform_code > 0 ? nim.sto_xyz : nim.qto_xyz;
+  double corner[3];
+  for (int w = 0; w < 3; ++w)
+    corner[axis[w]] = flip[w] ? voxels.count[w] - 0.5 : -0.5;
+  for (int r = 0; r < 3; ++r)
+    image.origin[r] =
+        has_affine
+            ? unit * (m.m[r][0] * corner[0] + m.m[r][1] * corner[1] + m.m[r][2] * corner[2] + m.m[r][3])
+            : 0.0;
+}
+
 std::string ReadNiftiLabels(const std::string &file, Voxels &voxels, LabelImage &image) {
   nifti_set_debug_level(0);
   int header_version = 0; // 1 or 2, from the header's own size
@@ -110,58 +163,16 @@ std::string ReadNiftiLabels(const std::string &file, Voxels &voxels, LabelImage 
     return "the label file '" + file + "' is not a NIfTI-1 or NIfTI-2 image (its header is not NIfTI's)";
   }
   free(header);
+  image.format = header_version == 2 ? "nifti2" : "nifti1";
   nifti_image *nim = nifti_image_read(file.c_str(), 1);
   if (!nim || !nim->data) {
     if (nim) nifti_image_free(nim);
     return "cannot read the NIfTI file '" + file + "' (truncated or corrupted file?)";
   }
-  std::string error;
-  const double dims[3] = {nim->dx, nim->dy, nim->dz};
-  if (nim->nx < 1 || nim->ny < 1 || nim->nz < 1 || nim->nt > 1 || nim->nu > 1 || nim->nv > 1 || nim->nw > 1)
-    error = "the NIfTI file '" + file + "' has " + std::to_string(nim->ndim) +
-            " dimensions: a label map is one 3-D volume";
-  else if (!(dims[0] > 0 && dims[1] > 0 && dims[2] > 0) || !std::isfinite(dims[0] * dims[1] * dims[2]))
-    error = "the NIfTI file '" + file + "' has voxel sizes " + std::to_string(dims[0]) + ", " +
-            std::to_string(dims[1]) + ", " + std::to_string(dims[2]) + ": they must be > 0";
-  else if (nim->scl_slope != 0 && !(nim->scl_slope == 1 && nim->scl_inter == 0))
-    error = "the NIfTI file '" + file + "' scales its values (scl_slope " + std::to_string(nim->scl_slope) +
-            "): a label map must store its labels unscaled";
   std::vector<std::int64_t> values;
+  std::string error = CheckNiftiHeader(*nim, file);
   if (error.empty()) error = NiftiValues(*nim, file, values);
-  if (error.empty()) {
-    int axis[3];
-    bool flip[3];
-    NiftiAxes(*nim, axis, flip);
-    const int64_t size[3] = {nim->nx, nim->ny, nim->nz};
-    const double unit = MetresPerUnit(nim->xyz_units);
-    image.axes.clear();
-    for (int w = 0; w < 3; ++w) {
-      voxels.count[w] = size[axis[w]];
-      image.voxel_size[w] = unit * dims[axis[w]];
-      image.axes += std::string(flip[w] ? "-" : "+") + "ijk"[axis[w]];
-    }
-    voxels.labels.assign(values.size(), 0);
-    int64_t lattice[3], source[3];
-    for (lattice[2] = 0; lattice[2] < voxels.count[2]; ++lattice[2])
-      for (lattice[1] = 0; lattice[1] < voxels.count[1]; ++lattice[1])
-        for (lattice[0] = 0; lattice[0] < voxels.count[0]; ++lattice[0]) {
-          for (int w = 0; w < 3; ++w)
-            source[axis[w]] = flip[w] ? voxels.count[w] - 1 - lattice[w] : lattice[w];
-          voxels.labels[lattice[0] + voxels.count[0] * (lattice[1] + voxels.count[1] * lattice[2])] =
-              values[source[0] + size[0] * (source[1] + size[1] * source[2])];
-        }
-    // World position of the lattice's corner: the outer corner of its first voxel.
-    const nifti_dmat44 &m = nim->sform_code > 0 ? nim->sto_xyz : nim->qto_xyz;
-    double corner[3];
-    for (int w = 0; w < 3; ++w)
-      corner[axis[w]] = flip[w] ? voxels.count[w] - 0.5 : -0.5;
-    for (int r = 0; r < 3; ++r)
-      image.origin[r] =
-          (nim->sform_code > 0 || nim->qform_code > 0)
-              ? unit * (m.m[r][0] * corner[0] + m.m[r][1] * corner[1] + m.m[r][2] * corner[2] + m.m[r][3])
-              : 0.0;
-  }
-  image.format = header_version == 2 ? "nifti2" : "nifti1";
+  if (error.empty()) ReorientNifti(*nim, values, voxels, image);
   nifti_image_free(nim);
   return error;
 }

@@ -235,7 +235,10 @@ def nifti(mss, workdir):
         ok = summary is not None and summary["label_image"]["axes"] == "-i+j+k" and np.allclose(
             summary["label_image"]["voxel_size"], 0.002) and summary["label_image"]["format"] == name.split("-")[0]
         ok = ok and np.array_equal(frame_label_array(directory, labels.shape), expected_ras)
-        check(ok, "%s%s: LAS voxels of 2 mm -> axes -i+j+k, h = 2 mm, the frames' labels are the image's in RAS (%s)"
+        # the lattice corner is the outer corner of image voxel (4, 0, 0): x = -2 (4.5) + 10 mm, ...
+        ok = ok and np.allclose(summary["label_image"]["origin"], [0.001, -0.005, -0.001], atol=1e-12)
+        check(ok, "%s%s: LAS voxels of 2 mm -> axes -i+j+k, h = 2 mm, origin (1, -5, -1) mm, the frames' labels are "
+                  "the image's in RAS (%s)"
               % (name, extension, result.stderr.strip()[-160:]))
     # metres, an anisotropic image resampled onto lattice_spacing
     path = os.path.join(workdir, "anisotropic.nii.gz")
