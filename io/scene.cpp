@@ -65,7 +65,6 @@ static PetscErrorCode ReadLatticeOptions(PetscOptionItems *PetscOptionsObject, M
   PetscBool spacing_given = PETSC_FALSE;
   PetscCall(PetscOptionsReal("-lattice_spacing", "cell edge length h (m)", nullptr, scene.spacing,
                              &scene.spacing, &spacing_given));
-  scene.spacing_given = spacing_given;
   const char *shapes[] = {"box", "sphere", "cylinder", "ellipsoid", "LatticeShape", "", nullptr};
   PetscCall(ReadEnumOption(PetscOptionsObject, "-lattice_shape", "which cells of the box exist", shapes,
                            scene.shape));

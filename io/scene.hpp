@@ -27,7 +27,6 @@ struct Scene {
   LatticeShape shape = LatticeShape::box;
   std::string mask_file;
   std::string labels_file; ///< lattice_labels: a label map (io/label_image.hpp)
-  bool spacing_given = false;
   // model
   Material material; ///< material_*: every cell's, or the default of each label's
   /// material_label_L_*: the labels given materials of their own, increasing, each complete (the

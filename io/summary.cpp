@@ -67,18 +67,19 @@ static void WriteLabels(std::ostream &out, const RunSummary &s) {
         << ", \"minimum_volume_ratio\": " << Number(l.minimum_volume_ratio) << "}";
   }
   out << "\n  },\n";
-  const LabelImageSummary &image = s.label_image;
-  if (image.file.empty()) return;
+  const LabelImageSummary &summary = s.label_image;
+  const LabelImage &image = summary.image;
+  if (summary.file.empty()) return;
   auto triple = [&](const auto &v) {
     std::ostringstream text;
     text << "[" << Number(v[0]) << ", " << Number(v[1]) << ", " << Number(v[2]) << "]";
     return text.str();
   };
-  out << "  \"label_image\": {\"file\": " << Quote(image.file) << ", \"format\": " << Quote(image.format)
+  out << "  \"label_image\": {\"file\": " << Quote(summary.file) << ", \"format\": " << Quote(image.format)
       << ", \"voxels\": " << triple(image.voxels) << ", \"voxel_size\": " << triple(image.voxel_size)
       << ", \"axes\": " << Quote(image.axes) << ", \"origin\": " << triple(image.origin)
       << ", \"resampled\": " << (image.resampled ? "true" : "false")
-      << ", \"spacing\": " << Number(image.spacing) << ", \"cells\": " << triple(image.cells) << "},\n";
+      << ", \"spacing\": " << Number(summary.spacing) << ", \"cells\": " << triple(summary.cells) << "},\n";
 }
 
 std::string SummaryJson(const RunSummary &s) {

@@ -2,6 +2,7 @@
 // failure. Plain data in, JSON out; no MPI beyond the rank check.
 #pragma once
 
+#include "io/label_image.hpp"
 #include "io/scene.hpp"
 
 #include "common/petsc_compat.hpp"
@@ -42,13 +43,12 @@ struct LabelSummary {
   double volume_initial = 0, volume_final = 0, minimum_volume_ratio = 1;
 };
 
-/// lattice_labels: the label file's geometry.
+/// lattice_labels: the label file, its geometry as read, and the lattice made of it.
 struct LabelImageSummary {
-  std::string file, format, axes;
-  std::array<long long, 3> voxels = {0, 0, 0}, cells = {0, 0, 0};
-  std::array<double, 3> voxel_size = {0, 0, 0}, origin = {0, 0, 0};
+  std::string file;
+  LabelImage image;
+  std::array<GlobalId, 3> cells = {0, 0, 0};
   double spacing = 0;
-  bool resampled = false;
 };
 
 /// realtime true: how far the wall clock got ahead of simulated time.

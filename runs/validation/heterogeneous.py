@@ -142,9 +142,7 @@ def store_reference(case, finest, resolution, directory):
     """The finest FEM field at the particles of the CTest lattice, as store_reference.py stores."""
     cells = case.cells(resolution)
     spacing = case.spacing(resolution)
-    index = np.indices(cells + 1).reshape(3, -1).T
-    order = np.lexsort((index[:, 0], index[:, 1], index[:, 2]))  # natural order: i fastest
-    points = index[order] * spacing
+    points = calculix.reference_positions(cells, spacing, np.arange(np.prod(cells + 1)))  # natural order
     record = {"case": case.name, "resolution": resolution, "lattice_cells": cells.tolist(), "lattice_spacing": spacing,
               "fem_elements": list(finest.mesh.elements.tolist()),
               "displacement": finest.sample(points).tolist(),

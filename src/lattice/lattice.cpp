@@ -63,15 +63,18 @@ Lattice Lattice::Shape(LatticeShape shape, std::array<GlobalId, 3> cells, double
   return lattice;
 }
 
+bool Lattice::HasBoxSize(size_t values, const char *what) {
+  if (static_cast<GlobalId>(values) == BoxCellCount()) return true;
+  mask_error_ = std::string(what) + " has " + std::to_string(values) + " values, expected " +
+                std::to_string(BoxCellCount());
+  existing_cells_ = 0;
+  return false;
+}
+
 Lattice Lattice::Masked(std::array<GlobalId, 3> cells, double spacing, std::vector<std::uint8_t> mask) {
   Lattice lattice = Box(cells, spacing);
   lattice.shape_ = LatticeShape::mask;
-  if (static_cast<GlobalId>(mask.size()) != lattice.BoxCellCount()) {
-    lattice.mask_error_ = "the lattice mask has " + std::to_string(mask.size()) + " values, expected " +
-                          std::to_string(lattice.BoxCellCount());
-    lattice.existing_cells_ = 0;
-    return lattice;
-  }
+  if (!lattice.HasBoxSize(mask.size(), "the lattice mask")) return lattice;
   GlobalId count = 0;
   for (std::uint8_t &value : mask) {
     if (value > 1) {
@@ -90,12 +93,7 @@ Lattice Lattice::Masked(std::array<GlobalId, 3> cells, double spacing, std::vect
 Lattice Lattice::Labeled(std::array<GlobalId, 3> cells, double spacing, std::vector<CellLabel> labels) {
   Lattice lattice = Box(cells, spacing);
   lattice.shape_ = LatticeShape::labels;
-  if (static_cast<GlobalId>(labels.size()) != lattice.BoxCellCount()) {
-    lattice.mask_error_ = "the label map has " + std::to_string(labels.size()) + " values, expected " +
-                          std::to_string(lattice.BoxCellCount());
-    lattice.existing_cells_ = 0;
-    return lattice;
-  }
+  if (!lattice.HasBoxSize(labels.size(), "the label map")) return lattice;
   lattice.mask_.resize(labels.size());
   for (size_t c = 0; c < labels.size(); ++c)
     lattice.mask_[c] = labels[c] != 0;

@@ -86,6 +86,8 @@ private:
   std::vector<GlobalId> label_cell_counts_ = {0};
   /// Fills labels_present_ and label_cell_counts_.
   void CountLabels();
+  /// Whether `values` is one per cell of the box; else records the error naming `what`.
+  bool HasBoxSize(size_t values, const char *what);
   GlobalId existing_cells_ = 0;
   std::string mask_error_;
 };

@@ -88,7 +88,7 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const std::v
   PetscCall(VecGhostRestoreLocalForm(mass_, &local));
   PetscCall(VecGhostUpdateBegin(mass_, ADD_VALUES, SCATTER_REVERSE));
   PetscCall(VecGhostUpdateEnd(mass_, ADD_VALUES, SCATTER_REVERSE));
-  ClassifyCells();
+  ClassifyCells(label_materials);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -237,10 +237,9 @@ OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3>
 
 } // namespace
 
-void ForceModel::ClassifyCells() {
+void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials) {
   const mss::Lattice &grid = lattice_->GetLattice();
   const auto &ids = lattice_->CellIds();
-  const std::vector<std::uint16_t> label_materials = LabelMaterials();
   std::vector<ClassEntry> interior, boundary, interface;
   std::vector<OwnedSprings> springs;
   for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {

@@ -110,8 +110,8 @@ private:
   /// assembly round `round`.
   PetscErrorCode AddCellHessians(const PetscScalar *x, const std::vector<PetscInt> &cells, PetscInt round,
                                  Mat stiffness) const;
-  /// Fills interior_, boundary_ and interface_.
-  void ClassifyCells();
+  /// Fills interior_, boundary_ and interface_; label_materials from LabelMaterials().
+  void ClassifyCells(const std::vector<std::uint16_t> &label_materials);
   /// Material index of every label (0 for labels absent from the lattice).
   std::vector<std::uint16_t> LabelMaterials() const;
 

@@ -29,9 +29,11 @@ std::vector<double> MaterialFingerprint(const Lattice &lattice, const std::vecto
                         (double)m.face_diagonals, (double)m.calibration});
   }
   std::uint64_t hash = 1469598103934665603ull;
-  for (GlobalId cell = 0; cell < lattice.BoxCellCount(); ++cell) {
-    hash = (hash ^ lattice.Label(cell)) * 1099511628211ull;
-  }
+  const std::array<GlobalId, 3> &n = lattice.Cells();
+  for (GlobalId k = 0; k < n[2]; ++k) // natural cell order
+    for (GlobalId j = 0; j < n[1]; ++j)
+      for (GlobalId i = 0; i < n[0]; ++i)
+        hash = (hash ^ lattice.Label(i, j, k)) * 1099511628211ull;
   fingerprint.push_back((double)(hash >> 32));
   fingerprint.push_back((double)(hash & 0xffffffffull));
   return fingerprint;
@@ -242,20 +244,16 @@ PetscErrorCode Simulation::RecordSetup() {
     summary_.labels.push_back(label);
   }
   if (!scene_.labels_file.empty()) {
-    LabelImageSummary &image = summary_.label_image;
-    image.file = scene_.labels_file, image.format = label_image_.format, image.axes = label_image_.axes;
-    image.resampled = label_image_.resampled, image.spacing = lattice_.Spacing();
-    for (int d = 0; d < 3; ++d) {
-      image.voxels[d] = label_image_.voxels[d], image.cells[d] = lattice_.Cells()[d];
-      image.voxel_size[d] = label_image_.voxel_size[d], image.origin[d] = label_image_.origin[d];
-    }
+    summary_.label_image = {scene_.labels_file, label_image_, lattice_.Cells(), lattice_.Spacing()};
+    const LabelImage &image = label_image_;
     std::string counts;
     for (const LabelSummary &label : summary_.labels)
       counts +=
           (counts.empty() ? "" : ", ") + std::to_string(label.label) + ": " + std::to_string(label.cells);
     PetscCall(Print("mss: label map %s (%s, %lld x %lld x %lld voxels%s): cells per label %s\n",
-                    scene_.labels_file.c_str(), image.format.c_str(), image.voxels[0], image.voxels[1],
-                    image.voxels[2], image.resampled ? ", resampled" : "", counts.c_str()));
+                    scene_.labels_file.c_str(), image.format.c_str(), (long long)image.voxels[0],
+                    (long long)image.voxels[1], (long long)image.voxels[2],
+                    image.resampled ? ", resampled" : "", counts.c_str()));
   }
   PetscCall(Print(
       "mss: %lld cells, %lld particles on %d ranks (cells/rank max %lld mean %.1f, ghosts/rank max %lld "
