@@ -53,11 +53,11 @@ endfunction()
 mss_layer(model src/model SOURCES material.cpp LINKS Eigen3::Eigen)
 mss_layer(common src/common SOURCES errors.cpp signals.cpp options.cpp problem_kinds.cpp
           LINKS Eigen3::Eigen MPI::MPI_CXX PkgConfig::PETSC)
-mss_layer(lattice src/lattice SOURCES lattice.cpp faces.cpp components.cpp LINKS mss_model mss_common)
+mss_layer(lattice src/lattice SOURCES lattice.cpp topology.cpp faces.cpp components.cpp LINKS mss_model mss_common)
 mss_layer(partition partition SOURCES block_partition.cpp distributed_lattice.cpp assembly_rounds.cpp LINKS mss_lattice ${METIS_LIBRARY})
 target_include_directories(mss_partition PRIVATE ${METIS_INCLUDE_DIR})
 mss_layer(io io SOURCES scene.cpp scene_file.cpp mask_file.cpp output_directory.cpp state_file.cpp summary.cpp frames.cpp
-          history_file.cpp checkpoint.cpp tool_options.cpp label_image.cpp label_options.cpp
+          history_file.cpp checkpoint.cpp tool_options.cpp topology_options.cpp label_image.cpp label_options.cpp
           LINKS mss_partition PkgConfig::HDF5 PkgConfig::YAML)
 target_include_directories(mss_io PRIVATE ${NIFTI_INCLUDE_DIR})
 target_link_libraries(mss_io PRIVATE ${NIFTI_LIBRARY} ${ZNZ_LIBRARY} z m)
@@ -82,7 +82,7 @@ mss_layer(simulation src/simulation
           SOURCES force_model.cpp force_model_stiffness.cpp force_model_measures.cpp cell_visitor.hpp
                   boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp volume_pressure.cpp integrator_choice.cpp
                   force_batches.cpp force_batches_baseline.cpp ${MSS_SIMD_SOURCES}
-                  linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp
+                  linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp topology_events.cpp topology_change.cpp
                   formulation.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
                   formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp
                   formulations/first_order_implicit.cpp formulations/integrator_state.cpp

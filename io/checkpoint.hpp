@@ -29,10 +29,15 @@ struct CheckpointHeader {
   std::vector<double> integrator_scalars; ///< scalar state of the integrator (e.g. BDF order and times)
   std::vector<double> tool_scalars;       ///< the tools' state (positions, live input), empty without tools
   std::vector<double> material_scalars;   ///< the cells' materials (Simulation::MaterialFingerprint)
+  // topology changes: removed cells and separated faces (ids, exact in doubles), the events' state
+  std::vector<double> removed_cells, separated_faces, topology_scalars;
+  std::vector<double> frame_meshes; ///< per frame written: its mesh number, particles, cells
 
   /// The optional small datasets: written when not empty, read when present.
   std::vector<std::pair<const char *, std::vector<double> *>> OptionalScalars() {
-    return {{"tool_scalars", &tool_scalars}, {"material_scalars", &material_scalars}};
+    return {{"tool_scalars", &tool_scalars},         {"material_scalars", &material_scalars},
+            {"removed_cells", &removed_cells},       {"separated_faces", &separated_faces},
+            {"topology_scalars", &topology_scalars}, {"frame_meshes", &frame_meshes}};
   }
 };
 

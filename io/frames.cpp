@@ -9,6 +9,7 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <sstream>
 
@@ -41,14 +42,102 @@ static PetscErrorCode WriteHdf5Atomically(MPI_Comm comm, const std::string &file
 }
 
 PetscErrorCode FrameWriter::Setup(const DistributedLattice &lattice, Vec reference,
-                                  const std::string &directory) {
+                                  const std::string &directory, int mesh) {
   PetscFunctionBeginUser;
-  lattice_ = &lattice;
   directory_ = directory;
+  mesh_ = mesh;
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
   if (rank == 0) mkdir((directory + "/frames").c_str(), 0755);
   PetscCallMPI(MPI_Barrier(lattice.Comm()));
+  PetscCall(WriteMesh(lattice, reference));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode FrameWriter::ChangeMesh(const DistributedLattice &lattice, Vec reference) {
+  PetscFunctionBeginUser;
+  ++mesh_;
+  PetscCall(WriteMesh(lattice, reference));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::string FrameWriter::MeshName(int mesh) {
+  return mesh == 0 ? "frames/mesh.h5" : "frames/mesh-" + std::to_string(mesh) + ".h5";
+}
+
+std::vector<double> FrameWriter::Meshes() const {
+  std::vector<double> meshes = {(double)mesh_};
+  for (const FrameMesh &frame : frame_meshes_)
+    meshes.insert(meshes.end(), {(double)frame.mesh, (double)frame.particles, (double)frame.cells,
+                                 (double)frame.separated_faces});
+  return meshes;
+}
+
+void FrameWriter::ContinueSeries(const std::vector<double> &times, const std::vector<double> &meshes) {
+  times_ = times;
+  index_end_ = -1;
+  frame_meshes_.clear();
+  for (size_t n = 1; n + 3 < meshes.size(); n += 4)
+    frame_meshes_.push_back(
+        {(int)meshes[n], (GlobalId)meshes[n + 1], (GlobalId)meshes[n + 2], (GlobalId)meshes[n + 3]});
+  // a checkpoint without them: every frame in the current mesh
+  while (frame_meshes_.size() < times_.size())
+    frame_meshes_.push_back(
+        {mesh_, lattice_->GlobalParticleCount(), lattice_->GlobalCellCount(), separated_faces_});
+}
+
+// The separated faces as quadrilaterals, one per side, in natural particle indices, sorted by
+// face: rank 0 gathers them (they are few).
+static PetscErrorCode SeparatedFaceQuads(const DistributedLattice &lattice,
+                                         const std::vector<GlobalId> &particle_index,
+                                         std::vector<std::int64_t> &quads) {
+  PetscFunctionBeginUser;
+  const Lattice &grid = lattice.GetLattice();
+  std::vector<double> local; // face id, side, 4 corners
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
+    const std::array<GlobalId, 3> index = grid.CellIndex(lattice.CellIds()[c]);
+    for (int axis = 0; axis < 3; ++axis)
+      for (int high = 0; high <= 1; ++high) {
+        std::array<GlobalId, 3> low_cell = index;
+        low_cell[axis] -= 1 - high;
+        if (low_cell[axis] < 0) continue;
+        const GlobalId face = Lattice::FaceId(grid.CellId(low_cell[0], low_cell[1], low_cell[2]), axis);
+        if (!grid.FaceSeparated(face)) continue;
+        local.insert(local.end(), {(double)face, (double)high});
+        const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+        for (const int corner : {0, 1, 3, 2}) // around the face
+          local.push_back(
+              (double)particle_index[lattice.Corners()[8 * c + (high << axis) + ((corner & 1) << u) +
+                                                       ((corner >> 1) << v)]]);
+      }
+  }
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(lattice.Comm(), &size));
+  int count = (int)local.size();
+  std::vector<int> counts(size), offsets(size + 1, 0);
+  PetscCallMPI(MPI_Gather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, 0, lattice.Comm()));
+  for (int r = 0; r < size; ++r)
+    offsets[r + 1] = offsets[r] + counts[r];
+  std::vector<double> all(offsets[size]);
+  PetscCallMPI(MPI_Gatherv(local.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                           MPI_DOUBLE, 0, lattice.Comm()));
+  std::vector<std::array<std::int64_t, 6>> rows(all.size() / 6);
+  for (size_t n = 0; n < rows.size(); ++n)
+    for (int m = 0; m < 6; ++m)
+      rows[n][m] = (std::int64_t)all[6 * n + m];
+  std::sort(rows.begin(), rows.end());
+  quads.clear();
+  for (const auto &row : rows)
+    quads.insert(quads.end(), row.begin() + 2, row.end());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode FrameWriter::WriteMesh(const DistributedLattice &lattice, Vec reference) {
+  PetscFunctionBeginUser;
+  lattice_ = &lattice;
+  for (Vec *vector : {&natural_positions_, &natural_reference_, &cell_values_, &natural_cell_values_})
+    PetscCall(VecDestroy(vector));
+  const std::string directory = directory_;
   PetscCall(lattice.PrepareCellOutput());
   PetscCall(lattice.CreateNaturalVector(&natural_positions_));
   PetscCall(lattice.CreateNaturalVector(&natural_reference_));
@@ -81,9 +170,18 @@ PetscErrorCode FrameWriter::Setup(const DistributedLattice &lattice, Vec referen
   PetscCall(VecDestroy(&topology));
   PetscCall(VecDestroy(&natural_topology));
 
-  PetscCall(
-      WriteHdf5Atomically(lattice.Comm(), directory + "/frames/mesh.h5", [&](hid_t file) -> PetscErrorCode {
+  std::vector<std::int64_t> quads;
+  PetscCall(SeparatedFaceQuads(lattice, particle_index, quads));
+  PetscMPIInt rank;
+  PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
+  PetscCallMPI(
+      MPI_Bcast(&(separated_faces_ = (GlobalId)quads.size() / 4), 1, MPI_INT64_T, 0, lattice.Comm()));
+  PetscCall(WriteHdf5Atomically(
+      lattice.Comm(), directory + "/" + MeshName(mesh_), [&](hid_t file) -> PetscErrorCode {
         PetscFunctionBeginUser;
+        if (separated_faces_ > 0)
+          PetscCall(WriteInt64Dataset(file, "separated_faces", separated_faces_, 4, 0,
+                                      rank == 0 ? separated_faces_ : 0, quads.data()));
         PetscCall(WriteInt64Dataset(file, "topology", cells, 8, lattice.NaturalCellOffset(), local_cells,
                                     connectivity.data()));
         PetscCall(WriteInt64Dataset(file, "cell_id", cells, 1, lattice.NaturalCellOffset(), local_cells,
@@ -106,17 +204,19 @@ static std::string DataItem(const std::string &dimensions, const char *type, con
          "\" Precision=\"8\" Format=\"HDF\">" + path + "</DataItem>";
 }
 
-std::string FrameWriter::GridText(size_t frame, GlobalId particles, GlobalId cells) const {
+std::string FrameWriter::GridText(size_t frame) const {
+  const FrameMesh &mesh = frame_meshes_[frame];
+  const GlobalId particles = mesh.particles, cells = mesh.cells;
   const std::string node_vectors = std::to_string(particles) + " 3", cell_count = std::to_string(cells);
   char file[64];
   std::snprintf(file, sizeof(file), "frames/frame-%06d.h5", (int)frame);
   const std::string path(file);
-  std::ostringstream xdmf;
+  std::ostringstream xdmf, surfaces;
   xdmf.precision(17);
   xdmf << "   <Grid Name=\"frame-" << frame << "\" GridType=\"Uniform\">\n"
        << "    <Time Value=\"" << times_[frame] << "\"/>\n"
        << "    <Topology TopologyType=\"Hexahedron\" NumberOfElements=\"" << cells << "\">"
-       << DataItem(cell_count + " 8", "Int", "frames/mesh.h5:/topology") << "</Topology>\n"
+       << DataItem(cell_count + " 8", "Int", MeshName(mesh.mesh) + ":/topology") << "</Topology>\n"
        << "    <Geometry GeometryType=\"XYZ\">" << DataItem(node_vectors, "Float", path + ":/position")
        << "</Geometry>\n"
        << "    <Attribute Name=\"displacement\" AttributeType=\"Vector\" Center=\"Node\">"
@@ -130,7 +230,16 @@ std::string FrameWriter::GridText(size_t frame, GlobalId particles, GlobalId cel
          << DataItem(std::to_string(particles) + (scalar ? "" : " 3"), "Float", path + ":/" + field)
          << "</Attribute>\n";
   xdmf << "   </Grid>\n";
-  if (surface_names_.empty()) return xdmf.str();
+  if (mesh.separated_faces > 0) // the separated faces, both sides, at this frame's positions
+    surfaces << "   <Grid Name=\"separated_faces\" GridType=\"Uniform\">\n"
+             << "    <Topology TopologyType=\"Quadrilateral\" NumberOfElements=\"" << mesh.separated_faces
+             << "\">"
+             << DataItem(std::to_string(mesh.separated_faces) + " 4", "Int",
+                         MeshName(mesh.mesh) + ":/separated_faces")
+             << "</Topology>\n"
+             << "    <Geometry GeometryType=\"XYZ\">" << DataItem(node_vectors, "Float", path + ":/position")
+             << "</Geometry>\n   </Grid>\n";
+  if (surface_names_.empty() && mesh.separated_faces == 0) return xdmf.str();
   // with surfaces (tools): the body and each surface, a spatial collection at this time
   std::string body = xdmf.str();
   body.replace(body.find("    <Time Value"), body.find("/>\n") + 3 - body.find("    <Time Value"), "");
@@ -139,7 +248,7 @@ std::string FrameWriter::GridText(size_t frame, GlobalId particles, GlobalId cel
   collection << "   <Grid Name=\"frame-" << frame
              << "-all\" GridType=\"Collection\" CollectionType=\"Spatial\">\n"
              << "    <Time Value=\"" << times_[frame] << "\"/>\n"
-             << body;
+             << body << surfaces.str();
   for (size_t s = 0; s < surface_names_.size(); ++s) {
     const std::string &name = surface_names_[s];
     collection << "   <Grid Name=\"" << name << "\" GridType=\"Uniform\">\n"
@@ -160,18 +269,18 @@ std::string FrameWriter::GridText(size_t frame, GlobalId particles, GlobalId cel
 // The first time (and after a restart) the whole index through a temporary file; then each frame
 // appended in place: its grid and the closing tags written over the old closing tags in one
 // write, so that the cost per frame is constant and a killed run leaves a valid index.
-bool FrameWriter::UpdateIndex(GlobalId particles, GlobalId cells) {
+bool FrameWriter::UpdateIndex() {
   static const std::string closing = "  </Grid>\n </Domain>\n</Xdmf>\n";
   const std::string path = directory_ + "/frames.xdmf";
   if (index_end_ < 0) {
     std::string xdmf = "<?xml version=\"1.0\" ?>\n<Xdmf Version=\"3.0\">\n <Domain>\n"
                        "  <Grid Name=\"mss\" GridType=\"Collection\" CollectionType=\"Temporal\">\n";
     for (size_t f = 0; f < times_.size(); ++f)
-      xdmf += GridText(f, particles, cells);
+      xdmf += GridText(f);
     index_end_ = (long long)xdmf.size();
     return WriteFileAtomically(directory_, "frames.xdmf", xdmf + closing);
   }
-  const std::string text = GridText(times_.size() - 1, particles, cells) + closing;
+  const std::string text = GridText(times_.size() - 1) + closing;
   const int descriptor = open(path.c_str(), O_WRONLY);
   if (descriptor < 0) return false;
   const bool ok = pwrite(descriptor, text.data(), text.size(), (off_t)index_end_) == (ssize_t)text.size();
@@ -253,9 +362,10 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<
     PetscFunctionReturn(PETSC_SUCCESS);
   }));
   times_.push_back(time);
+  frame_meshes_.push_back({mesh_, particles, cells, separated_faces_});
 
   int written = 1;
-  if (rank == 0) written = UpdateIndex(particles, cells);
+  if (rank == 0) written = UpdateIndex();
   PetscCallMPI(MPI_Bcast(&written, 1, MPI_INT, 0, lattice.Comm()));
   PetscCheck(written, lattice.Comm(), PETSC_ERR_FILE_WRITE, "cannot write '%s/frames.xdmf'",
              directory_.c_str());

@@ -44,8 +44,12 @@ public:
   FrameWriter &operator=(const FrameWriter &) = delete;
   ~FrameWriter();
 
-  /// Writes the mesh file; reference is the ghosted vector of rest positions. Collective.
-  PetscErrorCode Setup(const DistributedLattice &lattice, Vec reference, const std::string &directory);
+  /// Writes the mesh file (mesh number `mesh`: frames/mesh.h5 for 0, else frames/mesh-N.h5);
+  /// reference is the ghosted vector of rest positions. Collective.
+  PetscErrorCode Setup(const DistributedLattice &lattice, Vec reference, const std::string &directory,
+                       int mesh = 0);
+  /// After a topology change: the next mesh, on the new lattice; later frames use it. Collective.
+  PetscErrorCode ChangeMesh(const DistributedLattice &lattice, Vec reference);
   /// Writes one frame at `time` (positions and displacements, and the cell fields, the same
   /// names at every frame) and updates frames.xdmf. Collective.
   PetscErrorCode Write(double time, Vec positions, const std::vector<CellField> &cell_fields,
@@ -53,22 +57,32 @@ public:
                        const std::vector<FrameSurface> &surfaces = {});
   PetscInt FrameCount() const { return (PetscInt)times_.size(); }
   const std::vector<double> &Times() const { return times_; }
-  /// After a restart: the frames already written (their files stay).
-  void ContinueSeries(const std::vector<double> &times) {
-    times_ = times;
-    index_end_ = -1;
-  }
+  /// The current mesh number, then each frame's mesh number, particles, cells and separated
+  /// faces (for a checkpoint).
+  std::vector<double> Meshes() const;
+  /// After a restart: the frames already written (their files stay) and their meshes (Meshes()).
+  void ContinueSeries(const std::vector<double> &times, const std::vector<double> &meshes);
 
 private:
+  struct FrameMesh {
+    int mesh = 0;
+    GlobalId particles = 0, cells = 0, separated_faces = 0; ///< separated faces: quadrilaterals, 2 per face
+  };
+  static std::string MeshName(int mesh);
+  /// The mesh file of the current mesh: connectivity, ids, reference positions, separated faces.
+  PetscErrorCode WriteMesh(const DistributedLattice &lattice, Vec reference);
   /// The XDMF grid of one frame.
-  std::string GridText(size_t frame, GlobalId particles, GlobalId cells) const;
+  std::string GridText(size_t frame) const;
   /// Rank 0: frames.xdmf after the newest frame; false when it cannot be written.
-  bool UpdateIndex(GlobalId particles, GlobalId cells);
+  bool UpdateIndex();
 
   const DistributedLattice *lattice_ = nullptr;
   long long index_end_ = -1; ///< offset of the closing tags in frames.xdmf; -1: write it whole
   std::string directory_;
   std::vector<double> times_;
+  int mesh_ = 0;                         ///< the mesh of the next frames
+  GlobalId separated_faces_ = 0;         ///< quadrilaterals of separated faces in the current mesh
+  std::vector<FrameMesh> frame_meshes_;  ///< per frame written
   std::vector<std::string> field_names_; ///< the cell fields of the frames written so far
   std::vector<std::pair<std::string, bool>> particle_fields_; ///< name, scalar
   std::vector<std::array<std::size_t, 2>> surface_sizes_;     ///< points, triangles

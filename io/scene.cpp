@@ -243,6 +243,7 @@ PetscErrorCode ReadScene(MPI_Comm comm, Scene &scene) {
   PetscCall(ReadProblemOptions(PetscOptionsObject, comm, scene));
   PetscCall(ReadOutputOptions(PetscOptionsObject, comm, scene));
   PetscCall(ReadToolOptions(PetscOptionsObject, comm, scene));
+  PetscCall(ReadTopologyOptions(PetscOptionsObject, comm, scene));
   PetscOptionsEnd();
   PetscFunctionReturn(PETSC_SUCCESS);
 }

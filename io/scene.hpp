@@ -40,6 +40,17 @@ struct Scene {
   std::array<FaceCondition, face_count> faces;
   double damping_mass = 0, damping_stiffness = 0;
   std::vector<ToolDescription> tools; ///< rigid tools touching the body (io/tool_options.cpp)
+  // topology changes (io/topology_options.cpp)
+  /// A region whose cells are removed at a time: `remove_NAME_*`.
+  struct Removal {
+    std::string name;
+    double time = 0;
+    ToolShape region; ///< sphere (radius) or box (half_extents)
+    Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  };
+  std::vector<Removal> removals;
+  double tear_strain = 0; ///< material_tear_strain: 0 for no tearing
+  bool ChangesTopology() const;
   // initial state: x = X0 + diag(initial_stretch) X0, v = initial_velocity (dynamic)
   Eigen::Vector3d initial_stretch = Eigen::Vector3d::Zero();
   Eigen::Vector3d initial_velocity = Eigen::Vector3d::Zero();
@@ -79,6 +90,9 @@ PetscErrorCode ResolveLabelMaterials(MPI_Comm comm, const Scene &scene, const La
 
 /// Reads the tools (`tools`, `tool_NAME_*`) and `realtime`, after the problem kind.
 PetscErrorCode ReadToolOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene);
+
+/// Reads the resections (`removes`, `remove_NAME_*`) and `material_tear_strain`.
+PetscErrorCode ReadTopologyOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene);
 
 /// Inserts a YAML scene file into the options database; a missing or unreadable file is an
 /// input error naming it.

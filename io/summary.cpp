@@ -123,6 +123,15 @@ std::string SummaryJson(const RunSummary &s) {
       << ", \"block\": " << s.partition_block << "},\n";
   WriteTools(out, s);
   WriteLabels(out, s);
+  if (s.topology.enabled) {
+    const TopologySummary &t = s.topology;
+    out << "  \"topology\": {\"events\": " << t.events << ", \"removed_cells\": " << t.removed_cells
+        << ", \"cut_faces\": " << t.cut_faces << ", \"torn_faces\": " << t.torn_faces
+        << ", \"separated_faces\": " << t.separated_faces
+        << ", \"removed_cells_total\": " << t.removed_cells_total
+        << ", \"rebuild_seconds\": " << Number(t.rebuild_seconds)
+        << ", \"detect_seconds\": " << Number(t.detect_seconds) << "},\n";
+  }
   if (s.realtime.enabled)
     out << "  \"realtime\": {\"lag_maximum\": " << Number(s.realtime.lag_maximum)
         << ", \"lag_final\": " << Number(s.realtime.lag_final) << ", \"steps\": " << s.realtime.steps

@@ -58,6 +58,14 @@ struct RealtimeSummary {
   long long steps = 0, steps_late = 0;
 };
 
+/// Topology changes of the run (resection, cutting, tearing).
+struct TopologySummary {
+  bool enabled = false;
+  long long events = 0, removed_cells = 0, cut_faces = 0, torn_faces = 0;
+  long long separated_faces = 0, removed_cells_total = 0; ///< of the final lattice
+  double rebuild_seconds = 0, detect_seconds = 0;
+};
+
 struct RunSummary {
   std::string status = "ok"; ///< "ok" or the reason the run stopped
   std::string problem;
@@ -82,6 +90,7 @@ struct RunSummary {
   std::vector<LabelSummary> labels; ///< one per label (a single label 1 without a label map)
   LabelImageSummary label_image;    ///< file empty: no label map
   RealtimeSummary realtime;
+  TopologySummary topology;
   // partition
   GlobalId cells_per_rank_max = 0, ghosts_per_rank_max = 0;
   double cells_per_rank_mean = 0, ghosts_per_rank_mean = 0;

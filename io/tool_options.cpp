@@ -175,6 +175,14 @@ PetscErrorCode ReadTool(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Pro
   PetscCheck(tool.friction >= 0, comm, PETSC_ERR_USER_INPUT,
              "tool_%s_friction = %s is invalid: it must be >= 0", tool.name.c_str(),
              ValueText(tool.friction).c_str());
+  PetscCall(ReadSwitchOption(PetscOptionsObject, r.Name("cuts").c_str(),
+                             "a capsule's axis segment cuts the lattice along the faces it sweeps through",
+                             tool.cuts));
+  PetscCheck(!tool.cuts || tool.shape.kind == ToolShapeKind::capsule, comm, PETSC_ERR_USER_INPUT,
+             "tool_%s_cuts needs tool_%s_shape capsule (its axis segment is the blade)", tool.name.c_str(),
+             tool.name.c_str());
+  PetscCheck(!tool.cuts || problem == ProblemKind::dynamic, comm, PETSC_ERR_USER_INPUT,
+             "tool_%s_cuts applies to dynamic problems: set problem dynamic", tool.name.c_str());
   PetscCall(r.Real("stiffness", "penalty stiffness (N/m); default 10 E h / (1 - nu^2)", tool.stiffness));
   PetscCheck(tool.stiffness >= 0, comm, PETSC_ERR_USER_INPUT,
              "tool_%s_stiffness = %s is invalid: it must be > 0 (or 0 for the default)", tool.name.c_str(),

@@ -78,20 +78,33 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
     return (i - low[0]) + extent[0] * ((j - low[1]) + extent[1] * (k - low[2]));
   };
   std::vector<PetscInt> local_index(extent[0] * extent[1] * extent[2], -2);
+  // particles split off lattice points (by a topology change): ids above every lattice point's
+  std::vector<GlobalId> split;
+  const GlobalId grid_points = lattice_.GridPointCount();
   for (GlobalId id : cell_ids_) {
     const auto c = lattice_.CellIndex(id);
-    for (int a = 0; a < 8; ++a)
-      local_index[box_index(c[0] + (a & 1), c[1] + ((a >> 1) & 1), c[2] + (a >> 2))] = -1;
+    for (int a = 0; a < 8; ++a) {
+      const GlobalId particle = lattice_.CornerParticle(c[0], c[1], c[2], a);
+      if (particle >= grid_points)
+        split.push_back(particle);
+      else
+        local_index[box_index(c[0] + (a & 1), c[1] + ((a >> 1) & 1), c[2] + (a >> 2))] = -1;
+    }
   }
+  std::sort(split.begin(), split.end());
+  split.erase(std::unique(split.begin(), split.end()), split.end());
   std::vector<GlobalId> ghosts;
   std::vector<std::array<GlobalId, 3>> ghost_positions;
+  auto owner_rank = [&](GlobalId particle) {
+    const auto owner_cell = lattice_.CellIndex(lattice_.ParticleOwnerCell(particle));
+    return partition.CellRank(owner_cell[0], owner_cell[1], owner_cell[2]);
+  };
   for (GlobalId k = low[2]; k <= high[2] + 1; ++k)
     for (GlobalId j = low[1]; j <= high[1] + 1; ++j)
       for (GlobalId i = low[0]; i <= high[0] + 1; ++i) {
         PetscInt &entry = local_index[box_index(i, j, k)];
         if (entry == -2) continue;
-        const auto owner_cell = lattice_.CellIndex(lattice_.LowestAdjacentCell(i, j, k));
-        const int owner = partition.CellRank(owner_cell[0], owner_cell[1], owner_cell[2]);
+        const int owner = owner_rank(lattice_.ParticleId(i, j, k));
         if (owner == rank_) {
           entry = owned_count_++;
           particle_ids_.push_back(lattice_.ParticleId(i, j, k));
@@ -101,16 +114,35 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
           ghost_positions.push_back({i, j, k});
         }
       }
-  for (size_t g = 0; g < ghosts.size(); ++g) {
+  const size_t grid_ghosts = ghosts.size();
+  std::vector<PetscInt> split_index(split.size());
+  for (size_t n = 0; n < split.size(); ++n) {
+    const int owner = owner_rank(split[n]);
+    if (owner == rank_) {
+      split_index[n] = owned_count_++;
+      particle_ids_.push_back(split[n]);
+    } else {
+      split_index[n] = -1 - (PetscInt)ghosts.size();
+      ghosts.push_back(split[n]);
+      ghost_owner_.push_back(owner);
+    }
+  }
+  for (size_t g = 0; g < grid_ghosts; ++g) {
     const auto &p = ghost_positions[g];
     local_index[box_index(p[0], p[1], p[2])] = owned_count_ + (PetscInt)g;
   }
+  for (PetscInt &index : split_index)
+    if (index < 0) index = owned_count_ + (-1 - index);
   particle_ids_.insert(particle_ids_.end(), ghosts.begin(), ghosts.end());
   for (size_t c = 0; c < cell_ids_.size(); ++c) {
     const auto index = lattice_.CellIndex(cell_ids_[c]);
-    for (int a = 0; a < 8; ++a)
+    for (int a = 0; a < 8; ++a) {
+      const GlobalId particle = lattice_.CornerParticle(index[0], index[1], index[2], a);
       cell_corners_[8 * c + a] =
-          local_index[box_index(index[0] + (a & 1), index[1] + ((a >> 1) & 1), index[2] + (a >> 2))];
+          particle >= grid_points
+              ? split_index[std::lower_bound(split.begin(), split.end(), particle) - split.begin()]
+              : local_index[box_index(index[0] + (a & 1), index[1] + ((a >> 1) & 1), index[2] + (a >> 2))];
+    }
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -260,11 +292,13 @@ PetscErrorCode DistributedLattice::BuildNaturalOrder() {
   // particles
   std::vector<GlobalId> owned(particle_ids_.begin(), particle_ids_.begin() + owned_count_),
       planes(owned_count_);
+  // particles split off lattice points have the largest ids: they come after the last plane
+  const GlobalId point_planes = lattice_.Cells()[2] + 1;
   for (PetscInt p = 0; p < owned_count_; ++p)
-    planes[p] = lattice_.ParticleIndex(owned[p])[2];
+    planes[p] = owned[p] >= lattice_.GridPointCount() ? point_planes : lattice_.ParticleIndex(owned[p])[2];
   std::vector<PetscInt> destination;
-  PetscCall(BuildNaturalLayout(comm_, owned, planes, lattice_.Cells()[2] + 1, natural_ids_, natural_offset_,
-                               destination));
+  PetscCall(
+      BuildNaturalLayout(comm_, owned, planes, point_planes + 1, natural_ids_, natural_offset_, destination));
   // Without repartitioning the natural order is the local one (one rank, or ranks owning
   // consecutive ranges of particle ids): then no scatter and no copy of the ids are kept.
   PetscBool identity = (PetscBool)(natural_ids_.size() == (size_t)owned_count_);
@@ -359,6 +393,44 @@ PetscErrorCode DistributedLattice::NaturalParticleIndices(std::vector<GlobalId> 
   PetscCall(VecGhostRestoreLocalForm(particles, &local));
   PetscCall(VecDestroy(&natural));
   PetscCall(VecDestroy(&particles));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DistributedLattice::NaturalPositions(const std::vector<GlobalId> &ids,
+                                                    std::vector<PetscInt> &positions) const {
+  PetscFunctionBeginUser;
+  // each rank's natural chunk is a range of increasing ids, the chunks in rank order
+  const IdRange chunk = NaturalIds();
+  const GlobalId first = chunk.size() ? chunk[0] : std::numeric_limits<GlobalId>::max();
+  std::vector<GlobalId> firsts(size_);
+  PetscCallMPI(MPI_Allgather(&first, 1, MPI_INT64_T, firsts.data(), 1, MPI_INT64_T, comm_));
+  std::vector<std::vector<GlobalId>> request(size_);
+  std::vector<std::vector<size_t>> slot(size_);
+  for (size_t n = 0; n < ids.size(); ++n) {
+    int holder = 0; // the last rank whose chunk starts at or below the id
+    for (int r = 0; r < size_; ++r)
+      if (firsts[r] <= ids[n]) holder = r;
+    request[holder].push_back(ids[n]);
+    slot[holder].push_back(n);
+  }
+  std::vector<std::vector<PetscInt>> answer;
+  PetscCall(ExchangeRequests(
+      comm_, MPI_INT64_T, MPIU_INT, request, answer,
+      [&](const std::vector<GlobalId> &asked, const std::vector<int> &, std::vector<PetscInt> &found) {
+        PetscFunctionBeginUser;
+        const GlobalId *begin = chunk.data(), *end = chunk.data() + chunk.size();
+        for (size_t n = 0; n < asked.size(); ++n) {
+          const GlobalId *at = std::lower_bound(begin, end, asked[n]);
+          PetscCheck(at != end && *at == asked[n], PETSC_COMM_SELF, PETSC_ERR_PLIB,
+                     "particle %" PetscInt64_FMT " is not a particle of the lattice", (PetscInt64)asked[n]);
+          found[n] = (PetscInt)(natural_offset_ + (at - begin));
+        }
+        PetscFunctionReturn(PETSC_SUCCESS);
+      }));
+  positions.assign(ids.size(), -1);
+  for (int r = 0; r < size_; ++r)
+    for (size_t n = 0; n < slot[r].size(); ++n)
+      positions[slot[r][n]] = answer[r][n];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -95,6 +95,10 @@ public:
   /// Position of every local particle (owned and ghosts) in the natural particle order. Collective.
   PetscErrorCode NaturalParticleIndices(std::vector<GlobalId> &indices) const;
 
+  /// Positions in the natural particle order of particles of this lattice, asked by any rank
+  /// (each id must be a particle here). Collective.
+  PetscErrorCode NaturalPositions(const std::vector<GlobalId> &ids, std::vector<PetscInt> &positions) const;
+
   const PartitionQuality &Quality() const { return quality_; }
 
 private:

@@ -22,25 +22,31 @@ int BoxFaceBeyond(const Lattice &lattice, const GlobalId (&cell)[3]) {
   return -1;
 }
 
-// Exposed cell faces around particle (i, j, k): each contributes a quarter of its area h^2. A
-// cell face on a face of the bounding box with a boundary condition is a support (a symmetry
-// plane, a wall), not exposed.
-int ExposedCorners(const Lattice &lattice, const Scene &scene, GlobalId i, GlobalId j, GlobalId k,
-                   int &cells) {
+// Exposed cell faces around a particle: each contributes a quarter of its area h^2. A cell face
+// on a face of the bounding box with a boundary condition is a support (a symmetry plane, a
+// wall), not exposed. Only the cells that hold the particle count; a separated face is exposed.
+int ExposedCorners(const Lattice &lattice, const Scene &scene, GlobalId particle, int &cells) {
+  const std::array<GlobalId, 3> point = lattice.ParticleIndex(particle);
+  const GlobalId i = point[0], j = point[1], k = point[2];
   int exposed = 0;
   cells = 0;
   for (int c = 0; c < 8; ++c) {
     const GlobalId ci = i - 1 + (c & 1), cj = j - 1 + ((c >> 1) & 1), ck = k - 1 + ((c >> 2) & 1);
     if (!lattice.CellExists(ci, cj, ck)) continue;
+    const bool split = lattice.HasTopologyChanges();
+    if (split && lattice.CornerParticle(ci, cj, ck, 7 - c) != particle) continue;
     ++cells;
     // the three faces of the cell through the particle, and the cells across them
     const GlobalId across[3][3] = {{ci + (c & 1 ? -1 : 1), cj, ck},
                                    {ci, cj + ((c >> 1) & 1 ? -1 : 1), ck},
                                    {ci, cj, ck + ((c >> 2) & 1 ? -1 : 1)}};
-    for (const auto &n : across) {
+    for (int axis = 0; axis < 3; ++axis) {
+      const GlobalId(&n)[3] = across[axis];
       const int face = BoxFaceBeyond(lattice, n);
-      exposed +=
-          !lattice.CellExists(n[0], n[1], n[2]) && (face < 0 || scene.faces[face].kind == FaceKind::free);
+      if (!lattice.CellExists(n[0], n[1], n[2]))
+        exposed += face < 0 || scene.faces[face].kind == FaceKind::free;
+      else if (split) // a separated face between them: the cell across holds another particle
+        exposed += lattice.CornerParticle(n[0], n[1], n[2], (7 - c) ^ (1 << axis)) != particle;
     }
   }
   return exposed;
@@ -60,7 +66,7 @@ PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene
   for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
     const auto index = global.ParticleIndex(lattice.ParticleIds()[p]);
     int cells;
-    const int exposed = ExposedCorners(global, scene, index[0], index[1], index[2], cells);
+    const int exposed = ExposedCorners(global, scene, lattice.ParticleIds()[p], cells);
     if (cells == 8 || exposed == 0) continue;
     area_of[p] = 0.25 * exposed * h * h;
     const std::array<GlobalId, 3> tiles = {global.Cells()[0] / tile_edge + 1,
@@ -93,7 +99,7 @@ PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene
     tool.law = {k, k, description.friction};
     tool.center = description.motion.start;
     if (description.friction > 0) tool.history.resize(surface_.size());
-    largest_frequency_squared_ = std::max(largest_frequency_squared_, k / lightest);
+    if (!description.cuts) largest_frequency_squared_ = std::max(largest_frequency_squared_, k / lightest);
     tools_.push_back(std::move(tool));
   }
   reports_.resize(tools_.size());
@@ -158,6 +164,7 @@ template <typename Visit> void ToolContact::ForEachContact(const PetscScalar *x,
   static const ContactHistory none;
   for (size_t t = 0; t < tools_.size(); ++t) {
     const Tool &tool = tools_[t];
+    if (tool.description.cuts) continue; // a blade cuts (topology_events.cpp); it does not push
     const BoundingBox reach = ToolBoundingBox(tool.description.shape, tool.center);
     for (size_t tile = 0; tile + 1 < tile_start_.size(); ++tile) {
       if (!tile_bounds_[tile].Overlaps(reach)) continue;
@@ -371,6 +378,11 @@ PetscErrorCode ToolContact::CloseInputs() {
   for (Tool &tool : tools_)
     if (tool.input) PetscCall(tool.input->Close());
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void ToolContact::TakeInputs(ToolContact &from) {
+  for (size_t t = 0; t < tools_.size() && t < from.tools_.size(); ++t)
+    tools_[t].input = std::move(from.tools_[t].input);
 }
 
 } // namespace mss

@@ -79,6 +79,10 @@ public:
   /// Live inputs: wall-time statistics of the samples, and closing the sockets.
   const LiveInput *Input(size_t tool) const { return tools_[tool].input.get(); }
   PetscErrorCode CloseInputs();
+  /// After a topology change: the live inputs' open connections of `from`, the same scene's tools.
+  void TakeInputs(ToolContact &from);
+  /// Where tool `tool` is now (its centre; a point of a plane).
+  const Eigen::Vector3d &Center(size_t tool) const { return tools_[tool].center; }
   /// Opens the live inputs' sockets and waits for their clients (dynamic runs, before the first
   /// step; after a restart the restored motion is kept). Collective.
   PetscErrorCode OpenInputs(bool restart);

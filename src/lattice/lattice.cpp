@@ -139,6 +139,12 @@ std::array<GlobalId, 3> Lattice::CellIndex(GlobalId id) const {
 }
 
 std::array<GlobalId, 3> Lattice::ParticleIndex(GlobalId id) const {
+  if (id >= GridPointCount()) { // a particle split off a lattice point: from its cell and corner
+    const GlobalId offset = id - GridPointCount();
+    const std::array<GlobalId, 3> cell = CellIndex(offset / 8);
+    const int corner = (int)(offset % 8);
+    return {cell[0] + (corner & 1), cell[1] + ((corner >> 1) & 1), cell[2] + (corner >> 2)};
+  }
   const GlobalId px = cells_[0] + 1, py = cells_[1] + 1;
   return {id % px, (id / px) % py, id / (px * py)};
 }

@@ -8,6 +8,7 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 namespace mss {
@@ -48,7 +49,7 @@ public:
   GlobalId ParticleId(GlobalId i, GlobalId j, GlobalId k) const {
     return i + (cells_[0] + 1) * (j + (cells_[1] + 1) * k);
   }
-  /// Lattice coordinates of a cell or a particle from its id.
+  /// Lattice coordinates of a cell, or of a particle's lattice point, from its id.
   std::array<GlobalId, 3> CellIndex(GlobalId id) const;
   std::array<GlobalId, 3> ParticleIndex(GlobalId id) const;
 
@@ -76,6 +77,37 @@ public:
   /// The existing cell of lowest id among the up to 8 cells around particle (i, j, k), or -1.
   GlobalId LowestAdjacentCell(GlobalId i, GlobalId j, GlobalId k) const;
 
+  // Topology changes during a run (lattice/topology.cpp): cells removed, faces separated. A
+  // lattice point touched by a separated face holds one particle per group of its cells still
+  // joined through faces that are not separated; the group with the point's lowest cell keeps the
+  // point's id, every other group gets GridPointCount() + 8 c + a from its lowest cell c and the
+  // point's corner a in c. Ids depend on the topology alone, never on the partition.
+
+  /// Number of lattice points of the bounding box: particle ids below it are lattice points.
+  GlobalId GridPointCount() const { return (cells_[0] + 1) * (cells_[1] + 1) * (cells_[2] + 1); }
+  /// Id of the face between cell `low` and its neighbour along +axis.
+  static GlobalId FaceId(GlobalId low, int axis) { return 3 * low + axis; }
+  bool FaceSeparated(GlobalId face) const;
+  /// Separated faces between two existing cells, increasing; removed cells, increasing.
+  const std::vector<GlobalId> &SeparatedFaces() const { return separated_faces_; }
+  const std::vector<GlobalId> &RemovedCells() const { return removed_cells_; }
+  bool HasTopologyChanges() const { return !separated_faces_.empty() || !removed_cells_.empty(); }
+  /// Removes the given existing cells (others are ignored); returns how many were removed.
+  GlobalId RemoveCells(const std::vector<GlobalId> &cells);
+  /// Separates the given faces between two existing cells (others are ignored); returns how many
+  /// were new.
+  GlobalId SeparateFaces(const std::vector<GlobalId> &faces);
+  /// Particle id of corner a of existing cell (i, j, k).
+  GlobalId CornerParticle(GlobalId i, GlobalId j, GlobalId k, int corner) const;
+  /// The existing cell of lowest id among those using particle `id` (its owner), or -1.
+  GlobalId ParticleOwnerCell(GlobalId id) const;
+  /// Whether the lattice point (i, j, k) touches a separated face (its cells may hold several
+  /// particles there).
+  bool IsSplitPoint(GlobalId i, GlobalId j, GlobalId k) const;
+  /// The particle of `before` (this lattice before a change) that particle `id` of `after` comes
+  /// from: the one its owner cell held at the same corner.
+  GlobalId ParentParticle(const Lattice &after, GlobalId id) const;
+
 private:
   std::array<GlobalId, 3> cells_ = {0, 0, 0};
   double spacing_ = 0;
@@ -90,6 +122,12 @@ private:
   bool HasBoxSize(size_t values, const char *what);
   GlobalId existing_cells_ = 0;
   std::string mask_error_;
+  std::vector<GlobalId> separated_faces_, removed_cells_;
+  /// Split lattice points: the particle id of each of the 8 cells around the point (slot
+  /// di + 2 dj + 4 dk for cell (i - 1 + di, j - 1 + dj, k - 1 + dk)), -1 where no cell exists.
+  std::unordered_map<GlobalId, std::array<GlobalId, 8>> split_points_;
+  /// Recomputes split_points_ for the lattice points in `points`.
+  void UpdateSplitPoints(const std::vector<GlobalId> &points);
 };
 
 } // namespace mss

@@ -53,6 +53,9 @@ struct ToolDescription {
   ToolMotion motion;
   double friction = 0;  ///< Coulomb coefficient mu
   double stiffness = 0; ///< penalty stiffness (N/m); 0: the default (ToolContact)
+  /// A blade: its axis segment (a capsule's) cuts the lattice along the cell faces it sweeps
+  /// through; it exerts no contact force.
+  bool cuts = false;
 };
 
 } // namespace mss

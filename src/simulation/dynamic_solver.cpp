@@ -9,6 +9,7 @@
 #include "simulation/linear_solver.hpp"
 #include "simulation/run_monitors.hpp"
 #include "simulation/stable_time_step.hpp"
+#include "simulation/topology_events.hpp"
 #include "solvers/cell_multigrid.hpp"
 
 #include <algorithm>
@@ -32,6 +33,7 @@ struct DynamicRun {
   PetscInt step_limit = 0;    ///< the user's ts_max_steps
   std::string failure;
   bool interrupted = false;
+  TopologyChange change; ///< found after the last step: the segment ends for it
 };
 
 DynamicRun &RunOf(TS ts) {
@@ -79,6 +81,15 @@ PetscErrorCode PostStep(TS ts) {
     PetscCall(run.simulation->Print("mss: %s\n", view.message.c_str()));
     PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
     break;
+  }
+  if (run.failure.empty() && run.simulation->Topology().Active()) { // last: the step's outputs first
+    PetscCall(view.LoadState());
+    Vec positions = run.formulation->Positions();
+    PetscCall(VecGhostUpdateBegin(positions, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecGhostUpdateEnd(positions, INSERT_VALUES, SCATTER_FORWARD));
+    run.simulation->System().MoveTools(time);
+    PetscCall(run.simulation->Topology().Detect(run.simulation->System(), positions, time, run.change));
+    if (!run.change.Empty()) PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -256,9 +267,6 @@ PetscErrorCode RecordResults(DynamicRun &run, TS ts, TSConvergedReason reason) {
   PetscFunctionBeginUser;
   PetscCall(TSGetStepNumber(ts, &summary.steps));
   PetscCall(TSGetSolveTime(ts, &summary.time));
-  PetscCall(TSGetStepRejections(ts, &summary.rejected_steps));
-  PetscCall(TSGetSNESIterations(ts, &summary.nonlinear_iterations));
-  PetscCall(TSGetKSPIterations(ts, &summary.linear_iterations));
   if (run.interrupted)
     summary.status = "interrupted: " + run.failure;
   else if (!run.failure.empty())
@@ -273,6 +281,66 @@ PetscErrorCode RecordResults(DynamicRun &run, TS ts, TSConvergedReason reason) {
   PetscCall(run.formulation->LoadState(ts));
   PetscCall(VecCopy(run.formulation->Positions(), s.Positions()));
   PetscCall(VecCopy(run.formulation->Velocity(), s.Velocities()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The solver counts of a segment, added to the run's.
+PetscErrorCode AddSolverCounts(TS ts, RunSummary &summary) {
+  PetscInt rejected, nonlinear, linear;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetStepRejections(ts, &rejected));
+  PetscCall(TSGetSNESIterations(ts, &nonlinear));
+  PetscCall(TSGetKSPIterations(ts, &linear));
+  summary.rejected_steps += rejected;
+  summary.nonlinear_iterations += nonlinear;
+  summary.linear_iterations += linear;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// A topology change after the segment's last step: the state as a checkpoint holds it (the start
+// forces left out: the change alters them) moves to the changed lattice.
+PetscErrorCode ApplyChange(DynamicRun &run, TS ts) {
+  Simulation &s = *run.simulation;
+  PetscReal time, dt;
+  PetscInt step;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetTime(ts, &time));
+  PetscCall(TSGetTimeStep(ts, &dt));
+  PetscCall(TSGetStepNumber(ts, &step));
+  PetscCall(run.formulation->LoadState(ts));
+  IntegratorCheckpoint integrator;
+  integrator.previous_time = time;
+  PetscCall(run.formulation->SaveState(ts, integrator));
+  std::vector<std::pair<std::string, Vec>> vectors = {{"position", run.formulation->Positions()},
+                                                      {"velocity", run.formulation->Velocity()}};
+  for (const auto &entry : integrator.vectors)
+    if (entry.first != "start_force") vectors.push_back(entry);
+  const size_t own = vectors.size();
+  CheckpointHeader header;
+  PetscCall(s.CheckpointState(time, step, dt, integrator.previous_time, integrator.scalars, header, vectors));
+  PetscCall(s.ChangeTopology(run.change, header, vectors));
+  for (size_t n = own; n < vectors.size(); ++n)
+    PetscCall(VecDestroy(&vectors[n].second));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// A restart: the changes due at the checkpoint's state (a checkpoint is written before the
+// changes of its step are found), applied before the first step.
+PetscErrorCode ChangesAtRestart(Simulation &s) {
+  PetscFunctionBeginUser;
+  if (!s.IsRestart() || !s.Topology().Active()) PetscFunctionReturn(PETSC_SUCCESS);
+  const CheckpointHeader header = s.RestartHeader();
+  PetscCall(VecGhostUpdateBegin(s.Positions(), INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGhostUpdateEnd(s.Positions(), INSERT_VALUES, SCATTER_FORWARD));
+  s.System().MoveTools(header.time);
+  TopologyChange change;
+  PetscCall(s.Topology().Detect(s.System(), s.Positions(), header.time, change));
+  if (change.Empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<std::pair<std::string, Vec>> vectors;
+  for (const std::string &name : header.vectors)
+    if (name != "start_force" && s.Restart().Vector(name))
+      vectors.push_back({name, s.Restart().Vector(name)});
+  PetscCall(s.ChangeTopology(change, header, vectors));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -295,10 +363,11 @@ void AttachMonitors(DynamicRun &run, const Scene &scene) {
   run.monitors.push_back(CreateProgressMonitor(scene.progress_interval, run.final_time));
 }
 
-} // namespace
-
-PetscErrorCode RunDynamic(Simulation &s) {
+// One segment of a dynamic run: from the current state to ts_max_time, a failure or a topology
+// change (then applied: `changed` is set and the next segment continues from the changed state).
+PetscErrorCode RunSegment(Simulation &s, bool first, bool &changed) {
   PetscFunctionBeginUser;
+  changed = false;
   PetscCall(InitialVelocity(s));
   char type[64] = "";
   PetscBool given;
@@ -346,12 +415,29 @@ PetscErrorCode RunDynamic(Simulation &s) {
                       s.Summary().integrator.c_str(), s.Summary().dt, 2.0 / omega));
 
   AttachMonitors(run, s.GetScene());
-  PetscCall(s.System().Tools().OpenInputs(s.IsRestart()));
+  if (first) PetscCall(s.System().Tools().OpenInputs(s.IsRestart()));
   TSConvergedReason reason;
   PetscCall(SolveToEnd(run, ts, &reason));
-  PetscCall(s.System().Tools().CloseInputs());
-  PetscCall(RecordResults(run, ts, reason));
+  PetscCall(AddSolverCounts(ts, s.MutableSummary()));
+  changed = run.failure.empty() && !run.change.Empty();
+  if (changed)
+    PetscCall(ApplyChange(run, ts));
+  else {
+    PetscCall(s.System().Tools().CloseInputs());
+    PetscCall(RecordResults(run, ts, reason));
+  }
   PetscCall(TSDestroy(&ts));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode RunDynamic(Simulation &s) {
+  PetscFunctionBeginUser;
+  PetscCall(ChangesAtRestart(s));
+  bool changed = true;
+  for (bool first = true; changed; first = false)
+    PetscCall(RunSegment(s, first, changed));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

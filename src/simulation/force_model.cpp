@@ -195,12 +195,32 @@ bool IsInteriorCell(const Lattice &grid, const std::array<GlobalId, 3> &index, C
     for (int dj = -1; dj <= 1; ++dj)
       for (int di = -1; di <= 1; ++di)
         if (!grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk)) return false;
+  if (grid.HasTopologyChanges()) // a corner split by a separated face: its springs are not the bulk's
+    for (int a = 0; a < corner_count; ++a)
+      if (grid.IsSplitPoint(index[0] + CornerOffset(a, 0), index[1] + CornerOffset(a, 1),
+                            index[2] + CornerOffset(a, 2)))
+        return false;
   if (grid.Labels().size() == 1) return true; // one label: every existing cell has it
   bool same = true;
   for (const int s : interior_springs)
     ForEachSharingCell(index, element_springs[s],
                        [&](GlobalId i, GlobalId j, GlobalId k) { same &= grid.Label(i, j, k) == label; });
   return same;
+}
+
+/// Whether cell (i, j, k), which holds the lattice points of `spring` of the cell at `index`,
+/// joins the same two particles there (a separated face may have split one of them).
+bool SharesSpringParticles(const Lattice &grid, const std::array<GlobalId, 3> &index,
+                           const ElementSpring &spring, GlobalId i, GlobalId j, GlobalId k) {
+  const GlobalId other[3] = {i, j, k};
+  for (const int corner : {spring.first, spring.second}) {
+    int flipped = corner; // the same lattice point's corner in the other cell
+    for (int axis = 0; axis < 3; ++axis)
+      if (other[axis] != index[axis]) flipped ^= 1 << axis;
+    if (grid.CornerParticle(i, j, k, flipped) != grid.CornerParticle(index[0], index[1], index[2], corner))
+      return false;
+  }
+  return true;
 }
 
 /// The springs a non-interior cell owns (it has the lowest id among the cells sharing them):
@@ -221,6 +241,7 @@ OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3>
     ForEachSharingCell(index, spring, [&](GlobalId i, GlobalId j, GlobalId k) {
       const CellLabel other = grid.Label(i, j, k);
       if (other == 0) return;
+      if (grid.HasTopologyChanges() && !SharesSpringParticles(grid, index, spring, i, j, k)) return;
       ++existing;
       stiffness += SpringShares(constants[label_materials[other]])[(int)spring.kind];
       one_material &= other == label;

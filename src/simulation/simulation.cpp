@@ -73,9 +73,10 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(ReadSimdOption(comm));
   PetscCall(PetscLogStagePush(stages_.setup));
   PetscCall(BuildLattice());
+  PetscCall(ApplySavedTopology());
   PetscCall(PrepareOutput());
-  PetscCall(distributed_.Setup(comm, lattice_, scene.partition_max_blocks));
-  PetscCall(system_.Setup(distributed_, scene_, materials_));
+  PetscCall(distributed_->Setup(comm, lattice_, scene.partition_max_blocks));
+  PetscCall(system_->Setup(*distributed_, scene_, materials_));
   PetscCall(SetupState());
   if (scene.output_interval > 0) PetscCall(SetupFrames());
   PetscCall(RecordSetup());
@@ -156,20 +157,20 @@ PetscErrorCode Simulation::PrepareOutput() {
 // Positions: the reference, stretched, constrained coordinates prescribed; or the checkpoint's.
 PetscErrorCode Simulation::SetupState() {
   PetscFunctionBeginUser;
-  PetscCall(distributed_.CreateParticleVector(&positions_));
-  PetscCall(distributed_.CreateParticleVector(&forces_));
-  PetscCall(VecCopy(system_.Model().ReferencePositions(), positions_));
+  PetscCall(distributed_->CreateParticleVector(&positions_));
+  PetscCall(distributed_->CreateParticleVector(&forces_));
+  PetscCall(VecCopy(system_->Model().ReferencePositions(), positions_));
   if (scene_.initial_stretch.squaredNorm() > 0) {
     PetscScalar *x;
     PetscCall(VecGetArray(positions_, &x));
-    for (PetscInt q = 0; q < 3 * distributed_.OwnedCount(); ++q)
+    for (PetscInt q = 0; q < 3 * distributed_->OwnedCount(); ++q)
       x[q] *= 1.0 + scene_.initial_stretch[q % 3];
     PetscCall(VecRestoreArray(positions_, &x));
   }
-  PetscCall(system_.Conditions().SetPositions(positions_, 0.0, 0.0, scene_.problem == ProblemKind::statics));
+  PetscCall(system_->Conditions().SetPositions(positions_, 0.0, 0.0, scene_.problem == ProblemKind::statics));
   if (!IsRestart()) {
-    PetscCall(system_.Tools().CheckStart(positions_));
-    PetscCall(system_.Tools().Commit(positions_, 0.0)); // the friction histories' starting positions
+    PetscCall(system_->Tools().CheckStart(positions_));
+    PetscCall(system_->Tools().Commit(positions_, 0.0)); // the friction histories' starting positions
     PetscFunctionReturn(PETSC_SUCCESS);
   }
   PetscCheck(
@@ -178,12 +179,12 @@ PetscErrorCode Simulation::SetupState() {
       "the checkpoint '%s' was written with other cell labels or materials than the scene now gives (the "
       "label file or material_label_L_* changed): restore them, or start a new run",
       restart_path_.c_str());
-  PetscCall(ReadCheckpointVectors(distributed_, restart_path_, restart_header_, restart_vectors_));
+  PetscCall(ReadCheckpointVectors(*distributed_, restart_path_, restart_header_, restart_vectors_));
   PetscCheck(Restart().Vector("position") && Restart().Vector("velocity"), comm_, PETSC_ERR_USER_INPUT,
              "the checkpoint '%s' has no position or velocity dataset", restart_path_.c_str());
   PetscCall(VecCopy(Restart().Vector("position"), positions_));
-  if (!system_.Tools().Empty())
-    PetscCall(system_.Tools().RestoreState(restart_vectors_, restart_header_.tool_scalars));
+  if (!system_->Tools().Empty())
+    PetscCall(system_->Tools().RestoreState(restart_vectors_, restart_header_.tool_scalars));
   summary_.time = restart_header_.time;
   summary_.steps = restart_header_.step;
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -192,11 +193,13 @@ PetscErrorCode Simulation::SetupState() {
 PetscErrorCode Simulation::SetupFrames() {
   PetscFunctionBeginUser;
   frames_ = std::make_unique<FrameWriter>();
-  PetscCall(frames_->Setup(distributed_, system_.Model().ReferencePositions(), scene_.output_dir));
+  const std::vector<double> &meshes = restart_header_.frame_meshes;
+  PetscCall(frames_->Setup(*distributed_, system_->Model().ReferencePositions(), scene_.output_dir,
+                           IsRestart() && !meshes.empty() ? (int)meshes.front() : 0));
   PetscCall(history_.Setup(comm_, scene_.output_dir, HistoryColumns()));
   if (IsRestart()) {
     // continue the series: the frames written before the checkpoint stay, later ones are redone
-    frames_->ContinueSeries(restart_header_.frame_times);
+    frames_->ContinueSeries(restart_header_.frame_times, meshes);
     PetscCall(history_.ContinueAfter(restart_header_.frame_times.size()));
     next_frame_time_ = restart_header_.frame_times.size() * scene_.output_interval;
   }
@@ -208,15 +211,15 @@ PetscErrorCode Simulation::RecordSetup() {
   PetscMPIInt size;
   PetscFunctionBeginUser;
   PetscCallMPI(MPI_Comm_size(comm_, &size));
-  const PartitionQuality &quality = distributed_.Quality();
-  const ForceModel &model = system_.Model();
+  const PartitionQuality &quality = distributed_->Quality();
+  const ForceModel &model = system_->Model();
   summary_.problem = scene_.problem == ProblemKind::statics ? "static" : "dynamic";
   summary_.calibration = CalibrationName(scene_.material.calibration);
   summary_.ranks = size;
-  summary_.cells = distributed_.GlobalCellCount();
-  summary_.particles = distributed_.GlobalParticleCount();
+  summary_.cells = distributed_->GlobalCellCount();
+  summary_.particles = distributed_->GlobalParticleCount();
   summary_.active_terms = model.ActiveTerms();
-  if (system_.HasDamping()) summary_.active_terms.push_back("damping");
+  if (system_->HasDamping()) summary_.active_terms.push_back("damping");
   if (scene_.HasConstraints()) summary_.active_terms.push_back("boundary_conditions");
   if (!scene_.tools.empty()) summary_.active_terms.push_back("tool_contact");
   for (const ToolDescription &tool : scene_.tools)
@@ -283,7 +286,7 @@ std::array<double, 3> Percentiles(std::vector<double> values) {
 } // namespace
 
 void Simulation::RecordTools() {
-  const ToolContact &tools = system_.Tools();
+  const ToolContact &tools = system_->Tools();
   summary_.tools.clear();
   for (size_t t = 0; t < tools.ToolCount(); ++t) {
     const ToolDescription &description = tools.Description(t);
@@ -329,6 +332,7 @@ std::vector<std::string> Simulation::HistoryColumns() const {
   if (!scene_.labels_file.empty())
     for (const CellLabel label : lattice_.Labels())
       columns.push_back("volume_label_" + std::to_string(label));
+  if (scene_.ChangesTopology()) columns.insert(columns.end(), {"cells", "particles", "separated_faces"});
   return columns;
 }
 
@@ -337,24 +341,24 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
   if (!frames_) PetscFunctionReturn(PETSC_SUCCESS);
   PetscCall(PetscLogStagePush(stages_.output));
   std::vector<CellField> fields = {{"volume_ratio", {}}, {"spring_strain", {}}};
-  PetscCall(system_.Model().ComputeCellFields(positions, fields[0].values, fields[1].values));
+  PetscCall(system_->Model().ComputeCellFields(positions, fields[0].values, fields[1].values));
   if (lattice_.Labels().size() > 1 || !scene_.labels_file.empty()) { // each cell's label
-    fields.push_back({"label", std::vector<double>(distributed_.LocalCellCount())});
-    for (PetscInt c = 0; c < distributed_.LocalCellCount(); ++c)
-      fields.back().values[c] = lattice_.Label(distributed_.CellIds()[c]);
+    fields.push_back({"label", std::vector<double>(distributed_->LocalCellCount())});
+    for (PetscInt c = 0; c < distributed_->LocalCellCount(); ++c)
+      fields.back().values[c] = lattice_.Label(distributed_->CellIds()[c]);
   }
-  if (system_.Tools().Empty())
+  if (system_->Tools().Empty())
     PetscCall(frames_->Write(time, positions, fields));
   else { // the contact traction and pressure per particle, and the tools as their own grids
     std::vector<ParticleField> particle_fields = {{"contact_traction", nullptr, false},
                                                   {"contact_pressure", nullptr, true}};
     for (ParticleField &field : particle_fields)
-      PetscCall(distributed_.CreateParticleVector(&field.values));
+      PetscCall(distributed_->CreateParticleVector(&field.values));
     PetscCall(
-        system_.Tools().ContactTraction(positions, particle_fields[0].values, particle_fields[1].values));
+        system_->Tools().ContactTraction(positions, particle_fields[0].values, particle_fields[1].values));
     const auto &cells = lattice_.Cells();
     const double size = 2 * lattice_.Spacing() * std::max({cells[0], cells[1], cells[2]});
-    PetscCall(frames_->Write(time, positions, fields, particle_fields, system_.Tools().Surfaces(size)));
+    PetscCall(frames_->Write(time, positions, fields, particle_fields, system_->Tools().Surfaces(size)));
     for (ParticleField &field : particle_fields)
       PetscCall(VecDestroy(&field.values));
   }
@@ -363,7 +367,7 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
   PetscCall(VecDuplicate(forces_, &work_forces));
   PetscCall(VecCopy(positions, work_positions));
   SystemMeasure measure;
-  PetscCall(system_.Measure(work_positions, velocity, work_forces, measure));
+  PetscCall(system_->Measure(work_positions, velocity, work_forces, measure));
   PetscCall(VecDestroy(&work_positions));
   PetscCall(VecDestroy(&work_forces));
   std::vector<double> row = {time,
@@ -376,18 +380,52 @@ PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) 
   for (const FaceMeasure &face : measure.faces)
     for (const Eigen::Vector3d &v : {face.reaction, face.mean_displacement})
       row.insert(row.end(), {v.x(), v.y(), v.z()});
-  for (const ToolReport &tool : system_.Tools().Reports()) {
+  for (const ToolReport &tool : system_->Tools().Reports()) {
     for (const Eigen::Vector3d &v : {tool.force, tool.position})
       row.insert(row.end(), {v.x(), v.y(), v.z()});
     row.push_back((double)tool.contacts);
   }
   if (!scene_.labels_file.empty())
     row.insert(row.end(), measure.volume.material_total.begin(), measure.volume.material_total.end());
+  if (scene_.ChangesTopology())
+    row.insert(row.end(),
+               {(double)distributed_->GlobalCellCount(), (double)distributed_->GlobalParticleCount(),
+                (double)lattice_.SeparatedFaces().size()});
   PetscCall(history_.Append(row));
   PetscCall(PetscLogStagePop());
   // the first multiple of the interval after this frame (a closed form: repeated additions of a
   // tiny interval to a large time would not advance)
   next_frame_time_ = NextMultiple(time, scene_.output_interval);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::CheckpointState(double time, PetscInt step, double dt, double previous_time,
+                                           const std::vector<double> &integrator_scalars,
+                                           CheckpointHeader &header,
+                                           std::vector<std::pair<std::string, Vec>> &vectors) {
+  PetscFunctionBeginUser;
+  header = CheckpointHeader{};
+  header.time = time;
+  header.step = step;
+  header.dt = dt;
+  header.previous_time = previous_time;
+  header.integrator_scalars = integrator_scalars;
+  std::vector<std::pair<std::string, Vec>> tool_vectors;
+  PetscCall(system_->Tools().SaveState(tool_vectors, header.tool_scalars));
+  vectors.insert(vectors.end(), tool_vectors.begin(), tool_vectors.end());
+  header.material_scalars = material_fingerprint_;
+  header.removed_cells.assign(lattice_.RemovedCells().begin(), lattice_.RemovedCells().end());
+  header.separated_faces.assign(lattice_.SeparatedFaces().begin(), lattice_.SeparatedFaces().end());
+  if (topology_.Active()) header.topology_scalars = topology_.Scalars();
+  header.integrator = summary_.integrator;
+  char *options;
+  PetscCall(PetscOptionsGetAll(nullptr, &options));
+  header.options = options;
+  PetscCall(PetscFree(options));
+  if (frames_) {
+    header.frame_times = frames_->Times();
+    header.frame_meshes = frames_->Meshes();
+  }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -397,29 +435,16 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   PetscFunctionBeginUser;
   PetscCall(PetscLogStagePush(stages_.output));
   CheckpointHeader header;
-  header.time = time;
-  header.step = step;
-  header.dt = dt;
-  header.previous_time = previous_time;
-  header.integrator_scalars = integrator_scalars;
-  std::vector<std::pair<std::string, Vec>> all_vectors = vectors, tool_vectors;
-  PetscCall(system_.Tools().SaveState(tool_vectors, header.tool_scalars));
-  header.material_scalars = material_fingerprint_;
-  all_vectors.insert(all_vectors.end(), tool_vectors.begin(), tool_vectors.end());
-  header.integrator = summary_.integrator;
-  char *options;
-  PetscCall(PetscOptionsGetAll(nullptr, &options));
-  header.options = options;
-  PetscCall(PetscFree(options));
-  if (frames_) header.frame_times = frames_->Times();
+  std::vector<std::pair<std::string, Vec>> all_vectors = vectors;
+  PetscCall(CheckpointState(time, step, dt, previous_time, integrator_scalars, header, all_vectors));
   const double start = MPI_Wtime();
-  PetscCall(mss::WriteCheckpoint(distributed_, scene_.output_dir, header, all_vectors, scene_.checkpoint_keep,
-                                 own_checkpoints_, path));
-  for (auto &entry : tool_vectors)
-    PetscCall(VecDestroy(&entry.second));
+  PetscCall(mss::WriteCheckpoint(*distributed_, scene_.output_dir, header, all_vectors,
+                                 scene_.checkpoint_keep, own_checkpoints_, path));
+  for (size_t n = vectors.size(); n < all_vectors.size(); ++n)
+    PetscCall(VecDestroy(&all_vectors[n].second));
   const double seconds = MPI_Wtime() - start;
   const double megabytes =
-      (double)distributed_.GlobalParticleCount() * (8.0 + 24.0 * all_vectors.size()) / 1e6;
+      (double)distributed_->GlobalParticleCount() * (8.0 + 24.0 * all_vectors.size()) / 1e6;
   PetscCall(Print("mss: checkpoint %s: step %lld, t = %.6g, %.1f MB in %.3f s (%.0f MB/s)\n", path.c_str(),
                   (long long)step, time, megabytes, seconds, megabytes / seconds));
   PetscCall(PetscLogStagePop());
@@ -448,9 +473,9 @@ PetscErrorCode Simulation::Finish() {
   PetscCall(VecNorm(positions_, NORM_INFINITY, &norm));
   if (PetscIsInfOrNanReal(norm)) finite = PETSC_FALSE;
   if (finite) {
-    system_.Model().SetGravityScale(1.0);
+    system_->Model().SetGravityScale(1.0);
     SystemMeasure measure;
-    PetscCall(system_.Measure(positions_, velocities_, forces_, measure));
+    PetscCall(system_->Measure(positions_, velocities_, forces_, measure));
     summary_.volume_final = measure.volume.total;
     summary_.minimum_volume_ratio = measure.volume.minimum_ratio;
     for (size_t n = 0; n < summary_.labels.size(); ++n) {
@@ -468,13 +493,13 @@ PetscErrorCode Simulation::Finish() {
     }
     // final.h5: positions and velocities in the natural particle order.
     Vec natural_positions, natural_velocities = nullptr;
-    PetscCall(distributed_.CreateNaturalVector(&natural_positions));
-    PetscCall(distributed_.ToNatural(positions_, natural_positions));
+    PetscCall(distributed_->CreateNaturalVector(&natural_positions));
+    PetscCall(distributed_->ToNatural(positions_, natural_positions));
     if (velocities_) {
-      PetscCall(distributed_.CreateNaturalVector(&natural_velocities));
-      PetscCall(distributed_.ToNatural(velocities_, natural_velocities));
+      PetscCall(distributed_->CreateNaturalVector(&natural_velocities));
+      PetscCall(distributed_->ToNatural(velocities_, natural_velocities));
     }
-    PetscCall(WriteStateFile(distributed_, scene_.output_dir + "/final.h5", natural_positions,
+    PetscCall(WriteStateFile(*distributed_, scene_.output_dir + "/final.h5", natural_positions,
                              natural_velocities, summary_.time, summary_.steps));
     PetscCall(VecDestroy(&natural_positions));
     PetscCall(VecDestroy(&natural_velocities));
@@ -485,6 +510,18 @@ PetscErrorCode Simulation::Finish() {
       summary_.faces[face].condition = FaceKindName(scene_.faces[face].kind);
   }
   RecordTools();
+  if (scene_.ChangesTopology()) {
+    const TopologyCounts &counts = topology_.Counts();
+    summary_.topology = {true,
+                         counts.events,
+                         counts.removed_cells,
+                         counts.cut_faces,
+                         counts.torn_faces,
+                         (long long)lattice_.SeparatedFaces().size(),
+                         (long long)lattice_.RemovedCells().size(),
+                         counts.rebuild_seconds,
+                         counts.detect_seconds};
+  }
   summary_.wall_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(WriteSummary(comm_, scene_.output_dir, summary_));
   ReleaseOutputDirectory(comm_, scene_.output_dir);

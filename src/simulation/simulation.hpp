@@ -12,6 +12,7 @@
 #include "io/summary.hpp"
 #include "simulation/formulation.hpp"
 #include "simulation/mechanical_system.hpp"
+#include "simulation/topology_events.hpp"
 
 #include <cmath>
 #include <map>
@@ -36,7 +37,8 @@ public:
     restart_path_ = path;
     restart_header_ = header;
   }
-  bool IsRestart() const { return !restart_path_.empty(); }
+  /// A restart from a checkpoint, or a run continuing after a topology change (its state in memory).
+  bool IsRestart() const { return !restart_path_.empty() || continuing_; }
   const CheckpointHeader &RestartHeader() const { return restart_header_; }
   /// The checkpoint's header and particle vectors (position, velocity, integrator state); empty
   /// when not a restart.
@@ -47,6 +49,21 @@ public:
   PetscErrorCode WriteCheckpoint(double time, PetscInt step, double dt, double previous_time,
                                  const std::vector<std::pair<std::string, Vec>> &vectors,
                                  const std::vector<double> &integrator_scalars, std::string &path);
+
+  /// The run's topology changes: what finds them and what they did (topology_events.hpp).
+  TopologyEvents &Topology() { return topology_; }
+  /// Applies a topology change between steps (topology_change.cpp): the lattice changes, is
+  /// partitioned anew (balancing the ranks) and the mechanical system rebuilt; `state` (the run's
+  /// particle vectors: position, velocity, the integrator's and the tools' state, at `header`'s
+  /// time) moves in the natural order to the new particles, each from the particle it was split
+  /// from; the run then continues from it as from a checkpoint. Collective.
+  PetscErrorCode ChangeTopology(const TopologyChange &change, const CheckpointHeader &header,
+                                const std::vector<std::pair<std::string, Vec>> &state);
+  /// The run's state as a checkpoint holds it (tools' vectors added to `vectors`: caller destroys
+  /// those past `vectors`' first size). Collective.
+  PetscErrorCode CheckpointState(double time, PetscInt step, double dt, double previous_time,
+                                 const std::vector<double> &integrator_scalars, CheckpointHeader &header,
+                                 std::vector<std::pair<std::string, Vec>> &vectors);
 
   /// Builds the lattice, partition, model and boundary conditions; checks the output directory.
   PetscErrorCode Setup(MPI_Comm comm, const Scene &scene);
@@ -62,12 +79,12 @@ public:
   // Accessors for the solvers.
   MPI_Comm Comm() const { return comm_; }
   const Scene &GetScene() const { return scene_; }
-  const DistributedLattice &Lattice() const { return distributed_; }
+  const DistributedLattice &Lattice() const { return *distributed_; }
   /// The whole lattice (every rank holds it: box size and cell mask).
   const mss::Lattice &GlobalLattice() const { return lattice_; }
-  MechanicalSystem &System() { return system_; }
-  ForceModel &Model() { return system_.Model(); }
-  const BoundaryConditions &Conditions() const { return system_.Conditions(); }
+  MechanicalSystem &System() { return *system_; }
+  ForceModel &Model() { return system_->Model(); }
+  const BoundaryConditions &Conditions() const { return system_->Conditions(); }
   Vec Positions() const { return positions_; }
   Vec Forces() const { return forces_; }
   /// Velocities exist only for dynamic problems (created by the dynamic solver).
@@ -89,6 +106,10 @@ private:
   PetscErrorCode SetupState();
   PetscErrorCode SetupFrames();
   PetscErrorCode RecordSetup();
+  /// A restart: the checkpoint's topology changes applied to the lattice.
+  PetscErrorCode ApplySavedTopology();
+  /// The summary's and the stdout line's account of the lattice after a change.
+  PetscErrorCode RecordTopology(double time, double seconds);
   /// The columns of history.csv.
   std::vector<std::string> HistoryColumns() const;
   /// The tools' part of the summary.
@@ -100,8 +121,9 @@ private:
   LabelImage label_image_;                   ///< lattice_labels: the image's geometry
   std::vector<Material> materials_;          ///< one per label of lattice_
   std::vector<double> material_fingerprint_; ///< MaterialFingerprint(), for the checkpoints
-  DistributedLattice distributed_;
-  MechanicalSystem system_;
+  // rebuilt by a topology change (topology_change.cpp); the system refers to the lattice
+  std::unique_ptr<DistributedLattice> distributed_ = std::make_unique<DistributedLattice>();
+  std::unique_ptr<MechanicalSystem> system_ = std::make_unique<MechanicalSystem>();
   Vec positions_ = nullptr, forces_ = nullptr, velocities_ = nullptr;
   RunSummary summary_;
   RunStages stages_;
@@ -111,6 +133,8 @@ private:
   CheckpointHeader restart_header_;
   std::map<std::string, Vec> restart_vectors_;
   bool holds_output_lock_ = false, created_output_directory_ = false;
+  bool continuing_ = false; ///< after a topology change: the restart data are in memory
+  TopologyEvents topology_;
   std::vector<std::string> own_checkpoints_; ///< this run's checkpoint files, oldest first (rank 0)
   double next_frame_time_ = 0;
   double start_seconds_ = 0;

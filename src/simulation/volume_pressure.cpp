@@ -101,7 +101,11 @@ PetscErrorCode VolumePressure::BuildPattern() {
         const int d[3] = {offset[0] - 1 + CornerOffset(u, 0), offset[1] - 1 + CornerOffset(u, 1),
                           offset[2] - 1 + CornerOffset(u, 2)};
         if (!grid.CellExists(index[0] + d[0], index[1] + d[1], index[2] + d[2])) continue;
-        const int b = 7 - u; // the particle's corner in that cell
+        const int b = 7 - u;             // the particle's corner in that cell
+        if (grid.HasTopologyChanges() && // a separated face between them: another particle there
+            grid.CornerParticle(index[0] + d[0], index[1] + d[1], index[2] + d[2], b) !=
+                grid.CornerParticle(index[0], index[1], index[2], a))
+          continue;
         double product = 0;
         for (int axis = 0; axis < 3; ++axis)
           product += CornerSide(a, axis) * CornerSide(b, axis) * w[axis];

@@ -1,0 +1,170 @@
+// Topology changes of the lattice: removed cells, separated faces, and the particles of the
+// lattice points they split.
+#include "lattice/lattice.hpp"
+
+#include <algorithm>
+#include <iterator>
+
+namespace mss {
+
+namespace {
+
+/// The lattice points at the 4 corners of a face.
+void AddFacePoints(const Lattice &lattice, GlobalId face, std::vector<GlobalId> &points) {
+  const int axis = (int)(face % 3);
+  const std::array<GlobalId, 3> cell = lattice.CellIndex(face / 3);
+  const int u = (axis + 1) % 3, v = (axis + 2) % 3;
+  for (int corner = 0; corner < 4; ++corner) {
+    std::array<GlobalId, 3> point = cell;
+    point[axis] += 1;
+    point[u] += corner & 1;
+    point[v] += corner >> 1;
+    points.push_back(lattice.ParticleId(point[0], point[1], point[2]));
+  }
+}
+
+GlobalId Root(std::array<int, 8> &parent, int slot) {
+  while (parent[slot] != slot)
+    slot = parent[slot] = parent[parent[slot]];
+  return slot;
+}
+
+} // namespace
+
+bool Lattice::FaceSeparated(GlobalId face) const {
+  return std::binary_search(separated_faces_.begin(), separated_faces_.end(), face);
+}
+
+bool Lattice::IsSplitPoint(GlobalId i, GlobalId j, GlobalId k) const {
+  return !split_points_.empty() && split_points_.count(ParticleId(i, j, k)) != 0;
+}
+
+GlobalId Lattice::RemoveCells(const std::vector<GlobalId> &cells) {
+  if (mask_.empty()) mask_.assign(BoxCellCount(), 1);
+  std::vector<GlobalId> removed, points;
+  for (GlobalId cell : cells) {
+    if (cell < 0 || cell >= BoxCellCount() || mask_[cell] == 0) continue;
+    const CellLabel label = labels_.empty() ? CellLabel(1) : labels_[cell];
+    const auto entry = std::lower_bound(labels_present_.begin(), labels_present_.end(), label);
+    --label_cell_counts_[entry - labels_present_.begin()];
+    mask_[cell] = 0;
+    if (!labels_.empty()) labels_[cell] = 0;
+    --existing_cells_;
+    removed.push_back(cell);
+    const std::array<GlobalId, 3> index = CellIndex(cell);
+    for (int corner = 0; corner < 8; ++corner)
+      points.push_back(
+          ParticleId(index[0] + (corner & 1), index[1] + ((corner >> 1) & 1), index[2] + (corner >> 2)));
+  }
+  std::sort(removed.begin(), removed.end());
+  std::vector<GlobalId> merged;
+  std::merge(removed_cells_.begin(), removed_cells_.end(), removed.begin(), removed.end(),
+             std::back_inserter(merged));
+  removed_cells_.swap(merged);
+  // separated faces of a removed cell no longer separate two cells
+  separated_faces_.erase(std::remove_if(separated_faces_.begin(), separated_faces_.end(),
+                                        [&](GlobalId face) {
+                                          const auto low = CellIndex(face / 3);
+                                          std::array<GlobalId, 3> high = low;
+                                          ++high[face % 3];
+                                          return !CellExists(low[0], low[1], low[2]) ||
+                                                 !CellExists(high[0], high[1], high[2]);
+                                        }),
+                         separated_faces_.end());
+  points.erase(std::remove_if(points.begin(), points.end(),
+                              [&](GlobalId point) { return split_points_.count(point) == 0; }),
+               points.end());
+  UpdateSplitPoints(points);
+  return (GlobalId)removed.size();
+}
+
+GlobalId Lattice::SeparateFaces(const std::vector<GlobalId> &faces) {
+  std::vector<GlobalId> added, points;
+  for (GlobalId face : faces) {
+    if (face < 0 || face >= 3 * BoxCellCount()) continue;
+    const auto low = CellIndex(face / 3);
+    std::array<GlobalId, 3> high = low;
+    ++high[face % 3];
+    if (!CellExists(low[0], low[1], low[2]) || !CellExists(high[0], high[1], high[2])) continue;
+    if (FaceSeparated(face)) continue;
+    added.push_back(face);
+  }
+  std::sort(added.begin(), added.end());
+  added.erase(std::unique(added.begin(), added.end()), added.end());
+  std::vector<GlobalId> merged;
+  std::merge(separated_faces_.begin(), separated_faces_.end(), added.begin(), added.end(),
+             std::back_inserter(merged));
+  separated_faces_.swap(merged);
+  for (GlobalId face : added)
+    AddFacePoints(*this, face, points);
+  UpdateSplitPoints(points);
+  return (GlobalId)added.size();
+}
+
+// Groups the cells around each point by the faces through it that are not separated (a point
+// without a separated face keeps one particle for all its cells, as before any change).
+void Lattice::UpdateSplitPoints(const std::vector<GlobalId> &points) {
+  for (GlobalId point : points) {
+    const std::array<GlobalId, 3> p = ParticleIndex(point);
+    std::array<GlobalId, 8> cell;
+    std::array<int, 8> parent;
+    bool separated = false;
+    for (int slot = 0; slot < 8; ++slot) {
+      const GlobalId i = p[0] - 1 + (slot & 1), j = p[1] - 1 + ((slot >> 1) & 1), k = p[2] - 1 + (slot >> 2);
+      cell[slot] = CellExists(i, j, k) ? CellId(i, j, k) : -1;
+      parent[slot] = slot;
+    }
+    for (int slot = 0; slot < 8; ++slot)
+      for (int axis = 0; axis < 3; ++axis) {
+        const int other = slot | (1 << axis);
+        if (other == slot || cell[slot] < 0 || cell[other] < 0) continue;
+        if (FaceSeparated(FaceId(cell[slot], axis))) {
+          separated = true;
+          continue;
+        }
+        const GlobalId a = Root(parent, slot), b = Root(parent, other);
+        if (a != b) parent[std::max(a, b)] = (int)std::min(a, b);
+      }
+    if (!separated) {
+      split_points_.erase(point);
+      continue;
+    }
+    // each group's particle: the point's id for the group of its lowest cell, else from the
+    // group's lowest cell and the point's corner in it (slots increase with cell id)
+    std::array<GlobalId, 8> particle;
+    particle.fill(-1);
+    bool first = true;
+    for (int slot = 0; slot < 8; ++slot) {
+      if (cell[slot] < 0) continue;
+      const int root = (int)Root(parent, slot);
+      if (particle[root] < 0) {
+        particle[root] = first ? point : GridPointCount() + 8 * cell[slot] + (7 - slot);
+        first = false;
+      }
+      particle[slot] = particle[root];
+    }
+    split_points_[point] = particle;
+  }
+}
+
+GlobalId Lattice::CornerParticle(GlobalId i, GlobalId j, GlobalId k, int corner) const {
+  const GlobalId point = ParticleId(i + (corner & 1), j + ((corner >> 1) & 1), k + (corner >> 2));
+  if (split_points_.empty()) return point;
+  const auto found = split_points_.find(point);
+  return found == split_points_.end() ? point : found->second[7 - corner];
+}
+
+GlobalId Lattice::ParticleOwnerCell(GlobalId id) const {
+  if (id >= GridPointCount()) return (id - GridPointCount()) / 8;
+  const std::array<GlobalId, 3> p = ParticleIndex(id);
+  return LowestAdjacentCell(p[0], p[1], p[2]);
+}
+
+GlobalId Lattice::ParentParticle(const Lattice &after, GlobalId id) const {
+  const std::array<GlobalId, 3> cell = after.CellIndex(after.ParticleOwnerCell(id)),
+                                point = after.ParticleIndex(id);
+  const int corner = (int)((point[0] - cell[0]) + 2 * (point[1] - cell[1]) + 4 * (point[2] - cell[2]));
+  return CornerParticle(cell[0], cell[1], cell[2], corner);
+}
+
+} // namespace mss

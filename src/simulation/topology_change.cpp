@@ -1,0 +1,159 @@
+// Topology changes of a simulation: the removal regions checked and the checkpoint's changes
+// applied at set-up, and a change between steps applied by rebuilding the distributed system and
+// moving the state to it through the natural particle order.
+#include "simulation/simulation.hpp"
+
+#include <algorithm>
+
+namespace mss {
+
+namespace {
+
+/// An input error when no cell centre of the rest configuration lies in a removal region.
+PetscErrorCode CheckRemovalRegions(MPI_Comm comm, const Scene &scene, const Lattice &lattice) {
+  PetscFunctionBeginUser;
+  const std::array<GlobalId, 3> &n = lattice.Cells();
+  const double h = lattice.Spacing();
+  for (const Scene::Removal &removal : scene.removals) {
+    bool found = false;
+    for (GlobalId k = 0; k < n[2] && !found; ++k)
+      for (GlobalId j = 0; j < n[1] && !found; ++j)
+        for (GlobalId i = 0; i < n[0] && !found; ++i) {
+          if (!lattice.CellExists(i, j, k)) continue;
+          const Eigen::Vector3d r =
+              Eigen::Vector3d((i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h) - removal.center;
+          found = removal.region.kind == ToolShapeKind::sphere
+                      ? r.norm() <= removal.region.radius
+                      : (r.array().abs() <= removal.region.half_extents.array()).all();
+        }
+    PetscCheck(found, comm, PETSC_ERR_USER_INPUT,
+               "remove_%s: the region holds no cell centre of the body (at rest): move remove_%s_position "
+               "or enlarge the region",
+               removal.name.c_str(), removal.name.c_str());
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// A new vector of `lattice`'s natural order holding, for each of its particles, the value of its
+/// parent at natural position from[n] of `old_natural`. Collective.
+PetscErrorCode MoveNatural(const DistributedLattice &lattice, Vec old_natural,
+                           const std::vector<PetscInt> &from, Vec *natural) {
+  PetscFunctionBeginUser;
+  PetscCall(lattice.CreateNaturalVector(natural));
+  PetscInt first;
+  PetscCall(VecGetOwnershipRange(*natural, &first, nullptr));
+  IS from_set, to_set;
+  PetscCall(
+      ISCreateBlock(lattice.Comm(), 3, (PetscInt)from.size(), from.data(), PETSC_COPY_VALUES, &from_set));
+  PetscCall(ISCreateStride(lattice.Comm(), 3 * (PetscInt)from.size(), first, 1, &to_set));
+  VecScatter scatter;
+  PetscCall(VecScatterCreate(old_natural, from_set, *natural, to_set, &scatter));
+  PetscCall(VecScatterBegin(scatter, old_natural, *natural, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterEnd(scatter, old_natural, *natural, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecScatterDestroy(&scatter));
+  PetscCall(ISDestroy(&from_set));
+  PetscCall(ISDestroy(&to_set));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode Simulation::ApplySavedTopology() {
+  PetscFunctionBeginUser;
+  PetscCall(CheckRemovalRegions(comm_, scene_, lattice_));
+  topology_.Setup(scene_, IsRestart() ? restart_header_.topology_scalars : std::vector<double>{},
+                  IsRestart() ? restart_header_.time : 0.0);
+  if (!IsRestart()) PetscFunctionReturn(PETSC_SUCCESS);
+  const CheckpointHeader &h = restart_header_;
+  lattice_.RemoveCells(std::vector<GlobalId>(h.removed_cells.begin(), h.removed_cells.end()));
+  lattice_.SeparateFaces(std::vector<GlobalId>(h.separated_faces.begin(), h.separated_faces.end()));
+  PetscCheck(lattice_.CellCount() > 0, comm_, PETSC_ERR_USER_INPUT,
+             "the checkpoint '%s' holds a lattice without cells: start a new run", restart_path_.c_str());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const CheckpointHeader &header,
+                                          const std::vector<std::pair<std::string, Vec>> &state) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogStagePush(stages_.setup));
+  const double start = MPI_Wtime();
+  // the state in the natural order of the lattice it belongs to
+  std::vector<Vec> old_natural(state.size());
+  for (size_t n = 0; n < state.size(); ++n) {
+    PetscCall(distributed_->CreateNaturalVector(&old_natural[n]));
+    PetscCall(distributed_->ToNatural(state[n].second, old_natural[n]));
+  }
+  const mss::Lattice before = lattice_;
+  lattice_.RemoveCells(change.removed_cells);
+  lattice_.SeparateFaces(change.separated_faces);
+  PetscCheck(lattice_.CellCount() > 0, comm_, PETSC_ERR_USER_INPUT,
+             "the removals left no cell of the body: make the remove_NAME regions smaller");
+  auto distributed = std::make_unique<DistributedLattice>();
+  PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks));
+  // every new particle from its parent, through the natural orders
+  const DistributedLattice::IdRange ids = distributed->NaturalIds();
+  std::vector<GlobalId> parents(ids.size());
+  for (size_t n = 0; n < ids.size(); ++n)
+    parents[n] = before.ParentParticle(lattice_, ids[n]);
+  std::vector<PetscInt> from;
+  PetscCall(distributed_->NaturalPositions(parents, from));
+  for (auto &entry : restart_vectors_)
+    PetscCall(VecDestroy(&entry.second));
+  restart_vectors_.clear();
+  for (size_t n = 0; n < state.size(); ++n) {
+    Vec natural, moved;
+    PetscCall(MoveNatural(*distributed, old_natural[n], from, &natural));
+    PetscCall(distributed->CreateParticleVector(&moved));
+    PetscCall(distributed->FromNatural(natural, moved));
+    PetscCall(VecGhostUpdateBegin(moved, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecGhostUpdateEnd(moved, INSERT_VALUES, SCATTER_FORWARD));
+    restart_vectors_[state[n].first] = moved;
+    PetscCall(VecDestroy(&natural));
+    PetscCall(VecDestroy(&old_natural[n]));
+  }
+  // the system on the new lattice; the live inputs' connections carry over
+  auto system = std::make_unique<MechanicalSystem>();
+  PetscCall(system->Setup(*distributed, scene_, materials_));
+  system->Tools().TakeInputs(system_->Tools());
+  system_ = std::move(system);
+  distributed_ = std::move(distributed);
+  PetscCall(VecDestroy(&positions_));
+  PetscCall(VecDestroy(&forces_));
+  PetscCall(VecDestroy(&velocities_));
+  PetscCall(distributed_->CreateParticleVector(&positions_));
+  PetscCall(distributed_->CreateParticleVector(&forces_));
+  restart_header_ = header;
+  continuing_ = true;
+  PetscCall(VecCopy(Restart().Vector("position"), positions_));
+  if (!system_->Tools().Empty())
+    PetscCall(system_->Tools().RestoreState(restart_vectors_, header.tool_scalars));
+  if (frames_) PetscCall(frames_->ChangeMesh(*distributed_, system_->Model().ReferencePositions()));
+  PetscCall(PetscLogStagePop());
+  TopologyCounts &counts = topology_.Counts();
+  ++counts.events;
+  counts.removed_cells += before.CellCount() - lattice_.CellCount();
+  counts.cut_faces += change.cut_faces;
+  counts.torn_faces += change.torn_faces;
+  counts.rebuild_seconds += MPI_Wtime() - start;
+  PetscCall(RecordTopology(header.time, MPI_Wtime() - start));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::RecordTopology(double time, double seconds) {
+  PetscFunctionBeginUser;
+  summary_.cells = distributed_->GlobalCellCount();
+  summary_.particles = distributed_->GlobalParticleCount();
+  const PartitionQuality &quality = distributed_->Quality();
+  summary_.cells_per_rank_max = quality.cells_max;
+  summary_.cells_per_rank_mean = quality.cells_mean;
+  summary_.ghosts_per_rank_max = quality.ghosts_max;
+  summary_.ghosts_per_rank_mean = quality.ghosts_mean;
+  PetscCall(Print("mss: topology changed at t = %.6g: %lld cells, %lld particles, %lld separated faces "
+                  "(cells/rank max %lld mean %.1f; rebuilt in %.3f s)\n",
+                  time, (long long)summary_.cells, (long long)summary_.particles,
+                  (long long)lattice_.SeparatedFaces().size(), (long long)quality.cells_max,
+                  quality.cells_mean, seconds));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

@@ -1,0 +1,308 @@
+// Resections, cuts and tears found after a step (topology_events.hpp).
+#include "simulation/topology_events.hpp"
+
+#include "model/element_topology.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <iterator>
+#include <limits>
+#include <map>
+
+namespace mss {
+
+namespace {
+
+/// Every rank's values, concatenated in rank order. Collective.
+PetscErrorCode GatherValues(MPI_Comm comm, const std::vector<double> &local, std::vector<double> &all) {
+  PetscMPIInt size;
+  PetscFunctionBeginUser;
+  PetscCallMPI(MPI_Comm_size(comm, &size));
+  int count = (int)local.size();
+  std::vector<int> counts(size), offsets(size + 1, 0);
+  PetscCallMPI(MPI_Allgather(&count, 1, MPI_INT, counts.data(), 1, MPI_INT, comm));
+  for (int r = 0; r < size; ++r)
+    offsets[r + 1] = offsets[r] + counts[r];
+  all.resize(offsets[size]);
+  PetscCallMPI(MPI_Allgatherv(local.data(), count, MPI_DOUBLE, all.data(), counts.data(), offsets.data(),
+                              MPI_DOUBLE, comm));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// Every rank's ids, sorted and unique. Collective.
+PetscErrorCode GatherIds(MPI_Comm comm, const std::vector<GlobalId> &local, std::vector<GlobalId> &all) {
+  PetscFunctionBeginUser;
+  std::vector<double> values(local.begin(), local.end()), gathered;
+  PetscCall(GatherValues(comm, values, gathered));
+  all.assign(gathered.begin(), gathered.end());
+  std::sort(all.begin(), all.end());
+  all.erase(std::unique(all.begin(), all.end()), all.end());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+Eigen::Vector3d Corner(const PetscScalar *x, const PetscInt *corners, PetscInt cell, int a) {
+  return Eigen::Map<const Eigen::Vector3d>(x + 3 * corners[8 * cell + a]);
+}
+
+Eigen::Vector3d CellCentre(const PetscScalar *x, const PetscInt *corners, PetscInt cell) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int a = 0; a < corner_count; ++a)
+    sum += Corner(x, corners, cell, a);
+  return sum / corner_count;
+}
+
+/// Centre of the cell's face on the `high` side of `axis`.
+Eigen::Vector3d FaceCentre(const PetscScalar *x, const PetscInt *corners, PetscInt cell, int axis,
+                           bool high) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int a = 0; a < corner_count; ++a)
+    if (CornerOffset(a, axis) == (int)high) sum += Corner(x, corners, cell, a);
+  return sum / 4;
+}
+
+/// Whether segment [p, q] meets triangle (a, b, c) (Moller-Trumbore, closed).
+bool SegmentMeetsTriangle(const Eigen::Vector3d &p, const Eigen::Vector3d &q, const Eigen::Vector3d &a,
+                          const Eigen::Vector3d &b, const Eigen::Vector3d &c) {
+  const Eigen::Vector3d direction = q - p, e1 = b - a, e2 = c - a;
+  const Eigen::Vector3d h = direction.cross(e2);
+  const double determinant = e1.dot(h);
+  if (std::abs(determinant) < 1e-30) return false; // parallel
+  const Eigen::Vector3d s = p - a;
+  const double u = s.dot(h) / determinant;
+  if (u < 0 || u > 1) return false;
+  const Eigen::Vector3d w = s.cross(e1);
+  const double v = direction.dot(w) / determinant;
+  if (v < 0 || u + v > 1) return false;
+  const double t = e2.dot(w) / determinant;
+  return t >= 0 && t <= 1;
+}
+
+bool InsideRegion(const Scene::Removal &removal, const Eigen::Vector3d &point) {
+  const Eigen::Vector3d r = point - removal.center;
+  if (removal.region.kind == ToolShapeKind::sphere) return r.norm() <= removal.region.radius;
+  return (r.array().abs() <= removal.region.half_extents.array()).all();
+}
+
+/// Neighbour of cell index c along axis (side -1 or +1), and the id of the face between them.
+bool Neighbour(const Lattice &grid, std::array<GlobalId, 3> c, int axis, int side, GlobalId &face) {
+  c[axis] += side;
+  if (!grid.CellExists(c[0], c[1], c[2])) return false;
+  if (side < 0) {
+    face = Lattice::FaceId(grid.CellId(c[0], c[1], c[2]), axis);
+  } else {
+    c[axis] -= side;
+    face = Lattice::FaceId(grid.CellId(c[0], c[1], c[2]), axis);
+  }
+  return !grid.FaceSeparated(face);
+}
+
+} // namespace
+
+void TopologyEvents::Setup(const Scene &scene, const std::vector<double> &saved, double start_time) {
+  removals_ = scene.removals;
+  removal_done_.assign(removals_.size(), 0);
+  tear_strain_ = scene.tear_strain;
+  blades_.clear();
+  for (size_t t = 0; t < scene.tools.size(); ++t)
+    if (scene.tools[t].cuts) blades_.push_back({t, scene.tools[t].motion.start, {}});
+  active_ = scene.ChangesTopology();
+  if (saved.empty()) { // a new run, or a checkpoint without this state: past removals are done
+    for (size_t n = 0; n < removals_.size(); ++n)
+      removal_done_[n] = start_time > 0 && removals_[n].time < start_time;
+    return;
+  }
+  size_t at = 0;
+  for (size_t n = 0; n < removals_.size() && at < saved.size(); ++n)
+    removal_done_[n] = saved[at++] != 0;
+  for (Blade &blade : blades_) {
+    if (at + 4 > saved.size()) break;
+    blade.previous = Eigen::Vector3d(saved.data() + at);
+    const size_t sweeps = (size_t)saved[at + 3];
+    at += 4;
+    for (size_t n = 0; n < sweeps && at + 13 <= saved.size(); ++n, at += 13)
+      blade.trail.push_back({Eigen::Vector3d(saved.data() + at), Eigen::Vector3d(saved.data() + at + 3),
+                             Eigen::Vector3d(saved.data() + at + 6), Eigen::Vector3d(saved.data() + at + 9),
+                             saved[at + 12]});
+  }
+}
+
+std::vector<double> TopologyEvents::Scalars() const {
+  std::vector<double> scalars(removal_done_.begin(), removal_done_.end());
+  for (const Blade &blade : blades_) {
+    scalars.insert(scalars.end(), blade.previous.data(), blade.previous.data() + 3);
+    scalars.push_back((double)blade.trail.size());
+    for (const Sweep &w : blade.trail) {
+      for (const Eigen::Vector3d *point : {&w.a0, &w.b0, &w.a1, &w.b1})
+        scalars.insert(scalars.end(), point->data(), point->data() + 3);
+      scalars.push_back(w.travel);
+    }
+  }
+  return scalars;
+}
+
+PetscErrorCode TopologyEvents::Detect(const MechanicalSystem &system, Vec positions, double time,
+                                      TopologyChange &change) {
+  PetscFunctionBeginUser;
+  change = TopologyChange{};
+  if (!active_) PetscFunctionReturn(PETSC_SUCCESS);
+  const double start = MPI_Wtime();
+  const MPI_Comm comm = system.Lattice().Comm();
+  Vec local;
+  const PetscScalar *x;
+  PetscCall(VecGhostGetLocalForm(positions, &local));
+  PetscCall(VecGetArrayRead(local, &x));
+  std::vector<GlobalId> cells, faces, cut, torn;
+  PetscCall(DetectRemovals(system, x, time, cells));
+  DetectCuts(system, x, cut);
+  if (tear_strain_ > 0) PetscCall(DetectTears(system, x, torn));
+  PetscCall(VecRestoreArrayRead(local, &x));
+  PetscCall(VecGhostRestoreLocalForm(positions, &local));
+  PetscCall(GatherIds(comm, cells, change.removed_cells));
+  std::vector<GlobalId> all_cut, all_torn;
+  PetscCall(GatherIds(comm, cut, all_cut));
+  all_torn = torn; // decided alike on every rank from gathered strains
+  std::sort(all_torn.begin(), all_torn.end());
+  all_torn.erase(std::unique(all_torn.begin(), all_torn.end()), all_torn.end());
+  std::set_union(all_cut.begin(), all_cut.end(), all_torn.begin(), all_torn.end(),
+                 std::back_inserter(change.separated_faces));
+  change.cut_faces = (GlobalId)all_cut.size();
+  change.torn_faces = (GlobalId)change.separated_faces.size() - change.cut_faces;
+  counts_.detect_seconds += MPI_Wtime() - start;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode TopologyEvents::DetectRemovals(const MechanicalSystem &system, const PetscScalar *x,
+                                              double time, std::vector<GlobalId> &cells) {
+  PetscFunctionBeginUser;
+  const DistributedLattice &lattice = system.Lattice();
+  const PetscInt *corners = lattice.Corners().data();
+  for (size_t n = 0; n < removals_.size(); ++n) {
+    if (removal_done_[n] || time < removals_[n].time * (1 - 1e-12)) continue;
+    removal_done_[n] = 1;
+    for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
+      if (InsideRegion(removals_[n], CellCentre(x, corners, c))) cells.push_back(lattice.CellIds()[c]);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The blade swept the quadrilateral between its segments at the last and at this detection; its
+// trail keeps the sweeps of the last h of travel.
+void TopologyEvents::DetectCuts(const MechanicalSystem &system, const PetscScalar *x,
+                                std::vector<GlobalId> &faces) {
+  const DistributedLattice &lattice = system.Lattice();
+  const Lattice &grid = lattice.GetLattice();
+  const PetscInt *corners = lattice.Corners().data();
+  const double h = grid.Spacing();
+  for (Blade &blade : blades_) {
+    const ToolShape &shape = system.Tools().Description(blade.tool).shape;
+    const Eigen::Vector3d now = system.Tools().Center(blade.tool);
+    const Eigen::Vector3d half = 0.5 * shape.length * shape.axis;
+    const double travel = (now - blade.previous).norm();
+    if (travel > 0)
+      blade.trail.push_back({blade.previous - half, blade.previous + half, now - half, now + half, travel});
+    blade.previous = now;
+    double kept = 0;
+    for (const Sweep &sweep : blade.trail)
+      kept += sweep.travel;
+    while (blade.trail.size() > 1 && kept - blade.trail.front().travel >= h) {
+      kept -= blade.trail.front().travel;
+      blade.trail.erase(blade.trail.begin());
+    }
+    if (blade.trail.empty() || travel == 0) continue; // cuts only while it moves
+    Eigen::Vector3d low = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), high = -low;
+    for (const Sweep &sweep : blade.trail)
+      for (const Eigen::Vector3d *point : {&sweep.a0, &sweep.b0, &sweep.a1, &sweep.b1})
+        low = low.cwiseMin(*point), high = high.cwiseMax(*point);
+    low.array() -= h, high.array() += h;
+    for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
+      const Eigen::Vector3d centre = CellCentre(x, corners, c);
+      if ((centre.array() < low.array()).any() || (centre.array() > high.array()).any()) continue;
+      const std::array<GlobalId, 3> index = grid.CellIndex(lattice.CellIds()[c]);
+      for (int axis = 0; axis < 3; ++axis)
+        for (int side : {-1, 1}) {
+          GlobalId face;
+          if (!Neighbour(grid, index, axis, side, face)) continue;
+          const Eigen::Vector3d middle = FaceCentre(x, corners, c, axis, side > 0);
+          for (const Sweep &w : blade.trail)
+            if (SegmentMeetsTriangle(centre, middle, w.a0, w.b0, w.b1) ||
+                SegmentMeetsTriangle(centre, middle, w.a0, w.b1, w.a1)) {
+              faces.push_back(face);
+              break;
+            }
+        }
+    }
+  }
+}
+
+// Axial strains of the local cells; the cells above the tear strain and their neighbours' values
+// are gathered, so that every rank decides each face from both cells' strains.
+PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const PetscScalar *x,
+                                           std::vector<GlobalId> &faces) {
+  PetscFunctionBeginUser;
+  const DistributedLattice &lattice = system.Lattice();
+  const Lattice &grid = lattice.GetLattice();
+  const PetscInt *corners = lattice.Corners().data();
+  const double h = grid.Spacing();
+  const PetscInt cells = lattice.LocalCellCount();
+  std::vector<std::array<double, 3>> strain(cells);
+  std::vector<double> candidates;
+  for (PetscInt c = 0; c < cells; ++c)
+    for (int axis = 0; axis < 3; ++axis) {
+      double sum = 0;
+      for (int a = 0; a < corner_count; ++a)
+        if (CornerOffset(a, axis) == 0)
+          sum += (Corner(x, corners, c, a + (1 << axis)) - Corner(x, corners, c, a)).norm() / h - 1;
+      strain[c][axis] = sum / 4;
+      if (strain[c][axis] > tear_strain_)
+        candidates.insert(candidates.end(), {(double)lattice.CellIds()[c], (double)axis, strain[c][axis]});
+    }
+  std::vector<double> all_candidates;
+  PetscCall(GatherValues(lattice.Comm(), candidates, all_candidates));
+  // the strains of the candidates' neighbours along the candidate's axis, from their ranks
+  const std::vector<GlobalId> &ids = lattice.CellIds();
+  std::vector<double> neighbours;
+  for (size_t n = 0; n < all_candidates.size(); n += 3) {
+    const GlobalId cell = (GlobalId)all_candidates[n];
+    const int axis = (int)all_candidates[n + 1];
+    for (int side : {-1, 1}) {
+      std::array<GlobalId, 3> index = grid.CellIndex(cell);
+      index[axis] += side;
+      if (!grid.CellExists(index[0], index[1], index[2])) continue;
+      const GlobalId other = grid.CellId(index[0], index[1], index[2]);
+      const auto found = std::lower_bound(ids.begin(), ids.end(), other);
+      if (found == ids.end() || *found != other) continue;
+      neighbours.insert(neighbours.end(), {(double)other, (double)axis, strain[found - ids.begin()][axis]});
+    }
+  }
+  std::vector<double> known;
+  PetscCall(GatherValues(lattice.Comm(), neighbours, known));
+  known.insert(known.end(), all_candidates.begin(), all_candidates.end());
+  std::map<std::pair<GlobalId, int>, double> strain_of_cell;
+  for (size_t n = 0; n < known.size(); n += 3)
+    strain_of_cell[{(GlobalId)known[n], (int)known[n + 1]}] = known[n + 2];
+  auto strain_of = [&](GlobalId cell, int axis, double &value) {
+    const auto found = strain_of_cell.find({cell, axis});
+    if (found == strain_of_cell.end()) return false;
+    value = found->second;
+    return true;
+  };
+  for (size_t n = 0; n < all_candidates.size(); n += 3) {
+    const GlobalId cell = (GlobalId)all_candidates[n];
+    const int axis = (int)all_candidates[n + 1];
+    for (int side : {-1, 1}) {
+      GlobalId face;
+      const std::array<GlobalId, 3> index = grid.CellIndex(cell);
+      if (!Neighbour(grid, index, axis, side, face)) continue;
+      std::array<GlobalId, 3> other = index;
+      other[axis] += side;
+      double mine = all_candidates[n + 2], theirs;
+      if (strain_of(grid.CellId(other[0], other[1], other[2]), axis, theirs) &&
+          0.5 * (mine + theirs) > tear_strain_)
+        faces.push_back(face);
+    }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace mss

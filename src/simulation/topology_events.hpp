@@ -1,0 +1,80 @@
+// The topology changes of a dynamic run, found after each accepted step (docs/topology.md):
+//   - resection: at remove_NAME_time, the cells whose centre (mean of their corners, now) lies in
+//     the region are removed;
+//   - cutting: a tool with tool_NAME_cuts has a blade, its capsule's axis segment; the faces
+//     between two cells whose dual edge (cell centre - face centre - neighbour's centre) crosses
+//     the surface the blade swept over its last lattice spacing h of travel are separated (a
+//     trail of h, not only the last step's sweep, so that tissue moving against the blade between
+//     two steps is still cut);
+//   - tearing: the face between cells c and n along an axis is separated when the mean of their
+//     axial strains e (the mean engineering strain of a cell's 4 edges along that axis) exceeds
+//     material_tear_strain.
+// Each rank tests its own cells with its local positions (ghosts current); the ranks' findings are
+// gathered so that every rank applies the same change to its copy of the lattice.
+#pragma once
+
+#include "io/scene.hpp"
+#include "simulation/mechanical_system.hpp"
+
+#include <vector>
+
+namespace mss {
+
+/// A change of the lattice's topology, the same on every rank.
+struct TopologyChange {
+  std::vector<GlobalId> removed_cells;   ///< increasing
+  std::vector<GlobalId> separated_faces; ///< increasing (Lattice::FaceId)
+  GlobalId cut_faces = 0, torn_faces = 0;
+  bool Empty() const { return removed_cells.empty() && separated_faces.empty(); }
+};
+
+/// How many changes a run made, for summary.json.
+struct TopologyCounts {
+  GlobalId events = 0;        ///< steps after which the topology changed
+  GlobalId removed_cells = 0; ///< by resection
+  GlobalId cut_faces = 0;     ///< separated by a blade
+  GlobalId torn_faces = 0;    ///< separated by tearing
+  double rebuild_seconds = 0; ///< wall time spent rebuilding the distributed system
+  double detect_seconds = 0;  ///< wall time spent finding the changes
+};
+
+class TopologyEvents {
+public:
+  /// The scene's resections, blades and tear strain; a restart hands over the saved state
+  /// (Scalars()) and the time it restarts at.
+  void Setup(const Scene &scene, const std::vector<double> &saved, double start_time);
+  bool Active() const { return active_; }
+  /// Finds the changes due after the step that reached `time`. positions: ghosted, ghosts current.
+  /// Collective.
+  PetscErrorCode Detect(const MechanicalSystem &system, Vec positions, double time, TopologyChange &change);
+  /// The state a restart needs: which removals are done, the blades' last positions.
+  std::vector<double> Scalars() const;
+  TopologyCounts &Counts() { return counts_; }
+  const TopologyCounts &Counts() const { return counts_; }
+
+private:
+  /// The blade's segment at two detections: the quadrilateral it swept.
+  struct Sweep {
+    Eigen::Vector3d a0, b0, a1, b1;
+    double travel = 0; ///< distance its centre moved
+  };
+  struct Blade {
+    size_t tool = 0;
+    Eigen::Vector3d previous = Eigen::Vector3d::Zero(); ///< centre at the last detection
+    std::vector<Sweep> trail; ///< the sweeps of its last lattice spacing of travel, oldest first
+  };
+  PetscErrorCode DetectRemovals(const MechanicalSystem &system, const PetscScalar *x, double time,
+                                std::vector<GlobalId> &cells);
+  void DetectCuts(const MechanicalSystem &system, const PetscScalar *x, std::vector<GlobalId> &faces);
+  PetscErrorCode DetectTears(const MechanicalSystem &system, const PetscScalar *x,
+                             std::vector<GlobalId> &faces);
+
+  bool active_ = false;
+  std::vector<Scene::Removal> removals_;
+  std::vector<char> removal_done_;
+  std::vector<Blade> blades_;
+  double tear_strain_ = 0;
+  TopologyCounts counts_;
+};
+
+} // namespace mss
