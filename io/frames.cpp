@@ -179,9 +179,13 @@ PetscErrorCode FrameWriter::WriteMesh(const DistributedLattice &lattice, Vec ref
   PetscCall(WriteHdf5Atomically(
       lattice.Comm(), directory + "/" + MeshName(mesh_), [&](hid_t file) -> PetscErrorCode {
         PetscFunctionBeginUser;
-        if (separated_faces_ > 0)
+        if (separated_faces_ > 0) {
           PetscCall(WriteInt64Dataset(file, "separated_faces", separated_faces_, 4, 0,
                                       rank == 0 ? separated_faces_ : 0, quads.data()));
+          const std::vector<GlobalId> &faces = lattice.GetLattice().SeparatedFaces(); // 3 cell + axis
+          PetscCall(WriteInt64Dataset(file, "separated_face_id", (GlobalId)faces.size(), 1, 0,
+                                      rank == 0 ? (GlobalId)faces.size() : 0, faces.data()));
+        }
         PetscCall(WriteInt64Dataset(file, "topology", cells, 8, lattice.NaturalCellOffset(), local_cells,
                                     connectivity.data()));
         PetscCall(WriteInt64Dataset(file, "cell_id", cells, 1, lattice.NaturalCellOffset(), local_cells,

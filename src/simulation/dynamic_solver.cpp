@@ -155,6 +155,12 @@ PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double
                           : friction                        ? implicit_volume_friction_step_fraction
                                                             : implicit_volume_step_fraction;
   if (!dt_given) dt = formulation.IsExplicit() ? fraction * stable_limit : max_time / 200;
+  // a restart continues with the step the run had reached (adaptive runs change it), unless a
+  // topology change since made it too large for an explicit method
+  const double restart_dt = s.IsRestart() ? s.RestartHeader().dt : 0;
+  if (!dt_given && restart_dt > 0 &&
+      !(s.TopologyChanged() && formulation.IsExplicit() && restart_dt > fraction * stable_limit))
+    dt = restart_dt;
   for (const ToolDescription &tool : scene.tools) // a live input's samples fall on step ends
     if (tool.motion.kind == ToolMotionKind::input && !dt_given) {
       const double interval = 1.0 / tool.motion.input_rate;
@@ -188,24 +194,32 @@ PetscErrorCode IntegratorName(TS ts, std::string &name) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// Fixed steps: shorten dt slightly so that the run ends exactly at ts_max_time.
+// Fixed steps: shorten dt slightly so that the run ends exactly at ts_max_time. A restart with
+// its checkpoint's step keeps it (fitted already) and counts the steps left; with another step (a
+// topology change made the old one unstable) the steps left from the restart time are fitted.
 PetscErrorCode FitFixedSteps(DynamicRun &run, TS ts) {
   TSAdapt adapt;
   PetscBool fixed;
-  PetscReal dt, max_time;
+  PetscReal dt, max_time, time;
+  PetscInt step;
   PetscFunctionBeginUser;
   PetscCall(TSGetTimeStep(ts, &dt));
   PetscCall(TSGetMaxTime(ts, &max_time));
+  PetscCall(TSGetTime(ts, &time));
+  PetscCall(TSGetStepNumber(ts, &step));
   PetscCall(TSGetAdapt(ts, &adapt));
   PetscCall(PetscObjectTypeCompare((PetscObject)adapt, TSADAPTNONE, &fixed));
   if (!fixed || dt <= 0) PetscFunctionReturn(PETSC_SUCCESS);
-  const double steps = std::ceil(max_time / dt * (1 - 1e-12));
-  PetscCall(TSSetTimeStep(ts, max_time / steps));
+  const Simulation &s = *run.simulation;
+  const bool restart = s.IsRestart() && time < max_time, same = restart && dt == s.RestartHeader().dt;
+  const double span = restart ? max_time - time : max_time, steps = std::ceil(span / dt * (1 - 1e-12));
+  if (!same) PetscCall(TSSetTimeStep(ts, span / steps)); // the checkpoint's step is fitted already
+  const double cap = restart ? step + steps : steps;
   PetscInt max_steps;
   PetscCall(TSGetMaxSteps(ts, &max_steps));
-  if (steps < max_steps) {
-    PetscCall(TSSetMaxSteps(ts, (PetscInt)steps));
-    run.step_cap = (PetscInt)steps;
+  if (cap < max_steps) {
+    PetscCall(TSSetMaxSteps(ts, (PetscInt)cap));
+    run.step_cap = (PetscInt)cap;
     run.step_limit = max_steps;
   }
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -39,6 +39,8 @@ public:
   }
   /// A restart from a checkpoint, or a run continuing after a topology change (its state in memory).
   bool IsRestart() const { return !restart_path_.empty() || continuing_; }
+  /// Whether the lattice changed since the state the run continues from was saved.
+  bool TopologyChanged() const { return continuing_; }
   const CheckpointHeader &RestartHeader() const { return restart_header_; }
   /// The checkpoint's header and particle vectors (position, velocity, integrator state); empty
   /// when not a restart.
