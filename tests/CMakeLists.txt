@@ -97,6 +97,12 @@ add_test(NAME tool_contact
          COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/tool_contact_check.py "${MSS_MPIEXEC_STRING}"
                  $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/tool-contact)
 set_tests_properties(tool_contact PROPERTIES PROCESSORS 2 TIMEOUT 600)
+# Topology changes: a bar cut through at 1, 2 and 4 ranks, restart mid-cut, resection under
+# gravity, tearing from a notch, bad topology options.
+add_test(NAME topology
+         COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/topology_check.py "${MSS_MPIEXEC_STRING}"
+                 $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/topology)
+set_tests_properties(topology PROPERTIES PROCESSORS 2 TIMEOUT 600)
 # Label maps: CalculiX agreement (stored references), rank independence and restart with three
 # labels, the cell multigrid, outputs, NIfTI axes/units/resampling, bad files, the anatomy scene.
 add_test(NAME labels

@@ -1,9 +1,11 @@
 // The option readers shared by every component.
 #include "common/options.hpp"
 
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
+#include <sstream>
 
 namespace mss {
 
@@ -52,6 +54,27 @@ PetscErrorCode ReadEnumOption(PetscOptionItems *PetscOptionsObject, const char *
   PetscFunctionBeginUser;
   PetscCall(PetscOptionsEnum(name, help, nullptr, values, value, &value, nullptr));
   PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+std::string QuoteOptionValues(const std::string &options) {
+  std::istringstream words(options);
+  std::string word, quoted, value;
+  auto flush = [&]() {
+    if (value.empty()) return;
+    quoted += value.find(' ') == std::string::npos ? " " + value : " \"" + value + "\"";
+    value.clear();
+  };
+  while (words >> word) {
+    const bool name =
+        word.size() > 1 && word[0] == '-' && (std::isalpha((unsigned char)word[1]) || word[1] == '_');
+    if (name) {
+      flush();
+      quoted += (quoted.empty() ? "" : " ") + word;
+    } else
+      value += (value.empty() ? "" : " ") + word;
+  }
+  flush();
+  return quoted;
 }
 
 } // namespace mss

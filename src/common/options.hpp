@@ -40,4 +40,8 @@ PetscErrorCode ReadEnumOption(PetscOptionItems *PetscOptionsObject, const char *
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// The text of PetscOptionsGetAll with every value of several words (a tool path "t x y z; ...")
+/// in double quotes, so that PetscOptionsInsertString reads it back as one value.
+std::string QuoteOptionValues(const std::string &options);
+
 } // namespace mss

@@ -1,6 +1,7 @@
 // Set-up of a simulation from a scene, and its final record.
 #include "simulation/simulation.hpp"
 
+#include "common/options.hpp"
 #include "io/mask_file.hpp"
 #include "io/output_directory.hpp"
 #include "io/state_file.hpp"
@@ -420,7 +421,7 @@ PetscErrorCode Simulation::CheckpointState(double time, PetscInt step, double dt
   header.integrator = summary_.integrator;
   char *options;
   PetscCall(PetscOptionsGetAll(nullptr, &options));
-  header.options = options;
+  header.options = QuoteOptionValues(options);
   PetscCall(PetscFree(options));
   if (frames_) {
     header.frame_times = frames_->Times();

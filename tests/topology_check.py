@@ -1,0 +1,213 @@
+#!/usr/bin/python3
+"""Topology changes during a run (runs/topology/), for CTest:
+
+    topology_check.py MPIEXEC MSS WORKDIR
+
+1. Cut bar (runs/topology/cut_bar.yaml): a blade sweeps through the whole cross-section of a bar
+   under tension: all 16 faces of the section separate (350 particles from 325: the 25 lattice
+   points of the section split), the reaction on x1 falls below 3 % of its value before the cut,
+   and the halves part by more than half the pull. The same at 1, 2 and 4 ranks within 1e-10 of
+   the largest displacement.
+2. Restart: the cut bar with checkpoints at 2 ranks, restarted from a checkpoint written while
+   the blade was cutting: the final state equals the continuous run's bit for bit at 2 ranks and
+   within 1e-10 at 1 and 4 ranks; the frames keep one mesh per topology.
+3. Resection (runs/topology/resection.yaml): the base reaction before the removal is the block's
+   weight and after it the weight of the cells left (each within 0.5 %); the summary counts the
+   removed cells; 1 and 2 ranks agree within 1e-10.
+4. Tearing (runs/topology/tear_strip.yaml): the first face to tear is the one at the notch's root,
+   the tear runs through the whole ligament (9 faces), and 1 and 2 ranks agree within 1e-10.
+5. Bad topology options get one line naming the option and exit code 2.
+"""
+import csv
+import json
+import os
+import shutil
+import subprocess
+import sys
+
+import h5py
+import numpy as np
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+
+from run_checks import run  # noqa: E402
+
+ROOT = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..")
+SCENES = os.path.join(ROOT, "runs", "topology")
+
+
+def fail(message):
+    sys.exit("FAILED: " + message)
+
+
+def summary(directory):
+    with open(os.path.join(directory, "summary.json")) as f:
+        return json.load(f)
+
+
+def history(directory):
+    with open(os.path.join(directory, "history.csv")) as f:
+        return list(csv.DictReader(f))
+
+
+def final_state(directory):
+    with h5py.File(os.path.join(directory, "final.h5"), "r") as f:
+        return f["particle_id"][...], f["position"][...], f["velocity"][...]
+
+
+def compare(a, b, scale, what, tolerance=1e-10):
+    ids_a, x_a, v_a = final_state(a)
+    ids_b, x_b, v_b = final_state(b)
+    if not np.array_equal(ids_a, ids_b):
+        fail("%s: the particles differ" % what)
+    difference = np.abs(x_a - x_b).max() / scale
+    print("%s: largest position difference %.3g of the displacement scale" % (what, difference))
+    if difference > tolerance:
+        fail("%s: positions differ by %.3g" % (what, difference))
+    return difference, np.array_equal(x_a, x_b) and np.array_equal(v_a, v_b)
+
+
+def check_cut_bar(mpiexec, mss, work):
+    scene = os.path.join(SCENES, "cut_bar.yaml")
+    options = ["-ts_max_time", "0.8", "-output_interval", "0.01"]
+    directories = []
+    for ranks in (1, 2, 4):
+        directory = os.path.join(work, "cut-%d" % ranks)
+        run(mpiexec, mss, ranks, scene, directory, options)
+        directories.append(directory)
+    s = summary(directories[0])
+    topology = s["topology"]
+    print("cut bar: %d particles, %d cut faces, %d events, rebuilds %.3f s" %
+          (s["particles"], topology["cut_faces"], topology["events"], topology["rebuild_seconds"]))
+    if s["particles"] != 350 or topology["cut_faces"] != 16 or topology["separated_faces"] != 16:
+        fail("the cut bar should end with 350 particles and 16 separated faces")
+    rows = history(directories[0])
+    before = max(abs(float(r["x1_reaction_x"])) for r in rows if 0.08 <= float(r["time"]) <= 0.1)
+    after = max(abs(float(r["x1_reaction_x"])) for r in rows if float(r["time"]) >= 0.7)
+    print("cut bar: x1 reaction %.4g N before the cut, at most %.3g N at the end" % (before, after))
+    if not after < 0.03 * before:
+        fail("the reaction did not fall to zero after the cut (%.3g of %.3g N)" % (after, before))
+    ids, x, _ = final_state(directories[0])
+    h = 0.005
+    left = x[x[:, 0] < 0.5 * 0.063, 0].max()
+    right = x[x[:, 0] > 0.5 * 0.063, 0].min()
+    print("cut bar: the halves part by %.3g mm" % ((right - left) * 1e3))
+    if not right - left > 0.5 * 0.003:
+        fail("the two halves did not separate")
+    for directory, ranks in zip(directories[1:], (2, 4)):
+        compare(directories[0], directory, 0.003, "cut bar 1 vs %d ranks" % ranks)
+    return directories
+
+
+def check_restart(mpiexec, mss, work):
+    scene = os.path.join(SCENES, "cut_bar.yaml")
+    continuous = os.path.join(work, "restart-continuous")
+    run(mpiexec, mss, 2, scene, continuous, ["-checkpoint_interval", "0.025", "-checkpoint_keep", "20"])
+    checkpoint = "checkpoint-%019d.h5" % 354  # t = 0.125: the blade halfway through the bar
+    if not os.path.exists(os.path.join(continuous, checkpoint)):
+        fail("no checkpoint %s" % checkpoint)
+    for ranks in (2, 1, 4):
+        directory = os.path.join(work, "restart-%d" % ranks)
+        shutil.rmtree(directory, ignore_errors=True)
+        shutil.copytree(continuous, directory)
+        os.remove(os.path.join(directory, "final.h5"))
+        command = mpiexec.split() + ["-n", str(ranks), mss, "restart", os.path.join(directory, checkpoint),
+                                     "-progress_interval", "0"]
+        result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+        if result.returncode != 0:
+            fail("restart at %d ranks: exit %d\n%s%s" % (ranks, result.returncode, result.stdout, result.stderr))
+        _, bitwise = compare(continuous, directory, 0.003, "restart at %d ranks" % ranks)
+        if ranks == 2 and not bitwise:
+            fail("the restart at the same rank count is not bitwise")
+        if summary(directory)["topology"]["separated_faces"] != 16:
+            fail("the restart did not finish the cut")
+    with open(os.path.join(continuous, "frames.xdmf")) as f:
+        index = f.read()
+    meshes = sorted(set(part.split(":")[0] for part in index.split("frames/mesh")[1:]))
+    print("restart: frames in %d meshes" % len(meshes))
+    if len(meshes) < 2 or "separated_faces" not in index:
+        fail("frames.xdmf should use a mesh per topology and show the separated faces")
+
+
+def check_resection(mpiexec, mss, work):
+    scene = os.path.join(SCENES, "resection.yaml")
+    directories = []
+    for ranks in (1, 2):
+        directory = os.path.join(work, "resection-%d" % ranks)
+        run(mpiexec, mss, ranks, scene, directory, [])
+        directories.append(directory)
+    s = summary(directories[0])
+    cell_weight = 1000 * 0.005**3 * 9.81
+    removed = s["topology"]["removed_cells"]
+    rows = history(directories[0])
+    before = float([r for r in rows if float(r["time"]) <= 0.3][-1]["z0_reaction_z"])
+    after = float(rows[-1]["z0_reaction_z"])
+    print("resection: %d cells removed; base reaction %.5g N before (weight %.5g), %.5g N after (weight %.5g)"
+          % (removed, before, 800 * cell_weight, after, (800 - removed) * cell_weight))
+    if removed <= 0 or s["cells"] != 800 - removed:
+        fail("the summary does not count the removed cells")
+    if abs(before / (800 * cell_weight) - 1) > 5e-3 or abs(after / ((800 - removed) * cell_weight) - 1) > 5e-3:
+        fail("the base reaction is not the weight of the cells present")
+    compare(directories[0], directories[1], 1e-3, "resection 1 vs 2 ranks")
+
+
+def check_tearing(mpiexec, mss, work):
+    scene = os.path.join(SCENES, "tear_strip.yaml")
+    directories = []
+    for ranks in (1, 2):
+        directory = os.path.join(work, "tear-%d" % ranks)
+        run(mpiexec, mss, ranks, scene, directory, [])
+        directories.append(directory)
+    s = summary(directories[0])
+    print("tearing: %d faces torn in %d events" % (s["topology"]["torn_faces"], s["topology"]["events"]))
+    if s["topology"]["torn_faces"] != 9:
+        fail("the tear should run through the 9 rows below the notch")
+    # mesh 1: the notch; mesh 2: the first tear
+    with h5py.File(os.path.join(directories[0], "frames", "mesh-2.h5"), "r") as f:
+        first = f["separated_face_id"][...]
+    nx = 24
+    cells = [(int(face // 3) % nx, int(face // 3) // nx, int(face % 3)) for face in first]
+    print("tearing: first torn face(s) (low cell i, k, axis): %s" % cells)
+    if cells != [(11, 8, 0)] and cells != [(10, 8, 0)]:
+        fail("the tear did not start at the notch's root")
+    compare(directories[0], directories[1], 0.012, "tearing 1 vs 2 ranks")
+    for directory in directories:
+        if summary(directory)["topology"]["torn_faces"] != 9:
+            fail("the ranks tore differently")
+
+
+def check_bad_input(mpiexec, mss, work):
+    cases = [
+        (["-remove_pocket_position", "1,1,1"], "remove_pocket"),
+        (["-remove_pocket_radius", "-1"], "remove_pocket_radius"),
+        (["-remove_pocket_shape", "cone"], "remove_pocket_shape"),
+        (["-material_tear_strain", "0"], "material_tear_strain"),
+        (["-material_tear_strain", "-0.1"], "material_tear_strain"),
+        (["-tools", "knife", "-tool_knife_shape", "sphere", "-tool_knife_radius", "0.001",
+          "-tool_knife_position", "0.1,0.1,0.1", "-tool_knife_cuts", "true"], "tool_knife_cuts"),
+    ]
+    scene = os.path.join(SCENES, "resection.yaml")
+    for options, name in cases:
+        result = run(mpiexec, mss, 1, scene, os.path.join(work, "bad"), options + ["-ts_max_time", "0.001"],
+                     check=False)
+        lines = [line for line in result.stderr.splitlines() if line.strip()]
+        if result.returncode != 2 or not lines or name not in result.stderr:
+            fail("%s: exit %d, stderr %r" % (" ".join(options), result.returncode, result.stderr))
+        print("bad input %s: %s" % (" ".join(options), lines[0]))
+
+
+def main():
+    if len(sys.argv) != 4:
+        sys.exit(__doc__)
+    mpiexec, mss, work = sys.argv[1:]
+    os.makedirs(work, exist_ok=True)
+    check_cut_bar(mpiexec, mss, work)
+    check_restart(mpiexec, mss, work)
+    check_resection(mpiexec, mss, work)
+    check_tearing(mpiexec, mss, work)
+    check_bad_input(mpiexec, mss, work)
+    print("topology checks passed")
+
+
+if __name__ == "__main__":
+    main()
