@@ -103,6 +103,11 @@ add_test(NAME topology
          COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/topology_check.py "${MSS_MPIEXEC_STRING}"
                  $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/topology)
 set_tests_properties(topology PROPERTIES PROCESSORS 2 TIMEOUT 600)
+# A partial incision in a stretched sheet against the through-crack opening, at two resolutions.
+add_test(NAME crack_opening
+         COMMAND ${MSS_PYTHON} ${PROJECT_SOURCE_DIR}/runs/validation/crack_opening.py --check --mss $<TARGET_FILE:mss>
+                 --mpiexec "${MSS_MPIEXEC_STRING} -n 2" --work ${CMAKE_CURRENT_BINARY_DIR}/crack-opening)
+set_tests_properties(crack_opening PROPERTIES PROCESSORS 2 TIMEOUT 600)
 # Label maps: CalculiX agreement (stored references), rank independence and restart with three
 # labels, the cell multigrid, outputs, NIfTI axes/units/resampling, bad files, the anatomy scene.
 add_test(NAME labels

@@ -1,0 +1,78 @@
+#!/usr/bin/python3
+"""What topology changes cost against a time step, on a block of about 10^6 particles (99^3 cells,
+h = 1 mm, E = 20 kPa, nu = 0.3, z0 fixed, Verlet at a fixed step):
+
+  - plain: no topology options, the loop seconds per step;
+  - cut: a blade (30 mm across y) enters the top face at x = 49.25 mm and moves down 0.6 h per step
+    for the run's steps; the cost per step of finding the cut faces (detect_seconds / steps) and of
+    one change (rebuild_seconds / events: the lattice changed, partitioned anew with METIS, the
+    system rebuilt, the state moved through the natural order);
+  - resection: at the first step a box of 40 x 99 x 99 cells at one end is removed, so that the
+    ranks' parts become unbalanced: the rebuild repartitions the cells left; its time is the cost
+    of one rebalance.
+
+Each at the --ranks given (mpiexec -n R). Prints; asserts nothing.
+
+  runs/benchmarks/topology_events.py --mss build/mss --mpiexec "mpirun" --ranks 1,2
+"""
+import argparse
+import json
+import os
+import shlex
+import subprocess
+import sys
+
+H = 0.001
+DT = 1e-6
+
+
+def run(args, ranks, options, directory):
+    command = shlex.split(args.mpiexec) + ["-n", str(ranks), args.mss, "run", "-lattice_cells", "99,99,99",
+                                           "-lattice_spacing", str(H), "-material_E", "20000", "-material_nu", "0.3",
+                                           "-bc_z0", "fixed", "-ts_type", "verlet", "-ts_dt", str(DT),
+                                           "-ts_max_time", str(args.steps * DT), "-output_dir", directory,
+                                           "-output_overwrite", "true", "-progress_interval", "0"] + options
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        sys.exit("FAILED: %s\n%s%s" % (" ".join(command), result.stdout, result.stderr))
+    with open(os.path.join(directory, "summary.json")) as f:
+        return json.load(f)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--mss", default="build/mss")
+    parser.add_argument("--mpiexec", default="mpirun")
+    parser.add_argument("--ranks", default="1,2")
+    parser.add_argument("--steps", type=int, default=10)
+    parser.add_argument("--work", default="output/benchmark-topology")
+    args = parser.parse_args()
+    top = 99 * H
+    speed = 0.6 * H / DT  # the blade moves 0.6 h per step
+    blade = ["-tools", "blade", "-tool_blade_shape", "capsule", "-tool_blade_radius", "1e-4",
+             "-tool_blade_length", "0.03", "-tool_blade_axis", "0,1,0",
+             "-tool_blade_position", "%.6g,%.6g,%.6g" % (49.25 * H, 49.5 * H, top + 0.5 * H),
+             "-tool_blade_velocity", "0,0,%.6g" % -speed, "-tool_blade_cuts", "true"]
+    resection = ["-removes", "end", "-remove_end_time", "0", "-remove_end_shape", "box",
+                 "-remove_end_half_extents", "%.6g,0.1,0.1" % (20 * H), "-remove_end_position", "%.6g,0.0495,0.0495" % (20 * H)]
+    print("block of 99^3 cells (1,000,000 particles), Verlet, %d steps" % args.steps)
+    print("%5s  %12s  %14s  %14s  %12s  %16s  %10s" % ("ranks", "step (s)", "cut detect/step", "cut rebuild (s)",
+                                                      "cut events", "rebalance (s)", "imbalance"))
+    for ranks in [int(r) for r in args.ranks.split(",")]:
+        plain = run(args, ranks, [], os.path.join(args.work, "plain-%d" % ranks))
+        cut = run(args, ranks, blade, os.path.join(args.work, "cut-%d" % ranks))
+        removed = run(args, ranks, resection, os.path.join(args.work, "resection-%d" % ranks))
+        step = plain["loop_seconds"] / plain["steps"]
+        t = cut["topology"]
+        r = removed["topology"]
+        print("%5d  %12.4g  %14.4g  %14.4g  %12d  %16.4g  %10.3f" % (
+            ranks, step, t["detect_seconds"] / cut["steps"], t["rebuild_seconds"] / max(t["events"], 1), t["events"],
+            r["rebuild_seconds"] / max(r["events"], 1), removed["partition"]["cells_per_rank_max"] / removed["partition"]["cells_per_rank_mean"]))
+        print("       cut faces %d; resection removed %d cells; ratios to a step: detect %.2f, cut rebuild %.1f, "
+              "rebalance %.1f" % (t["cut_faces"], r["removed_cells"], t["detect_seconds"] / cut["steps"] / step,
+                                  t["rebuild_seconds"] / max(t["events"], 1) / step,
+                                  r["rebuild_seconds"] / max(r["events"], 1) / step))
+
+
+if __name__ == "__main__":
+    main()
