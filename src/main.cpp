@@ -92,6 +92,10 @@ static PetscErrorCode RunSimulation(const char *scene_file, const char *checkpoi
     PetscCall(mss::ReadCheckpointHeader(PETSC_COMM_WORLD, checkpoint, header));
     PetscCall(CheckRestartOptions(header, checkpoint));
     PetscCall(PetscOptionsInsertString(nullptr, header.options.c_str()));
+    // continue with the step size the run had reached (adaptive runs change it), unless given anew
+    char dt[32];
+    std::snprintf(dt, sizeof(dt), "%.17g", header.dt);
+    PetscCall(PetscOptionsSetValue(nullptr, "-ts_dt", dt));
     // continue in the checkpoint's own directory unless told otherwise (the stored output_dir may
     // be relative to where the run was started)
     const std::string path = checkpoint, directory = path.find('/') == std::string::npos

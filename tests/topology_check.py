@@ -13,7 +13,9 @@
    within 1e-10 at 1 and 4 ranks; the frames keep one mesh per topology.
 3. Resection (runs/topology/resection.yaml): the base reaction before the removal is the block's
    weight and after it the weight of the cells left (each within 0.5 %); the summary counts the
-   removed cells; 1 and 2 ranks agree within 1e-10.
+   removed cells; 1 and 2 ranks agree within 1e-10; a restart from the checkpoint of the removal's
+   step (written before the removal) removes the same cells and ends bitwise where the continuous
+   run ends.
 4. Tearing (runs/topology/tear_strip.yaml): the first face to tear is the one at the notch's root,
    the tear runs through the whole ligament (9 faces), and 1 and 2 ranks agree within 1e-10.
 5. Bad topology options get one line naming the option and exit code 2.
@@ -149,6 +151,23 @@ def check_resection(mpiexec, mss, work):
     if abs(before / (800 * cell_weight) - 1) > 5e-3 or abs(after / ((800 - removed) * cell_weight) - 1) > 5e-3:
         fail("the base reaction is not the weight of the cells present")
     compare(directories[0], directories[1], 1e-3, "resection 1 vs 2 ranks")
+    # restart (implicit_volume, the default here) from the checkpoint of the removal's step: the
+    # checkpoint is written before the step's change, the restart applies it before its first step
+    continuous = os.path.join(work, "resection-checkpoints")
+    run(mpiexec, mss, 2, scene, continuous, ["-checkpoint_interval", "0.1", "-checkpoint_keep", "10"])
+    checkpoints = sorted(name for name in os.listdir(continuous) if name.startswith("checkpoint-"))
+    directory = os.path.join(work, "resection-restart")
+    shutil.rmtree(directory, ignore_errors=True)
+    shutil.copytree(continuous, directory)
+    os.remove(os.path.join(directory, "final.h5"))
+    command = mpiexec.split() + ["-n", "2", mss, "restart", os.path.join(directory, checkpoints[2]),
+                                 "-progress_interval", "0"]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    if result.returncode != 0:
+        fail("resection restart: exit %d\n%s%s" % (result.returncode, result.stdout, result.stderr))
+    _, bitwise = compare(continuous, directory, 1e-3, "resection restart at the removal's step")
+    if not bitwise or summary(directory)["topology"]["removed_cells"] != removed:
+        fail("the resection restart differs from the continuous run")
 
 
 def check_tearing(mpiexec, mss, work):

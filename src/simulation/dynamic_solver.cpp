@@ -155,12 +155,11 @@ PetscErrorCode SetDefaults(Simulation &s, const Formulation &formulation, double
                           : friction                        ? implicit_volume_friction_step_fraction
                                                             : implicit_volume_step_fraction;
   if (!dt_given) dt = formulation.IsExplicit() ? fraction * stable_limit : max_time / 200;
-  // a restart continues with the step the run had reached (adaptive runs change it), unless a
-  // topology change since made it too large for an explicit method
-  const double restart_dt = s.IsRestart() ? s.RestartHeader().dt : 0;
-  if (!dt_given && restart_dt > 0 &&
-      !(s.TopologyChanged() && formulation.IsExplicit() && restart_dt > fraction * stable_limit))
-    dt = restart_dt;
+  // a run continuing after a topology change keeps its step (a restart from a file sets ts_dt to
+  // the checkpoint's), unless the change made it unstable for an explicit method
+  if (!dt_given && s.TopologyChanged() && s.RestartHeader().dt > 0) dt = s.RestartHeader().dt;
+  if (s.TopologyChanged() && formulation.IsExplicit() && dt > stable_limit && !s.GetScene().force_dt)
+    dt = fraction * stable_limit;
   for (const ToolDescription &tool : scene.tools) // a live input's samples fall on step ends
     if (tool.motion.kind == ToolMotionKind::input && !dt_given) {
       const double interval = 1.0 / tool.motion.input_rate;
