@@ -51,6 +51,7 @@ GlobalId Lattice::RemoveCells(const std::vector<GlobalId> &cells) {
     if (!labels_.empty()) labels_[cell] = 0;
     --existing_cells_;
     removed.push_back(cell);
+    if (split_points_.empty()) continue; // no split point whose groups could change
     const std::array<GlobalId, 3> index = CellIndex(cell);
     for (int corner = 0; corner < 8; ++corner)
       points.push_back(
@@ -62,15 +63,16 @@ GlobalId Lattice::RemoveCells(const std::vector<GlobalId> &cells) {
              std::back_inserter(merged));
   removed_cells_.swap(merged);
   // separated faces of a removed cell no longer separate two cells
-  separated_faces_.erase(std::remove_if(separated_faces_.begin(), separated_faces_.end(),
-                                        [&](GlobalId face) {
-                                          const auto low = CellIndex(face / 3);
-                                          std::array<GlobalId, 3> high = low;
-                                          ++high[face % 3];
-                                          return !CellExists(low[0], low[1], low[2]) ||
-                                                 !CellExists(high[0], high[1], high[2]);
-                                        }),
-                         separated_faces_.end());
+  if (!separated_faces_.empty())
+    separated_faces_.erase(std::remove_if(separated_faces_.begin(), separated_faces_.end(),
+                                          [&](GlobalId face) {
+                                            const auto low = CellIndex(face / 3);
+                                            std::array<GlobalId, 3> high = low;
+                                            ++high[face % 3];
+                                            return !CellExists(low[0], low[1], low[2]) ||
+                                                   !CellExists(high[0], high[1], high[2]);
+                                          }),
+                           separated_faces_.end());
   points.erase(std::remove_if(points.begin(), points.end(),
                               [&](GlobalId point) { return split_points_.count(point) == 0; }),
                points.end());
