@@ -194,24 +194,12 @@ PetscErrorCode ReadTool(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Pro
 
 PetscErrorCode ReadToolOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
   PetscFunctionBeginUser;
-  char *names[16];
-  PetscInt count = 16;
-  PetscBool given;
-  PetscCall(PetscOptionsStringArray("-tools", "names of the scene's rigid tools NAME,NAME", nullptr, names,
-                                    &count, &given));
-  PetscCheck(!given || count <= 15, comm, PETSC_ERR_USER_INPUT, "tools lists more than 15 tools");
-  for (PetscInt n = 0; given && n < count; ++n) {
+  std::vector<std::string> names;
+  PetscCall(ReadNameListOption(PetscOptionsObject, comm, "-tools",
+                               "names of the scene's rigid tools NAME,NAME", "tool", names));
+  for (const std::string &name : names) {
     ToolDescription tool;
-    tool.name = names[n];
-    PetscCall(PetscFree(names[n]));
-    bool valid = !tool.name.empty();
-    for (char c : tool.name)
-      valid = valid && (std::islower((unsigned char)c) || std::isdigit((unsigned char)c) || c == '_');
-    PetscCheck(valid, comm, PETSC_ERR_USER_INPUT,
-               "tools: '%s' is not a tool name: use lower-case letters, digits and '_'", tool.name.c_str());
-    for (const ToolDescription &other : scene.tools)
-      PetscCheck(other.name != tool.name, comm, PETSC_ERR_USER_INPUT, "tools names '%s' twice",
-                 tool.name.c_str());
+    tool.name = name;
     PetscCall(ReadTool(PetscOptionsObject, comm, scene.problem, tool));
     scene.tools.push_back(tool);
   }

@@ -67,28 +67,16 @@ bool Scene::ChangesTopology() const {
 
 PetscErrorCode ReadTopologyOptions(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, Scene &scene) {
   PetscFunctionBeginUser;
-  char *names[16];
-  PetscInt count = 16;
-  PetscBool given;
-  PetscCall(PetscOptionsStringArray("-removes", "names of the scene's resections NAME,NAME", nullptr, names,
-                                    &count, &given));
-  PetscCheck(!given || count <= 15, comm, PETSC_ERR_USER_INPUT, "removes lists more than 15 removals");
-  for (PetscInt n = 0; given && n < count; ++n) {
+  std::vector<std::string> names;
+  PetscCall(ReadNameListOption(PetscOptionsObject, comm, "-removes",
+                               "names of the scene's resections NAME,NAME", "removal", names));
+  for (const std::string &name : names) {
     Scene::Removal removal;
-    removal.name = names[n];
-    PetscCall(PetscFree(names[n]));
-    bool valid = !removal.name.empty();
-    for (char c : removal.name)
-      valid = valid && (std::islower((unsigned char)c) || std::isdigit((unsigned char)c) || c == '_');
-    PetscCheck(valid, comm, PETSC_ERR_USER_INPUT,
-               "removes: '%s' is not a removal name: use lower-case letters, digits and '_'",
-               removal.name.c_str());
-    for (const Scene::Removal &other : scene.removals)
-      PetscCheck(other.name != removal.name, comm, PETSC_ERR_USER_INPUT, "removes names '%s' twice",
-                 removal.name.c_str());
+    removal.name = name;
     PetscCall(ReadRemoval(PetscOptionsObject, comm, scene.problem, removal));
     scene.removals.push_back(removal);
   }
+  PetscBool given;
   PetscCall(PetscOptionsReal("-material_tear_strain",
                              "faces separate where the strain across them exceeds this (0: no tearing)",
                              nullptr, scene.tear_strain, &scene.tear_strain, &given));

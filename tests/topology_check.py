@@ -69,14 +69,31 @@ def compare(a, b, scale, what, tolerance=1e-10):
     return difference, np.array_equal(x_a, x_b) and np.array_equal(v_a, v_b)
 
 
-def check_cut_bar(mpiexec, mss, work):
-    scene = os.path.join(SCENES, "cut_bar.yaml")
-    options = ["-ts_max_time", "0.8", "-output_interval", "0.01"]
+def run_at(mpiexec, mss, work, name, ranks, options):
+    """The scene runs/topology/NAME.yaml at each rank count; their directories."""
     directories = []
-    for ranks in (1, 2, 4):
-        directory = os.path.join(work, "cut-%d" % ranks)
-        run(mpiexec, mss, ranks, scene, directory, options)
+    for count in ranks:
+        directory = os.path.join(work, "%s-%d" % (name, count))
+        run(mpiexec, mss, count, os.path.join(SCENES, name + ".yaml"), directory, options)
         directories.append(directory)
+    return directories
+
+
+def restart_copy(mpiexec, mss, ranks, continuous, checkpoint, directory):
+    """Restarts a copy of a run's directory from one of its checkpoints (its final state removed)."""
+    shutil.rmtree(directory, ignore_errors=True)
+    shutil.copytree(continuous, directory)
+    os.remove(os.path.join(directory, "final.h5"))
+    command = mpiexec.split() + ["-n", str(ranks), mss, "restart", os.path.join(directory, checkpoint),
+                                 "-progress_interval", "0"]
+    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
+    if result.returncode != 0:
+        fail("%s at %d ranks: exit %d\n%s%s" % (" ".join(command), ranks, result.returncode, result.stdout,
+                                                result.stderr))
+
+
+def check_cut_bar(mpiexec, mss, work):
+    directories = run_at(mpiexec, mss, work, "cut_bar", (1, 2, 4), ["-ts_max_time", "0.8", "-output_interval", "0.01"])
     s = summary(directories[0])
     topology = s["topology"]
     print("cut bar: %d particles, %d cut faces, %d events, rebuilds %.3f s" %
@@ -110,14 +127,7 @@ def check_restart(mpiexec, mss, work):
         fail("no checkpoint %s" % checkpoint)
     for ranks in (2, 1, 4):
         directory = os.path.join(work, "restart-%d" % ranks)
-        shutil.rmtree(directory, ignore_errors=True)
-        shutil.copytree(continuous, directory)
-        os.remove(os.path.join(directory, "final.h5"))
-        command = mpiexec.split() + ["-n", str(ranks), mss, "restart", os.path.join(directory, checkpoint),
-                                     "-progress_interval", "0"]
-        result = subprocess.run(command, capture_output=True, text=True, timeout=600)
-        if result.returncode != 0:
-            fail("restart at %d ranks: exit %d\n%s%s" % (ranks, result.returncode, result.stdout, result.stderr))
+        restart_copy(mpiexec, mss, ranks, continuous, checkpoint, directory)
         _, bitwise = compare(continuous, directory, 0.003, "restart at %d ranks" % ranks)
         if ranks == 2 and not bitwise:
             fail("the restart at the same rank count is not bitwise")
@@ -133,11 +143,7 @@ def check_restart(mpiexec, mss, work):
 
 def check_resection(mpiexec, mss, work):
     scene = os.path.join(SCENES, "resection.yaml")
-    directories = []
-    for ranks in (1, 2):
-        directory = os.path.join(work, "resection-%d" % ranks)
-        run(mpiexec, mss, ranks, scene, directory, [])
-        directories.append(directory)
+    directories = run_at(mpiexec, mss, work, "resection", (1, 2), [])
     s = summary(directories[0])
     cell_weight = 1000 * 0.005**3 * 9.81
     removed = s["topology"]["removed_cells"]
@@ -157,26 +163,14 @@ def check_resection(mpiexec, mss, work):
     run(mpiexec, mss, 2, scene, continuous, ["-checkpoint_interval", "0.1", "-checkpoint_keep", "10"])
     checkpoints = sorted(name for name in os.listdir(continuous) if name.startswith("checkpoint-"))
     directory = os.path.join(work, "resection-restart")
-    shutil.rmtree(directory, ignore_errors=True)
-    shutil.copytree(continuous, directory)
-    os.remove(os.path.join(directory, "final.h5"))
-    command = mpiexec.split() + ["-n", "2", mss, "restart", os.path.join(directory, checkpoints[2]),
-                                 "-progress_interval", "0"]
-    result = subprocess.run(command, capture_output=True, text=True, timeout=600)
-    if result.returncode != 0:
-        fail("resection restart: exit %d\n%s%s" % (result.returncode, result.stdout, result.stderr))
+    restart_copy(mpiexec, mss, 2, continuous, checkpoints[2], directory)
     _, bitwise = compare(continuous, directory, 1e-3, "resection restart at the removal's step")
     if not bitwise or summary(directory)["topology"]["removed_cells"] != removed:
         fail("the resection restart differs from the continuous run")
 
 
 def check_tearing(mpiexec, mss, work):
-    scene = os.path.join(SCENES, "tear_strip.yaml")
-    directories = []
-    for ranks in (1, 2):
-        directory = os.path.join(work, "tear-%d" % ranks)
-        run(mpiexec, mss, ranks, scene, directory, [])
-        directories.append(directory)
+    directories = run_at(mpiexec, mss, work, "tear_strip", (1, 2), [])
     s = summary(directories[0])
     print("tearing: %d faces torn in %d events" % (s["topology"]["torn_faces"], s["topology"]["events"]))
     if s["topology"]["torn_faces"] != 9:

@@ -56,6 +56,31 @@ PetscErrorCode ReadEnumOption(PetscOptionItems *PetscOptionsObject, const char *
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode ReadNameListOption(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *list,
+                                  const char *help, const char *item, std::vector<std::string> &names) {
+  PetscFunctionBeginUser;
+  char *given_names[16];
+  PetscInt count = 16;
+  PetscBool given;
+  PetscCall(PetscOptionsStringArray(list, help, nullptr, given_names, &count, &given));
+  names.clear();
+  PetscCheck(!given || count <= 15, comm, PETSC_ERR_USER_INPUT, "%s lists more than 15 names", list + 1);
+  for (PetscInt n = 0; given && n < count; ++n) {
+    const std::string name = given_names[n];
+    PetscCall(PetscFree(given_names[n]));
+    bool valid = !name.empty();
+    for (char c : name)
+      valid = valid && (std::islower((unsigned char)c) || std::isdigit((unsigned char)c) || c == '_');
+    PetscCheck(valid, comm, PETSC_ERR_USER_INPUT,
+               "%s: '%s' is not a %s name: use lower-case letters, digits and '_'", list + 1, name.c_str(),
+               item);
+    for (const std::string &other : names)
+      PetscCheck(other != name, comm, PETSC_ERR_USER_INPUT, "%s names '%s' twice", list + 1, name.c_str());
+    names.push_back(name);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 std::string QuoteOptionValues(const std::string &options) {
   std::istringstream words(options);
   std::string word, quoted, value;

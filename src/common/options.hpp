@@ -9,6 +9,7 @@
 #include <Eigen/Dense>
 
 #include <string>
+#include <vector>
 #include <type_traits>
 
 namespace mss {
@@ -39,6 +40,11 @@ PetscErrorCode ReadEnumOption(PetscOptionItems *PetscOptionsObject, const char *
   kind = (Kind)value;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
+
+/// A list option of names `-list NAME,NAME` (at most 15; lower-case letters, digits and '_', no
+/// name twice): `item` names one in the messages ("tool"). Empty when the option is not given.
+PetscErrorCode ReadNameListOption(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, const char *list,
+                                  const char *help, const char *item, std::vector<std::string> &names);
 
 /// The text of PetscOptionsGetAll with every value of several words (a tool path "t x y z; ...")
 /// in double quotes, so that PetscOptionsInsertString reads it back as one value.
