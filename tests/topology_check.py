@@ -7,7 +7,8 @@
    under tension: all 16 faces of the section separate (350 particles from 325: the 25 lattice
    points of the section split), the reaction on x1 falls below 3 % of its value before the cut,
    and the halves part by more than half the pull. The same at 1, 2 and 4 ranks within 1e-10 of
-   the largest displacement.
+   the largest displacement. Where pvpython is installed, ParaView reads the frames: the body in
+   its mesh of each time, the separated faces as their own grid.
 2. Restart: the cut bar with checkpoints at 2 ranks, restarted from a checkpoint written while
    the blade was cutting: the final state equals the continuous run's bit for bit at 2 ranks and
    within 1e-10 at 1 and 4 ranks; the frames keep one mesh per topology.
@@ -115,7 +116,24 @@ def check_cut_bar(mpiexec, mss, work):
         fail("the two halves did not separate")
     for directory, ranks in zip(directories[1:], (2, 4)):
         compare(directories[0], directory, 0.003, "cut bar 1 vs %d ranks" % ranks)
-    return directories
+    check_paraview(directories[0])
+
+
+def check_paraview(directory):
+    """Where pvpython is installed: ParaView reads the first frame's body (192 cells, 325 points)
+    and the last frame's body (350 points) with the 16 separated faces as 32 quadrilaterals."""
+    if not shutil.which("pvpython"):
+        print("pvpython not installed: the frames are not read back with ParaView")
+        return
+    script = os.path.join(os.path.dirname(os.path.abspath(__file__)), "paraview_topology.py")
+    result = subprocess.run(["pvpython", script, directory], capture_output=True, text=True, timeout=300)
+    rows = [line.split() for line in result.stdout.splitlines() if len(line.split()) == 4]
+    first = [(int(r[2]), int(r[3])) for r in rows if float(r[0]) == float(rows[0][0])]
+    last = [(int(r[2]), int(r[3])) for r in rows if float(r[0]) != float(rows[0][0])]
+    print("ParaView: first frame blocks %s, last frame blocks %s" % (first, last))
+    if result.returncode != 0 or not first or first[0] != (192, 325) or len(last) < 2 or last[0] != (192, 350) \
+            or last[1] != (32, 350):
+        fail("ParaView does not read the cut bar's frames as expected\n%s%s" % (result.stdout, result.stderr))
 
 
 def check_restart(mpiexec, mss, work):
