@@ -19,7 +19,9 @@
    run ends.
 4. Tearing (runs/topology/tear_strip.yaml): the first face to tear is the one at the notch's root,
    the tear runs through the whole ligament (9 faces), and 1 and 2 ranks agree within 1e-10.
-5. Bad topology options get one line naming the option and exit code 2.
+5. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
+   resection: every sample is answered.
+6. Bad topology options get one line naming the option and exit code 2.
 """
 import csv
 import json
@@ -207,6 +209,32 @@ def check_tearing(mpiexec, mss, work):
             fail("the ranks tore differently")
 
 
+def check_live_loop(mpiexec, mss, work):
+    """The live loop goes on across a change: a corner of the tissue sample is resected at 0.05 s
+    while runs/tools/tool_client.py drives the probe; all 150 samples are answered."""
+    tools = os.path.join(ROOT, "runs", "tools")
+    socket_path = os.path.join("/tmp", "mss-topology-%d.sock" % os.getpid())
+    forces = os.path.join(work, "live-forces.csv")
+    client = subprocess.Popen([sys.executable, os.path.join(tools, "tool_client.py"), "--socket", socket_path,
+                               "--start", "0.05,0.05,0.1201", "--period", "0.2", "--output", forces],
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    directory = os.path.join(work, "live")
+    try:
+        run(mpiexec, mss, 2, os.path.join(tools, "live_probe.yaml"), directory,
+            ["-tool_probe_input", socket_path, "-ts_max_time", "0.15", "-removes", "corner", "-remove_corner_time",
+             "0.05", "-remove_corner_shape", "box", "-remove_corner_half_extents", "0.02,0.02,0.02",
+             "-remove_corner_position", "0.01,0.01,0.09"])
+        out, err = client.communicate(timeout=60)
+    finally:
+        if client.poll() is None:
+            client.kill()
+    s = summary(directory)
+    print("live loop across a resection: %d samples, %d cells removed, rebuilt in %.4f s" %
+          (s["tools"]["probe"]["samples"], s["topology"]["removed_cells"], s["topology"]["rebuild_seconds"]))
+    if client.returncode != 0 or s["tools"]["probe"]["samples"] != 150 or s["topology"]["removed_cells"] != 27:
+        fail("the live loop did not go on across the resection: %s %s" % (out, err))
+
+
 def check_bad_input(mpiexec, mss, work):
     cases = [
         (["-remove_pocket_position", "1,1,1"], "remove_pocket"),
@@ -236,6 +264,7 @@ def main():
     check_restart(mpiexec, mss, work)
     check_resection(mpiexec, mss, work)
     check_tearing(mpiexec, mss, work)
+    check_live_loop(mpiexec, mss, work)
     check_bad_input(mpiexec, mss, work)
     print("topology checks passed")
 
