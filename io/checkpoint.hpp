@@ -32,12 +32,17 @@ struct CheckpointHeader {
   // topology changes: removed cells and separated faces (ids, exact in doubles), the events' state
   std::vector<double> removed_cells, separated_faces, topology_scalars;
   std::vector<double> frame_meshes; ///< per frame written: its mesh number, particles, cells
+  std::vector<double> partition;    ///< after topology changes: the rank count, then each block's rank
 
   /// The optional small datasets: written when not empty, read when present.
   std::vector<std::pair<const char *, std::vector<double> *>> OptionalScalars() {
-    return {{"tool_scalars", &tool_scalars},         {"material_scalars", &material_scalars},
-            {"removed_cells", &removed_cells},       {"separated_faces", &separated_faces},
-            {"topology_scalars", &topology_scalars}, {"frame_meshes", &frame_meshes}};
+    return {{"tool_scalars", &tool_scalars},
+            {"material_scalars", &material_scalars},
+            {"removed_cells", &removed_cells},
+            {"separated_faces", &separated_faces},
+            {"topology_scalars", &topology_scalars},
+            {"frame_meshes", &frame_meshes},
+            {"partition", &partition}};
   }
 };
 

@@ -130,7 +130,8 @@ std::string SummaryJson(const RunSummary &s) {
         << ", \"separated_faces\": " << t.separated_faces
         << ", \"removed_cells_total\": " << t.removed_cells_total
         << ", \"rebuild_seconds\": " << Number(t.rebuild_seconds)
-        << ", \"detect_seconds\": " << Number(t.detect_seconds) << "},\n";
+        << ", \"detect_seconds\": " << Number(t.detect_seconds) << ", \"rebalances\": " << t.rebalances
+        << ", \"rebalance_seconds\": " << Number(t.rebalance_seconds) << "},\n";
   }
   if (s.realtime.enabled)
     out << "  \"realtime\": {\"lag_maximum\": " << Number(s.realtime.lag_maximum)

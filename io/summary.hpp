@@ -64,6 +64,8 @@ struct TopologySummary {
   long long events = 0, removed_cells = 0, cut_faces = 0, torn_faces = 0;
   long long separated_faces = 0, removed_cells_total = 0; ///< of the final lattice
   double rebuild_seconds = 0, detect_seconds = 0;
+  long long rebalances = 0; ///< changes after which the cells were partitioned anew
+  double rebalance_seconds = 0;
 };
 
 struct RunSummary {

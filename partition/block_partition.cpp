@@ -75,6 +75,36 @@ static PetscErrorCode PartitionBlockGraph(const Lattice &lattice, int block_edge
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// The block edge and counts for a lattice: the smallest edge that keeps at most max_blocks blocks.
+static void ChooseBlocks(const Lattice &lattice, PetscInt max_blocks, int &edge,
+                         std::array<GlobalId, 3> &counts) {
+  const auto &cells = lattice.Cells();
+  edge = 1;
+  auto count = [&](int e, int axis) { return (cells[axis] + e - 1) / e; };
+  while (count(edge, 0) * count(edge, 1) * count(edge, 2) > max_blocks)
+    ++edge;
+  counts = {count(edge, 0), count(edge, 1), count(edge, 2)};
+}
+
+BlockPartition BlockPartition::FromBlockRanks(const Lattice &lattice, PetscInt max_blocks,
+                                              const std::vector<int> &block_ranks) {
+  BlockPartition partition;
+  ChooseBlocks(lattice, max_blocks, partition.block_edge_, partition.block_counts_);
+  if ((GlobalId)block_ranks.size() == partition.BlockCount()) partition.block_rank_ = block_ranks;
+  return partition;
+}
+
+bool BlockPartition::Unbalanced(const Lattice &lattice, int ranks, double tolerance) const {
+  std::vector<GlobalId> cells(ranks, 0);
+  const auto &n = lattice.Cells();
+  for (GlobalId k = 0; k < n[2]; ++k)
+    for (GlobalId j = 0; j < n[1]; ++j)
+      for (GlobalId i = 0; i < n[0]; ++i)
+        if (lattice.CellExists(i, j, k)) ++cells[CellRank(i, j, k)];
+  const GlobalId most = *std::max_element(cells.begin(), cells.end());
+  return (double)most > (1 + tolerance) * (double)lattice.CellCount() / ranks;
+}
+
 PetscErrorCode BlockPartition::Create(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks,
                                       BlockPartition &partition) {
   PetscMPIInt rank, size;
@@ -82,13 +112,9 @@ PetscErrorCode BlockPartition::Create(MPI_Comm comm, const Lattice &lattice, Pet
   PetscCallMPI(MPI_Comm_rank(comm, &rank));
   PetscCallMPI(MPI_Comm_size(comm, &size));
   const double start = MPI_Wtime();
-  const auto &cells = lattice.Cells();
-  int edge = 1;
-  auto count = [&](int e, int axis) { return (cells[axis] + e - 1) / e; };
-  while (count(edge, 0) * count(edge, 1) * count(edge, 2) > max_blocks)
-    ++edge;
+  int edge;
+  ChooseBlocks(lattice, max_blocks, edge, partition.block_counts_);
   partition.block_edge_ = edge;
-  partition.block_counts_ = {count(edge, 0), count(edge, 1), count(edge, 2)};
   const GlobalId total = partition.BlockCount();
   if (rank == 0)
     PetscCall(PartitionBlockGraph(lattice, edge, partition.block_counts_, size, partition.block_rank_));

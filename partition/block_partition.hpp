@@ -20,6 +20,16 @@ public:
   static PetscErrorCode Create(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks,
                                BlockPartition &partition);
 
+  /// The partition whose block ranks are `block_ranks` (a saved partition, BlockRanks()), with the
+  /// blocks `Create` would choose for this lattice; empty when the sizes do not match.
+  static BlockPartition FromBlockRanks(const Lattice &lattice, PetscInt max_blocks,
+                                       const std::vector<int> &block_ranks);
+  const std::vector<int> &BlockRanks() const { return block_rank_; }
+  bool Empty() const { return block_rank_.empty(); }
+  /// Whether the most loaded of `ranks` ranks holds more than (1 + tolerance) times the mean of
+  /// the lattice's cells.
+  bool Unbalanced(const Lattice &lattice, int ranks, double tolerance) const;
+
   /// Rank that owns cell (i, j, k).
   int CellRank(GlobalId i, GlobalId j, GlobalId k) const {
     return block_rank_[(i / block_edge_) +

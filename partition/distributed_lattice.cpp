@@ -15,7 +15,8 @@ DistributedLattice::~DistributedLattice() {
   VecScatterDestroy(&cell_block_to_natural_);
 }
 
-PetscErrorCode DistributedLattice::Setup(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks) {
+PetscErrorCode DistributedLattice::Setup(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks,
+                                         const BlockPartition *keep) {
   PetscFunctionBeginUser;
   const double start = MPI_Wtime();
   comm_ = comm;
@@ -25,8 +26,10 @@ PetscErrorCode DistributedLattice::Setup(MPI_Comm comm, const Lattice &lattice, 
   const auto &cells = lattice.Cells();
   PetscCheck((cells[0] + 1) * (cells[1] + 1) * (cells[2] + 1) * 3 < std::numeric_limits<PetscInt>::max(),
              comm, PETSC_ERR_SUP, "lattice_cells is too large for 32-bit PETSc indices: reduce nx*ny*nz");
-  BlockPartition partition;
-  PetscCall(BlockPartition::Create(comm, lattice, max_blocks, partition));
+  if (keep && !keep->Empty())
+    partition_ = BlockPartition::FromBlockRanks(lattice, max_blocks, keep->BlockRanks());
+  if (partition_.Empty()) PetscCall(BlockPartition::Create(comm, lattice, max_blocks, partition_));
+  const BlockPartition &partition = partition_;
   PetscCall(BuildLocalCells(partition));
   PetscCall(BuildGhostIndices());
   PetscCall(VecCreateGhostBlock(comm, 3, 3 * owned_count_, PETSC_DECIDE, GhostCount(), ghost_blocks_.data(),

@@ -35,7 +35,11 @@ public:
   ~DistributedLattice();
 
   /// Partitions the lattice with METIS and builds ownership, ghosts and scatters. Collective.
-  PetscErrorCode Setup(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks);
+  /// With `keep` (not empty, for this rank count), its partition of the cells is used instead.
+  PetscErrorCode Setup(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks,
+                       const BlockPartition *keep = nullptr);
+  /// The partition of the cells over the ranks.
+  const BlockPartition &Partition() const { return partition_; }
 
   MPI_Comm Comm() const { return comm_; }
   const Lattice &GetLattice() const { return lattice_; }
@@ -125,6 +129,7 @@ private:
   mutable GlobalId natural_cell_offset_ = 0;
   mutable VecScatter cell_to_natural_ = nullptr, cell_block_to_natural_ = nullptr;
   PartitionQuality quality_;
+  BlockPartition partition_;
 };
 
 } // namespace mss

@@ -17,11 +17,13 @@
    removed cells; 1 and 2 ranks agree within 1e-10; a restart from the checkpoint of the removal's
    step (written before the removal) removes the same cells and ends bitwise where the continuous
    run ends.
-4. Tearing (runs/topology/tear_strip.yaml): the first face to tear is the one at the notch's root,
+4. Rebalancing: a resection that leaves one of 2 ranks with half its cells partitions the cells
+   anew; a cut keeps the partition; a restart after the rebalance is bitwise.
+5. Tearing (runs/topology/tear_strip.yaml): the first face to tear is the one at the notch's root,
    the tear runs through the whole ligament (9 faces), and 1 and 2 ranks agree within 1e-10.
-5. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
+6. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
    resection: every sample is answered.
-6. Bad topology options get one line naming the option and exit code 2.
+7. Bad topology options get one line naming the option and exit code 2.
 """
 import csv
 import json
@@ -189,6 +191,34 @@ def check_resection(mpiexec, mss, work):
         fail("the resection restart differs from the continuous run")
 
 
+def check_rebalance(mpiexec, mss, work):
+    """A resection that unbalances the ranks (tests/scenes/rebalance_block.yaml): at 2 ranks the
+    lattice is partitioned anew (one rebalance, the ranks then within 10 %); a cut that does not
+    unbalance them keeps the partition (the cut bar: no rebalance). A restart after the rebalance
+    (from the partition saved in the checkpoint) is bitwise; 1 and 2 ranks agree within 1e-10."""
+    scene = os.path.join(ROOT, "tests", "scenes", "rebalance_block.yaml")
+    continuous = os.path.join(work, "rebalance-2")
+    run(mpiexec, mss, 2, scene, continuous, ["-checkpoint_interval", "0.05", "-checkpoint_keep", "10"])
+    single = os.path.join(work, "rebalance-1")
+    run(mpiexec, mss, 1, scene, single, [])
+    s = summary(continuous)
+    t, partition = s["topology"], s["partition"]
+    print("rebalance: %d cells removed, %d rebalance(s) in %.4f s; cells per rank max %d mean %g" %
+          (t["removed_cells"], t["rebalances"], t["rebalance_seconds"], partition["cells_per_rank_max"],
+           partition["cells_per_rank_mean"]))
+    if t["rebalances"] != 1 or partition["cells_per_rank_max"] > 1.1 * partition["cells_per_rank_mean"]:
+        fail("the unbalancing resection did not rebalance the ranks")
+    if summary(os.path.join(work, "cut_bar-2"))["topology"]["rebalances"] != 0:
+        fail("the cut (no cell removed) should keep the partition")
+    compare(single, continuous, 1e-3, "rebalance 1 vs 2 ranks")
+    checkpoints = sorted(name for name in os.listdir(continuous) if name.startswith("checkpoint-"))
+    directory = os.path.join(work, "rebalance-restart")
+    restart_copy(mpiexec, mss, 2, continuous, checkpoints[3], directory)  # t = 0.2, after the rebalance
+    _, bitwise = compare(continuous, directory, 1e-3, "restart after the rebalance")
+    if not bitwise:
+        fail("the restart after a rebalance is not bitwise")
+
+
 def check_tearing(mpiexec, mss, work):
     directories = run_at(mpiexec, mss, work, "tear_strip", (1, 2), [])
     s = summary(directories[0])
@@ -263,6 +293,7 @@ def main():
     check_cut_bar(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)
     check_resection(mpiexec, mss, work)
+    check_rebalance(mpiexec, mss, work)
     check_tearing(mpiexec, mss, work)
     check_live_loop(mpiexec, mss, work)
     check_bad_input(mpiexec, mss, work)

@@ -76,7 +76,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(BuildLattice());
   PetscCall(ApplySavedTopology());
   PetscCall(PrepareOutput());
-  PetscCall(distributed_->Setup(comm, lattice_, scene.partition_max_blocks));
+  PetscCall(distributed_->Setup(comm, lattice_, scene.partition_max_blocks, SavedPartition()));
   PetscCall(system_->Setup(*distributed_, scene_, materials_));
   PetscCall(SetupState());
   if (scene.output_interval > 0) PetscCall(SetupFrames());
@@ -418,6 +418,13 @@ PetscErrorCode Simulation::CheckpointState(double time, PetscInt step, double dt
   header.removed_cells.assign(lattice_.RemovedCells().begin(), lattice_.RemovedCells().end());
   header.separated_faces.assign(lattice_.SeparatedFaces().begin(), lattice_.SeparatedFaces().end());
   if (topology_.Active()) header.topology_scalars = topology_.Scalars();
+  if (lattice_.HasTopologyChanges()) { // the partition kept since the last rebalance, for a restart
+    PetscMPIInt size;
+    PetscCallMPI(MPI_Comm_size(comm_, &size));
+    const std::vector<int> &blocks = distributed_->Partition().BlockRanks();
+    header.partition.assign(1, (double)size);
+    header.partition.insert(header.partition.end(), blocks.begin(), blocks.end());
+  }
   header.integrator = summary_.integrator;
   char *options;
   PetscCall(PetscOptionsGetAll(nullptr, &options));
@@ -521,7 +528,9 @@ PetscErrorCode Simulation::Finish() {
                          (long long)lattice_.SeparatedFaces().size(),
                          (long long)lattice_.RemovedCells().size(),
                          counts.rebuild_seconds,
-                         counts.detect_seconds};
+                         counts.detect_seconds,
+                         counts.rebalances,
+                         counts.rebalance_seconds};
   }
   summary_.wall_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(WriteSummary(comm_, scene_.output_dir, summary_));

@@ -110,8 +110,11 @@ private:
   PetscErrorCode RecordSetup();
   /// A restart: the checkpoint's topology changes applied to the lattice.
   PetscErrorCode ApplySavedTopology();
+  /// A restart on the rank count of its checkpoint, after topology changes: the partition the run
+  /// had (so that the restart is bitwise); else null (partition anew).
+  const BlockPartition *SavedPartition();
   /// The summary's and the stdout line's account of the lattice after a change.
-  PetscErrorCode RecordTopology(double time, double seconds);
+  PetscErrorCode RecordTopology(double time, double seconds, bool rebalanced);
   /// The columns of history.csv.
   std::vector<std::string> HistoryColumns() const;
   /// The tools' part of the summary.
@@ -137,6 +140,7 @@ private:
   bool holds_output_lock_ = false, created_output_directory_ = false;
   bool continuing_ = false; ///< after a topology change: the restart data are in memory
   TopologyEvents topology_;
+  BlockPartition saved_partition_;           ///< SavedPartition()
   std::vector<std::string> own_checkpoints_; ///< this run's checkpoint files, oldest first (rank 0)
   double next_frame_time_ = 0;
   double start_seconds_ = 0;

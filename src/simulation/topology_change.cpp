@@ -9,6 +9,10 @@ namespace mss {
 
 namespace {
 
+/// A change that leaves the most loaded rank with more than (1 + this) times the mean of the cells
+/// partitions the cells anew.
+constexpr double rebalance_tolerance = 0.1;
+
 /// An input error when no cell centre of the rest configuration lies in a removal region.
 PetscErrorCode CheckRemovalRegions(MPI_Comm comm, const Scene &scene, const Lattice &lattice) {
   PetscFunctionBeginUser;
@@ -88,8 +92,13 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   lattice_.SeparateFaces(change.separated_faces);
   PetscCheck(lattice_.CellCount() > 0, comm_, PETSC_ERR_USER_INPUT,
              "the removals left no cell of the body: make the remove_NAME regions smaller");
+  // the partition is kept unless the change leaves a rank with over 10 % more cells than the mean
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm_, &size));
+  const bool rebalance = distributed_->Partition().Unbalanced(lattice_, size, rebalance_tolerance);
   auto distributed = std::make_unique<DistributedLattice>();
-  PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks));
+  PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
+                               rebalance ? nullptr : &distributed_->Partition()));
   // every new particle from its parent, through the natural orders
   const DistributedLattice::IdRange ids = distributed->NaturalIds();
   std::vector<GlobalId> parents(ids.size());
@@ -135,11 +144,22 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   counts.cut_faces += change.cut_faces;
   counts.torn_faces += change.torn_faces;
   counts.rebuild_seconds += MPI_Wtime() - start;
-  PetscCall(RecordTopology(header.time, MPI_Wtime() - start));
+  if (rebalance) ++counts.rebalances, counts.rebalance_seconds += MPI_Wtime() - start;
+  PetscCall(RecordTopology(header.time, MPI_Wtime() - start, rebalance));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::RecordTopology(double time, double seconds) {
+const BlockPartition *Simulation::SavedPartition() {
+  const std::vector<double> &saved = restart_header_.partition;
+  PetscMPIInt size;
+  MPI_Comm_size(comm_, &size);
+  if (!IsRestart() || saved.empty() || (int)saved[0] != size) return nullptr;
+  saved_partition_ = BlockPartition::FromBlockRanks(lattice_, scene_.partition_max_blocks,
+                                                    std::vector<int>(saved.begin() + 1, saved.end()));
+  return saved_partition_.Empty() ? nullptr : &saved_partition_;
+}
+
+PetscErrorCode Simulation::RecordTopology(double time, double seconds, bool rebalanced) {
   PetscFunctionBeginUser;
   summary_.cells = distributed_->GlobalCellCount();
   summary_.particles = distributed_->GlobalParticleCount();
@@ -149,10 +169,10 @@ PetscErrorCode Simulation::RecordTopology(double time, double seconds) {
   summary_.ghosts_per_rank_max = quality.ghosts_max;
   summary_.ghosts_per_rank_mean = quality.ghosts_mean;
   PetscCall(Print("mss: topology changed at t = %.6g: %lld cells, %lld particles, %lld separated faces "
-                  "(cells/rank max %lld mean %.1f; rebuilt in %.3f s)\n",
+                  "(cells/rank max %lld mean %.1f%s; rebuilt in %.3f s)\n",
                   time, (long long)summary_.cells, (long long)summary_.particles,
                   (long long)lattice_.SeparatedFaces().size(), (long long)quality.cells_max,
-                  quality.cells_mean, seconds));
+                  quality.cells_mean, rebalanced ? ", partitioned anew" : "", seconds));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

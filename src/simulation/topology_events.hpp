@@ -30,12 +30,14 @@ struct TopologyChange {
 
 /// How many changes a run made, for summary.json.
 struct TopologyCounts {
-  GlobalId events = 0;        ///< steps after which the topology changed
-  GlobalId removed_cells = 0; ///< by resection
-  GlobalId cut_faces = 0;     ///< separated by a blade
-  GlobalId torn_faces = 0;    ///< separated by tearing
-  double rebuild_seconds = 0; ///< wall time spent rebuilding the distributed system
-  double detect_seconds = 0;  ///< wall time spent finding the changes
+  GlobalId events = 0;          ///< steps after which the topology changed
+  GlobalId removed_cells = 0;   ///< by resection
+  GlobalId cut_faces = 0;       ///< separated by a blade
+  GlobalId torn_faces = 0;      ///< separated by tearing
+  GlobalId rebalances = 0;      ///< changes after which the cells were partitioned anew
+  double rebuild_seconds = 0;   ///< wall time spent rebuilding the distributed system
+  double rebalance_seconds = 0; ///< of that, in the rebuilds that partitioned anew
+  double detect_seconds = 0;    ///< wall time spent finding the changes
 };
 
 class TopologyEvents {
