@@ -140,6 +140,24 @@ def check_paraview(directory):
         fail("ParaView does not read the cut bar's frames as expected\n%s%s" % (result.stdout, result.stderr))
 
 
+def check_fragment(mpiexec, mss, work):
+    """A fragment moves freely: the cut bar with gravity and x1 free, cut through at 0.1-0.15 s; the
+    cut-off half falls at the terminal velocity g / damping_mass of mass-proportional damping (the
+    half still attached hangs from x0 at rest)."""
+    directory = os.path.join(work, "fragment")
+    run(mpiexec, mss, 2, os.path.join(SCENES, "cut_bar.yaml"), directory,
+        ["-bc_x1", "free", "-gravity", "0,0,-9.81", "-ts_max_time", "0.5"])
+    ids, x, v = final_state(directory)
+    points = 13 * 5 * 5
+    grid_x = np.where(ids < points, ids % 13, ((ids - points) // 8) % 12 + ((ids - points) % 8) % 2)
+    falling = v[grid_x >= 7, 2].mean()
+    terminal = -9.81 / 20
+    print("fragment: the cut-off half falls at %.4g m/s (terminal %.4g m/s); the attached half at %.3g m/s" %
+          (falling, terminal, v[grid_x <= 5, 2].mean()))
+    if abs(falling / terminal - 1) > 0.02 or abs(v[grid_x <= 5, 2].mean()) > 0.05 * abs(terminal):
+        fail("the cut-off half does not fall freely")
+
+
 def check_restart(mpiexec, mss, work):
     scene = os.path.join(SCENES, "cut_bar.yaml")
     continuous = os.path.join(work, "restart-continuous")
@@ -291,6 +309,7 @@ def main():
     mpiexec, mss, work = sys.argv[1:]
     os.makedirs(work, exist_ok=True)
     check_cut_bar(mpiexec, mss, work)
+    check_fragment(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)
     check_resection(mpiexec, mss, work)
     check_rebalance(mpiexec, mss, work)
