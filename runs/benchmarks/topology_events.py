@@ -7,9 +7,9 @@ h = 1 mm, E = 20 kPa, nu = 0.3, z0 fixed, Verlet at a fixed step):
     for the run's steps; the cost per step of finding the cut faces (detect_seconds / steps) and of
     one change (rebuild_seconds / events: the lattice changed, partitioned anew with METIS, the
     system rebuilt, the state moved through the natural order);
-  - resection: at the first step a box of 40 x 99 x 99 cells at one end is removed, so that the
-    ranks' parts become unbalanced: the rebuild repartitions the cells left; its time is the cost
-    of one rebalance.
+  - resection: at the first step the octant x, y, z < 49.5 mm is removed: at 2 ranks one rank
+    loses a quarter of its cells and the other none, so the rebuild partitions the cells left anew
+    (a rebalance); at 1 rank it is a plain change.
 
 Each at the --ranks given (mpiexec -n R). Prints; asserts nothing.
 
@@ -53,11 +53,16 @@ def main():
              "-tool_blade_length", "0.03", "-tool_blade_axis", "0,1,0",
              "-tool_blade_position", "%.6g,%.6g,%.6g" % (49.25 * H, 49.5 * H, top + 0.5 * H),
              "-tool_blade_velocity", "0,0,%.6g" % -speed, "-tool_blade_cuts", "true"]
-    resection = ["-removes", "end", "-remove_end_time", "0", "-remove_end_shape", "box",
-                 "-remove_end_half_extents", "%.6g,0.1,0.1" % (20 * H), "-remove_end_position", "%.6g,0.0495,0.0495" % (20 * H)]
+    # the octant x, y, z < 49.5 h: whichever axis METIS cuts the cube across at 2 ranks, one rank
+    # loses a quarter of its cells and the other none (14 % above the mean after it)
+    half = 24.75 * H
+    resection = ["-removes", "octant", "-remove_octant_time", "0", "-remove_octant_shape", "box",
+                 "-remove_octant_half_extents", "%.6g,%.6g,%.6g" % (half, half, half),
+                 "-remove_octant_position", "%.6g,%.6g,%.6g" % (half, half, half)]
     print("block of 99^3 cells (1,000,000 particles), Verlet, %d steps" % args.steps)
-    print("%5s  %12s  %14s  %14s  %12s  %16s  %10s" % ("ranks", "step (s)", "cut detect/step", "cut rebuild (s)",
-                                                      "cut events", "rebalance (s)", "imbalance"))
+    print("%5s  %12s  %14s  %14s  %12s  %16s  %10s  %10s" % ("ranks", "step (s)", "cut detect/step",
+                                                             "cut rebuild (s)", "cut events", "resection (s)",
+                                                             "rebalanced", "imbalance"))
     for ranks in [int(r) for r in args.ranks.split(",")]:
         plain = run(args, ranks, [], os.path.join(args.work, "plain-%d" % ranks))
         cut = run(args, ranks, blade, os.path.join(args.work, "cut-%d" % ranks))
@@ -65,13 +70,14 @@ def main():
         step = plain["loop_seconds"] / plain["steps"]
         t = cut["topology"]
         r = removed["topology"]
-        print("%5d  %12.4g  %14.4g  %14.4g  %12d  %16.4g  %10.3f" % (
+        print("%5d  %12.4g  %14.4g  %14.4g  %12d  %16.4g  %10s  %10.3f" % (
             ranks, step, t["detect_seconds"] / cut["steps"], t["rebuild_seconds"] / max(t["events"], 1), t["events"],
-            r["rebuild_seconds"] / max(r["events"], 1), removed["partition"]["cells_per_rank_max"] / removed["partition"]["cells_per_rank_mean"]))
-        print("       cut faces %d; resection removed %d cells; ratios to a step: detect %.2f, cut rebuild %.1f, "
-              "rebalance %.1f" % (t["cut_faces"], r["removed_cells"], t["detect_seconds"] / cut["steps"] / step,
-                                  t["rebuild_seconds"] / max(t["events"], 1) / step,
-                                  r["rebuild_seconds"] / max(r["events"], 1) / step))
+            r["rebuild_seconds"] / max(r["events"], 1), "yes" if r["rebalances"] else "no",
+            removed["partition"]["cells_per_rank_max"] / removed["partition"]["cells_per_rank_mean"]))
+        print("       cut faces %d (rebalances %d); resection removed %d cells; ratios to a step: detect %.2f, "
+              "cut rebuild %.1f, resection %.1f" % (
+                  t["cut_faces"], t["rebalances"], r["removed_cells"], t["detect_seconds"] / cut["steps"] / step,
+                  t["rebuild_seconds"] / max(t["events"], 1) / step, r["rebuild_seconds"] / max(r["events"], 1) / step))
 
 
 if __name__ == "__main__":
