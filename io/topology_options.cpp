@@ -85,6 +85,11 @@ PetscErrorCode ReadTopologyOptions(PetscOptionItems *PetscOptionsObject, MPI_Com
              ValueText(scene.tear_strain).c_str());
   PetscCheck(!given || scene.problem == ProblemKind::dynamic, comm, PETSC_ERR_USER_INPUT,
              "material_tear_strain applies to dynamic problems: set problem dynamic");
+  // the cell multigrid's coarse lattice has one particle per lattice point
+  PetscCheck(!scene.ChangesTopology() || scene.linear_solver != LinearSolverKind::cell_multigrid, comm,
+             PETSC_ERR_USER_INPUT,
+             "linear_solver cell_multigrid does not apply to a scene whose topology changes (cuts, tearing, "
+             "resection): use linear_solver gamg or direct");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

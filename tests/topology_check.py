@@ -23,7 +23,10 @@
    the tear runs through the whole ligament (9 faces), and 1 and 2 ranks agree within 1e-10.
 6. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
    resection: every sample is answered.
-7. Bad topology options get one line naming the option and exit code 2.
+7. Implicit integrators across changes: the cut bar with alpha2 (direct solver, and CG + GAMG at
+   2 ranks) ends ok, cut through.
+8. Bad topology options get one line naming the option and exit code 2 (the cell multigrid is
+   refused with topology changes: its coarse lattice has one particle per lattice point).
 """
 import csv
 import json
@@ -158,6 +161,21 @@ def check_fragment(mpiexec, mss, work):
         fail("the cut-off half does not fall freely")
 
 
+def check_implicit(mpiexec, mss, work):
+    """Implicit integrators rebuild their matrices and preconditioners after each change: the cut bar
+    with alpha2 (direct solver at 1 rank, CG + GAMG at 2) ends ok, cut through."""
+    for ranks, solver in ((1, "direct"), (2, "gamg")):
+        directory = os.path.join(work, "implicit-%s" % solver)
+        run(mpiexec, mss, ranks, os.path.join(SCENES, "cut_bar.yaml"), directory,
+            ["-ts_type", "alpha2", "-ts_dt", "0.002", "-linear_solver", solver])
+        s = summary(directory)
+        print("alpha2 with %s at %d ranks: %s, %d separated faces, %d Newton iterations in %d steps" %
+              (solver, ranks, s["status"], s["topology"]["separated_faces"], s["solver"]["nonlinear_iterations"],
+               s["steps"]))
+        if s["status"] != "ok" or s["topology"]["separated_faces"] != 16 or s["particles"] != 350:
+            fail("alpha2 with %s did not cut the bar through" % solver)
+
+
 def check_restart(mpiexec, mss, work):
     scene = os.path.join(SCENES, "cut_bar.yaml")
     continuous = os.path.join(work, "restart-continuous")
@@ -290,6 +308,7 @@ def check_bad_input(mpiexec, mss, work):
         (["-remove_pocket_shape", "cone"], "remove_pocket_shape"),
         (["-material_tear_strain", "0"], "material_tear_strain"),
         (["-material_tear_strain", "-0.1"], "material_tear_strain"),
+        (["-linear_solver", "cell_multigrid"], "linear_solver"),
         (["-tools", "knife", "-tool_knife_shape", "sphere", "-tool_knife_radius", "0.001",
           "-tool_knife_position", "0.1,0.1,0.1", "-tool_knife_cuts", "true"], "tool_knife_cuts"),
     ]
@@ -310,6 +329,7 @@ def main():
     os.makedirs(work, exist_ok=True)
     check_cut_bar(mpiexec, mss, work)
     check_fragment(mpiexec, mss, work)
+    check_implicit(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)
     check_resection(mpiexec, mss, work)
     check_rebalance(mpiexec, mss, work)

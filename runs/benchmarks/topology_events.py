@@ -74,6 +74,9 @@ def main():
             ranks, step, t["detect_seconds"] / cut["steps"], t["rebuild_seconds"] / max(t["events"], 1), t["events"],
             r["rebuild_seconds"] / max(r["events"], 1), "yes" if r["rebalances"] else "no",
             removed["partition"]["cells_per_rank_max"] / removed["partition"]["cells_per_rank_mean"]))
+        whole = (cut["loop_seconds"] - plain["loop_seconds"] - t["detect_seconds"]) / max(t["events"], 1)
+        print("       a cut's whole cost (the loop's time beyond the plain run's, less the finding, per change): "
+              "%.4g s (%.1f steps)" % (whole, whole / step))
         print("       cut faces %d (rebalances %d); resection removed %d cells; ratios to a step: detect %.2f, "
               "cut rebuild %.1f, resection %.1f" % (
                   t["cut_faces"], t["rebalances"], r["removed_cells"], t["detect_seconds"] / cut["steps"] / step,

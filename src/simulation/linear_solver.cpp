@@ -32,7 +32,7 @@ PetscErrorCode SetDefaultLinearSolver(KSP ksp, Simulation &simulation, GlobalId 
   if (kind == LinearSolverKind::automatic) {
     if (simulation.Lattice().GlobalParticleCount() <= direct_limit)
       kind = LinearSolverKind::direct;
-    else if (scene.material.poisson_ratio > cell_multigrid_poisson_ratio &&
+    else if (scene.material.poisson_ratio > cell_multigrid_poisson_ratio && !scene.ChangesTopology() &&
              CellMultigridCoarseCount(simulation.GlobalLattice()) <= cell_multigrid_coarse_limit)
       kind = LinearSolverKind::cell_multigrid;
     else
