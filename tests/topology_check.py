@@ -11,7 +11,8 @@
    its mesh of each time, the separated faces as their own grid.
 2. Restart: the cut bar with checkpoints at 2 ranks, restarted from a checkpoint written while
    the blade was cutting: the final state equals the continuous run's bit for bit at 2 ranks and
-   within 1e-10 at 1 and 4 ranks; the frames keep one mesh per topology.
+   within 1e-10 at 1 and 4 ranks; the frames keep one mesh per topology, and the restart's
+   frames.xdmf is the continuous run's.
 3. Resection (runs/topology/resection.yaml): the base reaction before the removal is the block's
    weight and after it the weight of the cells left (each within 0.5 %); the summary counts the
    removed cells; 1 and 2 ranks agree within 1e-10; a restart from the checkpoint of the removal's
@@ -193,6 +194,9 @@ def check_restart(mpiexec, mss, work):
             fail("the restart did not finish the cut")
     with open(os.path.join(continuous, "frames.xdmf")) as f:
         index = f.read()
+    with open(os.path.join(work, "restart-2", "frames.xdmf")) as f:
+        if f.read() != index:
+            fail("the restart's frames.xdmf differs from the continuous run's")
     meshes = sorted(set(part.split(":")[0] for part in index.split("frames/mesh")[1:]))
     print("restart: frames in %d meshes" % len(meshes))
     if len(meshes) < 2 or "separated_faces" not in index:
