@@ -309,6 +309,7 @@ def check_bad_input(mpiexec, mss, work):
     cases = [
         (["-remove_pocket_position", "1,1,1"], "remove_pocket"),
         (["-remove_pocket_radius", "-1"], "remove_pocket_radius"),
+        (["-remove_pocket_radius", "1"], "remove_NAME regions"),
         (["-remove_pocket_shape", "cone"], "remove_pocket_shape"),
         (["-material_tear_strain", "0"], "material_tear_strain"),
         (["-material_tear_strain", "-0.1"], "material_tear_strain"),

@@ -13,28 +13,42 @@ namespace {
 /// partitions the cells anew.
 constexpr double rebalance_tolerance = 0.1;
 
-/// An input error when no cell centre of the rest configuration lies in a removal region.
+bool InRemovalRegion(const Scene::Removal &removal, const Eigen::Vector3d &point) {
+  const Eigen::Vector3d r = point - removal.center;
+  return removal.region.kind == ToolShapeKind::sphere
+             ? r.norm() <= removal.region.radius
+             : (r.array().abs() <= removal.region.half_extents.array()).all();
+}
+
+/// An input error when no cell centre of the rest configuration lies in a removal region, or when
+/// the regions together hold every cell.
 PetscErrorCode CheckRemovalRegions(MPI_Comm comm, const Scene &scene, const Lattice &lattice) {
   PetscFunctionBeginUser;
+  if (scene.removals.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   const std::array<GlobalId, 3> &n = lattice.Cells();
   const double h = lattice.Spacing();
-  for (const Scene::Removal &removal : scene.removals) {
-    bool found = false;
-    for (GlobalId k = 0; k < n[2] && !found; ++k)
-      for (GlobalId j = 0; j < n[1] && !found; ++j)
-        for (GlobalId i = 0; i < n[0] && !found; ++i) {
-          if (!lattice.CellExists(i, j, k)) continue;
-          const Eigen::Vector3d r =
-              Eigen::Vector3d((i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h) - removal.center;
-          found = removal.region.kind == ToolShapeKind::sphere
-                      ? r.norm() <= removal.region.radius
-                      : (r.array().abs() <= removal.region.half_extents.array()).all();
-        }
-    PetscCheck(found, comm, PETSC_ERR_USER_INPUT,
+  std::vector<GlobalId> inside(scene.removals.size(), 0);
+  GlobalId removed = 0;
+  for (GlobalId k = 0; k < n[2]; ++k)
+    for (GlobalId j = 0; j < n[1]; ++j)
+      for (GlobalId i = 0; i < n[0]; ++i) {
+        if (!lattice.CellExists(i, j, k)) continue;
+        const Eigen::Vector3d centre((i + 0.5) * h, (j + 0.5) * h, (k + 0.5) * h);
+        bool any = false;
+        for (size_t r = 0; r < scene.removals.size(); ++r)
+          if (InRemovalRegion(scene.removals[r], centre)) ++inside[r], any = true;
+        removed += any;
+      }
+  for (size_t r = 0; r < scene.removals.size(); ++r) {
+    const char *name = scene.removals[r].name.c_str();
+    PetscCheck(inside[r] > 0, comm, PETSC_ERR_USER_INPUT,
                "remove_%s: the region holds no cell centre of the body (at rest): move remove_%s_position "
                "or enlarge the region",
-               removal.name.c_str(), removal.name.c_str());
+               name, name);
   }
+  PetscCheck(
+      removed < lattice.CellCount(), comm, PETSC_ERR_USER_INPUT,
+      "the removal regions hold every cell of the body (at rest): make the remove_NAME regions smaller");
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
