@@ -113,6 +113,12 @@ private:
   /// A restart on the rank count of its checkpoint, after topology changes: the partition the run
   /// had (so that the restart is bitwise); else null (partition anew).
   const BlockPartition *SavedPartition();
+  /// The steps of ChangeTopology (topology_change.cpp).
+  PetscErrorCode MoveState(const mss::Lattice &before, const DistributedLattice &distributed,
+                           const std::vector<std::pair<std::string, Vec>> &state,
+                           std::vector<Vec> &old_natural);
+  PetscErrorCode ReplaceSystem(std::unique_ptr<DistributedLattice> distributed,
+                               const CheckpointHeader &header);
   /// The summary's and the stdout line's account of the lattice after a change.
   PetscErrorCode RecordTopology(double time, double seconds, bool rebalanced);
   /// The columns of history.csv.

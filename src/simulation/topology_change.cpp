@@ -3,6 +3,8 @@
 // moving the state to it through the natural particle order.
 #include "simulation/simulation.hpp"
 
+#include "model/tool_geometry.hpp"
+
 #include <algorithm>
 
 namespace mss {
@@ -14,10 +16,7 @@ namespace {
 constexpr double rebalance_tolerance = 0.1;
 
 bool InRemovalRegion(const Scene::Removal &removal, const Eigen::Vector3d &point) {
-  const Eigen::Vector3d r = point - removal.center;
-  return removal.region.kind == ToolShapeKind::sphere
-             ? r.norm() <= removal.region.radius
-             : (r.array().abs() <= removal.region.half_extents.array()).all();
+  return DistanceToTool(removal.region, removal.center, point).gap <= 0;
 }
 
 /// An input error when no cell centre of the rest configuration lies in a removal region, or when
@@ -90,31 +89,14 @@ PetscErrorCode Simulation::ApplySavedTopology() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const CheckpointHeader &header,
-                                          const std::vector<std::pair<std::string, Vec>> &state) {
+// The state (natural order of the old lattice) moved to the particles of `distributed`: each
+// from its parent in `before`, through a scatter between the two natural orders; the result in
+// restart_vectors_ (particle layout of the new lattice, ghosts current). Destroys old_natural.
+PetscErrorCode Simulation::MoveState(const mss::Lattice &before, const DistributedLattice &distributed,
+                                     const std::vector<std::pair<std::string, Vec>> &state,
+                                     std::vector<Vec> &old_natural) {
   PetscFunctionBeginUser;
-  PetscCall(PetscLogStagePush(stages_.setup));
-  const double start = MPI_Wtime();
-  // the state in the natural order of the lattice it belongs to
-  std::vector<Vec> old_natural(state.size());
-  for (size_t n = 0; n < state.size(); ++n) {
-    PetscCall(distributed_->CreateNaturalVector(&old_natural[n]));
-    PetscCall(distributed_->ToNatural(state[n].second, old_natural[n]));
-  }
-  const mss::Lattice before = lattice_;
-  lattice_.RemoveCells(change.removed_cells);
-  lattice_.SeparateFaces(change.separated_faces);
-  PetscCheck(lattice_.CellCount() > 0, comm_, PETSC_ERR_USER_INPUT,
-             "the removals left no cell of the body: make the remove_NAME regions smaller");
-  // the partition is kept unless the change leaves a rank with over 10 % more cells than the mean
-  PetscMPIInt size;
-  PetscCallMPI(MPI_Comm_size(comm_, &size));
-  const bool rebalance = distributed_->Partition().Unbalanced(lattice_, size, rebalance_tolerance);
-  auto distributed = std::make_unique<DistributedLattice>();
-  PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
-                               rebalance ? nullptr : &distributed_->Partition()));
-  // every new particle from its parent, through the natural orders
-  const DistributedLattice::IdRange ids = distributed->NaturalIds();
+  const DistributedLattice::IdRange ids = distributed.NaturalIds();
   std::vector<GlobalId> parents(ids.size());
   for (size_t n = 0; n < ids.size(); ++n)
     parents[n] = before.ParentParticle(lattice_, ids[n]);
@@ -125,16 +107,23 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   restart_vectors_.clear();
   for (size_t n = 0; n < state.size(); ++n) {
     Vec natural, moved;
-    PetscCall(MoveNatural(*distributed, old_natural[n], from, &natural));
-    PetscCall(distributed->CreateParticleVector(&moved));
-    PetscCall(distributed->FromNatural(natural, moved));
+    PetscCall(MoveNatural(distributed, old_natural[n], from, &natural));
+    PetscCall(distributed.CreateParticleVector(&moved));
+    PetscCall(distributed.FromNatural(natural, moved));
     PetscCall(VecGhostUpdateBegin(moved, INSERT_VALUES, SCATTER_FORWARD));
     PetscCall(VecGhostUpdateEnd(moved, INSERT_VALUES, SCATTER_FORWARD));
     restart_vectors_[state[n].first] = moved;
     PetscCall(VecDestroy(&natural));
     PetscCall(VecDestroy(&old_natural[n]));
   }
-  // the system on the new lattice; the live inputs' connections carry over
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The mechanical system on the new lattice (the live inputs' connections carry over) and the
+// simulation's vectors, from the moved state as from a checkpoint.
+PetscErrorCode Simulation::ReplaceSystem(std::unique_ptr<DistributedLattice> distributed,
+                                         const CheckpointHeader &header) {
+  PetscFunctionBeginUser;
   auto system = std::make_unique<MechanicalSystem>();
   PetscCall(system->Setup(*distributed, scene_, materials_));
   system->Tools().TakeInputs(system_->Tools());
@@ -151,6 +140,33 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   if (!system_->Tools().Empty())
     PetscCall(system_->Tools().RestoreState(restart_vectors_, header.tool_scalars));
   if (frames_) PetscCall(frames_->ChangeMesh(*distributed_, system_->Model().ReferencePositions()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const CheckpointHeader &header,
+                                          const std::vector<std::pair<std::string, Vec>> &state) {
+  PetscFunctionBeginUser;
+  PetscCall(PetscLogStagePush(stages_.setup));
+  const double start = MPI_Wtime();
+  std::vector<Vec> old_natural(state.size()); // the state in the natural order of its lattice
+  for (size_t n = 0; n < state.size(); ++n) {
+    PetscCall(distributed_->CreateNaturalVector(&old_natural[n]));
+    PetscCall(distributed_->ToNatural(state[n].second, old_natural[n]));
+  }
+  const mss::Lattice before = lattice_;
+  lattice_.RemoveCells(change.removed_cells);
+  lattice_.SeparateFaces(change.separated_faces);
+  PetscCheck(lattice_.CellCount() > 0, comm_, PETSC_ERR_USER_INPUT,
+             "the removals left no cell of the body: make the remove_NAME regions smaller");
+  // the partition is kept unless the change leaves a rank with over 10 % more cells than the mean
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(comm_, &size));
+  const bool rebalance = distributed_->Partition().Unbalanced(lattice_, size, rebalance_tolerance);
+  auto distributed = std::make_unique<DistributedLattice>();
+  PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
+                               rebalance ? nullptr : &distributed_->Partition()));
+  PetscCall(MoveState(before, *distributed, state, old_natural));
+  PetscCall(ReplaceSystem(std::move(distributed), header));
   PetscCall(PetscLogStagePop());
   TopologyCounts &counts = topology_.Counts();
   ++counts.events;

@@ -2,6 +2,7 @@
 #include "simulation/topology_events.hpp"
 
 #include "model/element_topology.hpp"
+#include "model/tool_geometry.hpp"
 
 #include <algorithm>
 #include <array>
@@ -76,12 +77,6 @@ bool SegmentMeetsTriangle(const Eigen::Vector3d &p, const Eigen::Vector3d &q, co
   if (v < 0 || u + v > 1) return false;
   const double t = e2.dot(w) / determinant;
   return t >= 0 && t <= 1;
-}
-
-bool InsideRegion(const Scene::Removal &removal, const Eigen::Vector3d &point) {
-  const Eigen::Vector3d r = point - removal.center;
-  if (removal.region.kind == ToolShapeKind::sphere) return r.norm() <= removal.region.radius;
-  return (r.array().abs() <= removal.region.half_extents.array()).all();
 }
 
 /// Neighbour of cell index c along axis (side -1 or +1), and the id of the face between them.
@@ -181,7 +176,8 @@ PetscErrorCode TopologyEvents::DetectRemovals(const MechanicalSystem &system, co
     if (removal_done_[n] || time < removals_[n].time * (1 - 1e-12)) continue;
     removal_done_[n] = 1;
     for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
-      if (InsideRegion(removals_[n], CellCentre(x, corners, c))) cells.push_back(lattice.CellIds()[c]);
+      if (DistanceToTool(removals_[n].region, removals_[n].center, CellCentre(x, corners, c)).gap <= 0)
+        cells.push_back(lattice.CellIds()[c]);
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -235,38 +231,71 @@ void TopologyEvents::DetectCuts(const MechanicalSystem &system, const PetscScala
   }
 }
 
-// Axial strains of the local cells; the cells above the tear strain and their neighbours' values
-// are gathered, so that every rank decides each face from both cells' strains.
-PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const PetscScalar *x,
-                                           std::vector<GlobalId> &faces) {
-  PetscFunctionBeginUser;
-  const DistributedLattice &lattice = system.Lattice();
-  const Lattice &grid = lattice.GetLattice();
+namespace {
+
+/// The axial strains of the local cells: per axis, the mean strain of the cell's 4 edges along it.
+std::vector<std::array<double, 3>> AxialStrains(const DistributedLattice &lattice, const PetscScalar *x) {
   const PetscInt *corners = lattice.Corners().data();
-  const double h = grid.Spacing();
-  const PetscInt cells = lattice.LocalCellCount();
-  std::vector<std::array<double, 3>> strain(cells);
-  std::vector<double> candidates;
-  for (PetscInt c = 0; c < cells; ++c)
+  const double h = lattice.GetLattice().Spacing();
+  std::vector<std::array<double, 3>> strain(lattice.LocalCellCount());
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
     for (int axis = 0; axis < 3; ++axis) {
       double sum = 0;
       for (int a = 0; a < corner_count; ++a)
         if (CornerOffset(a, axis) == 0)
           sum += (Corner(x, corners, c, a + (1 << axis)) - Corner(x, corners, c, a)).norm() / h - 1;
       strain[c][axis] = sum / 4;
-      if (strain[c][axis] > tear_strain_)
-        candidates.insert(candidates.end(), {(double)lattice.CellIds()[c], (double)axis, strain[c][axis]});
     }
-  std::vector<double> all_candidates;
+  return strain;
+}
+
+/// The faces, along each candidate's axis, whose two cells' mean strain exceeds `tear`; candidates
+/// and known: (cell, axis, strain) triples, the same on every rank.
+std::vector<GlobalId> TornFaces(const Lattice &grid, const std::vector<double> &candidates,
+                                const std::vector<double> &known, double tear) {
+  std::map<std::pair<GlobalId, int>, double> strain_of;
+  for (size_t n = 0; n < known.size(); n += 3)
+    strain_of[{(GlobalId)known[n], (int)known[n + 1]}] = known[n + 2];
+  std::vector<GlobalId> faces;
+  for (size_t n = 0; n < candidates.size(); n += 3) {
+    const std::array<GlobalId, 3> index = grid.CellIndex((GlobalId)candidates[n]);
+    const int axis = (int)candidates[n + 1];
+    for (int side : {-1, 1}) {
+      GlobalId face;
+      if (!Neighbour(grid, index, axis, side, face)) continue;
+      std::array<GlobalId, 3> other = index;
+      other[axis] += side;
+      const auto theirs = strain_of.find({grid.CellId(other[0], other[1], other[2]), axis});
+      if (theirs != strain_of.end() && 0.5 * (candidates[n + 2] + theirs->second) > tear)
+        faces.push_back(face);
+    }
+  }
+  return faces;
+}
+
+} // namespace
+
+// The cells above the tear strain and their neighbours' strains are gathered, so that every rank
+// decides each face from both cells' strains.
+PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const PetscScalar *x,
+                                           std::vector<GlobalId> &faces) {
+  PetscFunctionBeginUser;
+  const DistributedLattice &lattice = system.Lattice();
+  const Lattice &grid = lattice.GetLattice();
+  const std::vector<GlobalId> &ids = lattice.CellIds();
+  const std::vector<std::array<double, 3>> strain = AxialStrains(lattice, x);
+  std::vector<double> candidates, all_candidates;
+  for (size_t c = 0; c < strain.size(); ++c)
+    for (int axis = 0; axis < 3; ++axis)
+      if (strain[c][axis] > tear_strain_)
+        candidates.insert(candidates.end(), {(double)ids[c], (double)axis, strain[c][axis]});
   PetscCall(GatherValues(lattice.Comm(), candidates, all_candidates));
   // the strains of the candidates' neighbours along the candidate's axis, from their ranks
-  const std::vector<GlobalId> &ids = lattice.CellIds();
-  std::vector<double> neighbours;
+  std::vector<double> neighbours, known;
   for (size_t n = 0; n < all_candidates.size(); n += 3) {
-    const GlobalId cell = (GlobalId)all_candidates[n];
     const int axis = (int)all_candidates[n + 1];
     for (int side : {-1, 1}) {
-      std::array<GlobalId, 3> index = grid.CellIndex(cell);
+      std::array<GlobalId, 3> index = grid.CellIndex((GlobalId)all_candidates[n]);
       index[axis] += side;
       if (!grid.CellExists(index[0], index[1], index[2])) continue;
       const GlobalId other = grid.CellId(index[0], index[1], index[2]);
@@ -275,33 +304,9 @@ PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const
       neighbours.insert(neighbours.end(), {(double)other, (double)axis, strain[found - ids.begin()][axis]});
     }
   }
-  std::vector<double> known;
   PetscCall(GatherValues(lattice.Comm(), neighbours, known));
   known.insert(known.end(), all_candidates.begin(), all_candidates.end());
-  std::map<std::pair<GlobalId, int>, double> strain_of_cell;
-  for (size_t n = 0; n < known.size(); n += 3)
-    strain_of_cell[{(GlobalId)known[n], (int)known[n + 1]}] = known[n + 2];
-  auto strain_of = [&](GlobalId cell, int axis, double &value) {
-    const auto found = strain_of_cell.find({cell, axis});
-    if (found == strain_of_cell.end()) return false;
-    value = found->second;
-    return true;
-  };
-  for (size_t n = 0; n < all_candidates.size(); n += 3) {
-    const GlobalId cell = (GlobalId)all_candidates[n];
-    const int axis = (int)all_candidates[n + 1];
-    for (int side : {-1, 1}) {
-      GlobalId face;
-      const std::array<GlobalId, 3> index = grid.CellIndex(cell);
-      if (!Neighbour(grid, index, axis, side, face)) continue;
-      std::array<GlobalId, 3> other = index;
-      other[axis] += side;
-      double mine = all_candidates[n + 2], theirs;
-      if (strain_of(grid.CellId(other[0], other[1], other[2]), axis, theirs) &&
-          0.5 * (mine + theirs) > tear_strain_)
-        faces.push_back(face);
-    }
-  }
+  faces = TornFaces(grid, all_candidates, known, tear_strain_);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
