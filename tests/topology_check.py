@@ -20,6 +20,7 @@
    run ends.
 4. Rebalancing: a resection that leaves one of 2 ranks with half its cells partitions the cells
    anew; a cut keeps the partition; a restart after the rebalance is bitwise.
+   A resection in a label map counts each label's cells left (a label without cells: V/V0 null).
 5. Tearing (runs/topology/tear_strip.yaml): the first face to tear is the one at the notch's root,
    the tear runs through the whole ligament (9 faces), and 1 and 2 ranks agree within 1e-10.
 6. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
@@ -259,6 +260,29 @@ def check_rebalance(mpiexec, mss, work):
         fail("the restart after a rebalance is not bitwise")
 
 
+def check_labels(mpiexec, mss, work):
+    """A resection in a label map (tests/scenes/labels_block.yaml, labels 1, 3 and an inclusion of
+    label 7) that removes the inclusion: the summary counts each label's cells left, label 7 has
+    none and no V/V0 (null), and nothing else is non-finite."""
+    labels = np.ones((8, 4, 4), dtype=np.uint16)
+    labels[4:, :, :] = 3
+    labels[2:4, 1:3, 1:3] = 7
+    label_file = os.path.join(work, "labels.h5")
+    with h5py.File(label_file, "w") as f:
+        f["labels"] = labels
+    directory = os.path.join(work, "labels")
+    run(mpiexec, mss, 2, os.path.join(ROOT, "tests", "scenes", "labels_block.yaml"), directory,
+        ["-lattice_labels", label_file, "-checkpoint_interval", "0", "-removes", "inclusion",
+         "-remove_inclusion_time", "0.02", "-remove_inclusion_shape", "box",
+         "-remove_inclusion_half_extents", "0.0101,0.0101,0.0101", "-remove_inclusion_position", "0.03,0.02,0.02"])
+    s = summary(directory)
+    cells = {label: value["cells"] for label, value in s["labels"].items()}
+    print("labels after the resection: cells %s, label 7 minimum V/V0 %s" %
+          (cells, s["labels"]["7"]["minimum_volume_ratio"]))
+    if cells != {"1": 56, "3": 64, "7": 0} or s["labels"]["7"]["minimum_volume_ratio"] is not None:
+        fail("the label summary after the resection is wrong")
+
+
 def check_tearing(mpiexec, mss, work):
     directories = run_at(mpiexec, mss, work, "tear_strip", (1, 2), [])
     s = summary(directories[0])
@@ -338,6 +362,7 @@ def main():
     check_restart(mpiexec, mss, work)
     check_resection(mpiexec, mss, work)
     check_rebalance(mpiexec, mss, work)
+    check_labels(mpiexec, mss, work)
     check_tearing(mpiexec, mss, work)
     check_live_loop(mpiexec, mss, work)
     check_bad_input(mpiexec, mss, work)

@@ -11,6 +11,7 @@
 
 #include <algorithm>
 #include <climits>
+#include <limits>
 #include <cstdarg>
 #include <cstdlib>
 
@@ -487,8 +488,12 @@ PetscErrorCode Simulation::Finish() {
     summary_.volume_final = measure.volume.total;
     summary_.minimum_volume_ratio = measure.volume.minimum_ratio;
     for (size_t n = 0; n < summary_.labels.size(); ++n) {
-      summary_.labels[n].volume_final = measure.volume.material_total[n];
-      summary_.labels[n].minimum_volume_ratio = measure.volume.material_minimum_ratio[n];
+      LabelSummary &label = summary_.labels[n];
+      label.cells = lattice_.LabelCellCounts()[n]; // after the resections, if any
+      label.volume_final = measure.volume.material_total[n];
+      // a label whose cells were all removed has no V/V0: null in summary.json
+      label.minimum_volume_ratio = label.cells > 0 ? measure.volume.material_minimum_ratio[n]
+                                                   : std::numeric_limits<double>::quiet_NaN();
     }
     summary_.energy_elastic = measure.energy.Elastic();
     summary_.energy_gravity = measure.energy.gravity;
