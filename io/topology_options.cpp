@@ -19,14 +19,17 @@ PetscErrorCode ReadRemoval(PetscOptionItems *PetscOptionsObject, MPI_Comm comm, 
   const std::string prefix = "-remove_" + removal.name + "_";
   const char *name = prefix.c_str() + 1;
   PetscBool given;
-  PetscCall(PetscOptionsReal((prefix + "time").c_str(), "simulated time (s) at which the cells are removed",
+  PetscCall(PetscOptionsReal((prefix + "time").c_str(),
+                             "simulated time (s) at which the cells are removed (static: the load fraction)",
                              nullptr, removal.time, &removal.time, &given));
   PetscCheck(given, comm, PETSC_ERR_USER_INPUT, "%stime is missing: give the time (s) of the removal", name);
   PetscCheck(std::isfinite(removal.time) && removal.time >= 0, comm, PETSC_ERR_USER_INPUT,
              "%stime = %s is invalid: it must be a finite time >= 0 (s)", name,
              ValueText(removal.time).c_str());
-  PetscCheck(problem == ProblemKind::dynamic, comm, PETSC_ERR_USER_INPUT,
-             "remove_%s applies to dynamic problems: set problem dynamic", removal.name.c_str());
+  PetscCheck(problem == ProblemKind::dynamic || removal.time <= 1, comm, PETSC_ERR_USER_INPUT,
+             "%stime = %s is invalid for problem static: it is the load fraction after whose load step the "
+             "cells are removed, from 0 to 1",
+             name, ValueText(removal.time).c_str());
   RemovalShapeKind kind = RemovalShapeKind::sphere;
   PetscCall(ReadEnumOption(PetscOptionsObject, (prefix + "shape").c_str(), "sphere or box",
                            removal_shape_values, kind));

@@ -17,7 +17,8 @@
    weight and after it the weight of the cells left (each within 0.5 %); the summary counts the
    removed cells; 1 and 2 ranks agree within 1e-10; a restart from the checkpoint of the removal's
    step (written before the removal) removes the same cells and ends bitwise where the continuous
-   run ends.
+   run ends. The static version (runs/topology/resection_static.yaml, removal after the load step
+   at half the load): base reactions of half and all the weight of the cells left.
 4. Rebalancing: a resection that leaves one of 2 ranks with half its cells partitions the cells
    anew; a cut keeps the partition; a restart after the rebalance is bitwise.
    A resection in a label map counts each label's cells left (a label without cells: V/V0 null).
@@ -232,6 +233,23 @@ def check_resection(mpiexec, mss, work):
         fail("the resection restart differs from the continuous run")
 
 
+def check_static_resection(mpiexec, mss, work):
+    """A static resection (runs/topology/resection_static.yaml): after the load step at half the load
+    the pocket is removed and the equilibrium solved again; the base reaction is half, then all of
+    the weight of the cells left (1e-6); 1 and 2 ranks agree within 1e-10."""
+    directories = run_at(mpiexec, mss, work, "resection_static", (1, 2), [])
+    s = summary(directories[0])
+    rows = history(directories[0])
+    weight = s["cells"] * 1000 * 0.005**3 * 9.81
+    reactions = {float(r["time"]): float(r["z0_reaction_z"]) for r in rows}
+    print("static resection: %d cells left; base reaction %.6g N at load 0.5, %.6g N at 1 (weight %.6g N)" %
+          (s["cells"], reactions[0.5], reactions[1.0], weight))
+    if s["status"] != "ok" or s["cells"] != 744 or abs(reactions[1.0] / weight - 1) > 1e-6 or \
+            abs(reactions[0.5] / (0.5 * weight) - 1) > 1e-6:
+        fail("the static resection's reactions are not the weight of the cells left")
+    compare(directories[0], directories[1], 1e-3, "static resection 1 vs 2 ranks")
+
+
 def check_rebalance(mpiexec, mss, work):
     """A resection that unbalances the ranks (tests/scenes/rebalance_block.yaml): at 2 ranks the
     lattice is partitioned anew (one rebalance, the ranks then within 10 %); a cut that does not
@@ -361,6 +379,7 @@ def main():
     check_implicit(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)
     check_resection(mpiexec, mss, work)
+    check_static_resection(mpiexec, mss, work)
     check_rebalance(mpiexec, mss, work)
     check_labels(mpiexec, mss, work)
     check_tearing(mpiexec, mss, work)

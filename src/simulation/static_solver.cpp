@@ -158,19 +158,44 @@ PetscErrorCode CreateStaticSolver(StaticContext &c, Mat stiffness, Vec residual,
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// Load increments up to the full load; a failed one is retried at half the size.
-PetscErrorCode StepLoads(StaticContext &c, SNES snes, Mat stiffness) {
+// After a converged load step: the resections due at this load (remove_NAME_time is a load
+// fraction here). Returns whether the topology changed (then applied: the system is new).
+PetscErrorCode ApplyStaticRemovals(Simulation &s, double load, PetscInt step, bool &changed) {
+  PetscFunctionBeginUser;
+  changed = false;
+  if (!s.Topology().Active()) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(VecGhostUpdateBegin(s.Positions(), INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGhostUpdateEnd(s.Positions(), INSERT_VALUES, SCATTER_FORWARD));
+  TopologyChange change;
+  PetscCall(s.Topology().Detect(s.System(), s.Positions(), load, change));
+  if (change.Empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  std::vector<std::pair<std::string, Vec>> vectors = {{"position", s.Positions()}};
+  CheckpointHeader header;
+  PetscCall(s.CheckpointState(load, step, 0.0, load, {}, header, vectors));
+  PetscCall(s.ChangeTopology(change, header, vectors));
+  for (size_t n = 1; n < vectors.size(); ++n)
+    PetscCall(VecDestroy(&vectors[n].second));
+  changed = true;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Load increments from `load` up to the full load; a failed one is retried at half the size. With
+// `resolve` the first solve is at `load` itself (the equilibrium after a topology change). Stops
+// early with `changed` when a resection changed the topology after a load step.
+PetscErrorCode StepLoads(StaticContext &c, SNES snes, Mat stiffness, double &load, bool resolve,
+                         bool &changed) {
   Simulation &s = *c.simulation;
   const Scene &scene = s.GetScene();
   RunSummary &summary = s.MutableSummary();
   KSP ksp;
   Vec previous;
   PetscFunctionBeginUser;
+  changed = false;
   PetscCall(SNESGetKSP(snes, &ksp));
   PetscCall(VecDuplicate(s.Positions(), &previous));
-  double load = 0, increment = 1.0 / scene.load_steps;
-  PetscInt retries = 0, steps = 0;
-  while (load < 1.0 - 1e-14) {
+  double increment = resolve ? 0.0 : 1.0 / scene.load_steps;
+  PetscInt retries = 0;
+  while (load < 1.0 - 1e-14 || increment == 0) {
     c.load = std::min(1.0, load + increment);
     PetscCall(VecCopy(s.Positions(), previous));
     PetscCall(Predict(c, snes, stiffness, previous, s.Positions()));
@@ -191,17 +216,20 @@ PetscErrorCode StepLoads(StaticContext &c, SNES snes, Mat stiffness) {
       break;
     }
     if (reason > 0) {
+      if (increment > 0) ++summary.steps;
       load = c.load;
-      ++steps;
+      increment = increment > 0 ? increment : 1.0 / scene.load_steps;
       PetscCall(s.System().Tools().Commit(s.Positions(), load));
       PetscCall(s.Print("mss: load %.4g converged in %d Newton iterations (%s)\n", load, (int)iterations,
                         SNESConvergedReasons[reason]));
+      PetscCall(ApplyStaticRemovals(s, load, summary.steps, changed));
+      if (changed) break;                                    // the frame comes after the new equilibrium
       PetscCall(s.WriteFrame(load, s.Positions(), nullptr)); // static frames: one per load step
       continue;
     }
     ++summary.rejected_steps;
     PetscCall(VecCopy(previous, s.Positions()));
-    if (++retries > scene.load_retries) {
+    if (++retries > scene.load_retries || increment == 0) {
       char message[512];
       std::snprintf(
           message, sizeof(message),
@@ -216,15 +244,14 @@ PetscErrorCode StepLoads(StaticContext &c, SNES snes, Mat stiffness) {
     PetscCall(s.Print("mss: load step to %.4g did not converge (%s): retrying with increment %.4g\n", c.load,
                       SNESConvergedReasons[reason], increment));
   }
-  summary.steps = steps;
   summary.time = load;
   PetscCall(VecDestroy(&previous));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-} // namespace
-
-PetscErrorCode RunStatic(Simulation &s) {
+// One segment of a static run: the solver on the current system, load steps until the full load
+// or a topology change.
+PetscErrorCode SolveSegment(Simulation &s, double &load, bool first, bool &changed) {
   PetscFunctionBeginUser;
   PetscCall(CheckWellPosed(s));
   StaticContext c;
@@ -236,12 +263,23 @@ PetscErrorCode RunStatic(Simulation &s) {
   PetscCall(s.System().CreateMatrix(&stiffness));
   PetscCall(VecDuplicate(s.Positions(), &residual));
   PetscCall(CreateStaticSolver(c, stiffness, residual, &snes));
-  PetscCall(s.WriteFrame(0.0, s.Positions(), nullptr));
-  PetscCall(StepLoads(c, snes, stiffness));
+  if (first) PetscCall(s.WriteFrame(0.0, s.Positions(), nullptr));
+  PetscCall(StepLoads(c, snes, stiffness, load, !first, changed));
   PetscCall(VecDestroy(&residual));
   PetscCall(VecDestroy(&c.work));
   PetscCall(MatDestroy(&stiffness));
   PetscCall(SNESDestroy(&snes));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode RunStatic(Simulation &s) {
+  PetscFunctionBeginUser;
+  double load = 0;
+  bool changed = true;
+  for (bool first = true; changed; first = false)
+    PetscCall(SolveSegment(s, load, first, changed));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
