@@ -86,8 +86,6 @@ PetscErrorCode ReadTopologyOptions(PetscOptionItems *PetscOptionsObject, MPI_Com
   PetscCheck(!given || (std::isfinite(scene.tear_strain) && scene.tear_strain > 0), comm,
              PETSC_ERR_USER_INPUT, "material_tear_strain = %s is invalid: it must be a strain > 0 (e.g. 0.3)",
              ValueText(scene.tear_strain).c_str());
-  PetscCheck(!given || scene.problem == ProblemKind::dynamic, comm, PETSC_ERR_USER_INPUT,
-             "material_tear_strain applies to dynamic problems: set problem dynamic");
   // the cell multigrid's coarse lattice has one particle per lattice point
   PetscCheck(!scene.ChangesTopology() || scene.linear_solver != LinearSolverKind::cell_multigrid, comm,
              PETSC_ERR_USER_INPUT,

@@ -22,8 +22,9 @@
 4. Rebalancing: a resection that leaves one of 2 ranks with half its cells partitions the cells
    anew; a cut keeps the partition; a restart after the rebalance is bitwise.
    A resection in a label map counts each label's cells left (a label without cells: V/V0 null).
-5. Tearing (runs/topology/tear_strip.yaml): the first face to tear is the one at the notch's root,
-   the tear runs through the whole ligament (9 faces), and 1 and 2 ranks agree within 1e-10.
+5. Tearing (runs/topology/tear_strip.yaml, and quasi-statically tear_strip_static.yaml): the first
+   face to tear is the one at the notch's root, the tear runs through the whole ligament (9
+   faces), and 1 and 2 ranks agree within 1e-10.
 6. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
    resection: every sample is answered.
 7. Implicit integrators across changes: the cut bar with alpha2 (direct solver, and CG + GAMG at
@@ -302,23 +303,23 @@ def check_labels(mpiexec, mss, work):
 
 
 def check_tearing(mpiexec, mss, work):
-    directories = run_at(mpiexec, mss, work, "tear_strip", (1, 2), [])
-    s = summary(directories[0])
-    print("tearing: %d faces torn in %d events" % (s["topology"]["torn_faces"], s["topology"]["events"]))
-    if s["topology"]["torn_faces"] != 9:
-        fail("the tear should run through the 9 rows below the notch")
-    # mesh 1: the notch; mesh 2: the first tear
-    with h5py.File(os.path.join(directories[0], "frames", "mesh-2.h5"), "r") as f:
-        first = f["separated_face_id"][...]
-    nx = 24
-    cells = [(int(face // 3) % nx, int(face // 3) // nx, int(face % 3)) for face in first]
-    print("tearing: first torn face(s) (low cell i, k, axis): %s" % cells)
-    if cells != [(11, 8, 0)] and cells != [(10, 8, 0)]:
-        fail("the tear did not start at the notch's root")
-    compare(directories[0], directories[1], 0.012, "tearing 1 vs 2 ranks")
-    for directory in directories:
-        if summary(directory)["topology"]["torn_faces"] != 9:
-            fail("the ranks tore differently")
+    for name in ("tear_strip", "tear_strip_static"):
+        directories = run_at(mpiexec, mss, work, name, (1, 2), [])
+        s = summary(directories[0])
+        print("%s: %d faces torn in %d events" % (name, s["topology"]["torn_faces"], s["topology"]["events"]))
+        if s["status"] != "ok" or s["topology"]["torn_faces"] != 9:
+            fail("%s: the tear should run through the 9 rows below the notch" % name)
+        # mesh 1: the notch; mesh 2: the first tear
+        with h5py.File(os.path.join(directories[0], "frames", "mesh-2.h5"), "r") as f:
+            first = f["separated_face_id"][...]
+        nx = 24
+        cells = [(int(face // 3) % nx, int(face // 3) // nx, int(face % 3)) for face in first]
+        print("%s: first torn face(s) (low cell i, k, axis): %s" % (name, cells))
+        if cells != [(11, 8, 0)] and cells != [(10, 8, 0)]:
+            fail("%s: the tear did not start at the notch's root" % name)
+        compare(directories[0], directories[1], 0.012, "%s 1 vs 2 ranks" % name)
+        if summary(directories[1])["topology"]["torn_faces"] != 9:
+            fail("%s: the ranks tore differently" % name)
 
 
 def check_live_loop(mpiexec, mss, work):

@@ -98,6 +98,7 @@ void TopologyEvents::Setup(const Scene &scene, const std::vector<double> &saved,
   removals_ = scene.removals;
   removal_done_.assign(removals_.size(), 0);
   tear_strain_ = scene.tear_strain;
+  tear_most_strained_ = scene.problem == ProblemKind::statics;
   blades_.clear();
   for (size_t t = 0; t < scene.tools.size(); ++t)
     if (scene.tools[t].cuts) blades_.push_back({t, scene.tools[t].motion.start, {}});
@@ -249,14 +250,15 @@ std::vector<std::array<double, 3>> AxialStrains(const DistributedLattice &lattic
   return strain;
 }
 
-/// The faces, along each candidate's axis, whose two cells' mean strain exceeds `tear`; candidates
-/// and known: (cell, axis, strain) triples, the same on every rank.
+/// The faces, along each candidate's axis, whose two cells' mean strain exceeds `tear` (with
+/// `most_strained`, only the face(s) of the largest strain); candidates and known: (cell, axis,
+/// strain) triples, the same on every rank.
 std::vector<GlobalId> TornFaces(const Lattice &grid, const std::vector<double> &candidates,
-                                const std::vector<double> &known, double tear) {
+                                const std::vector<double> &known, double tear, bool most_strained) {
   std::map<std::pair<GlobalId, int>, double> strain_of;
   for (size_t n = 0; n < known.size(); n += 3)
     strain_of[{(GlobalId)known[n], (int)known[n + 1]}] = known[n + 2];
-  std::vector<GlobalId> faces;
+  std::vector<std::pair<double, GlobalId>> torn; // strain, face
   for (size_t n = 0; n < candidates.size(); n += 3) {
     const std::array<GlobalId, 3> index = grid.CellIndex((GlobalId)candidates[n]);
     const int axis = (int)candidates[n + 1];
@@ -266,10 +268,16 @@ std::vector<GlobalId> TornFaces(const Lattice &grid, const std::vector<double> &
       std::array<GlobalId, 3> other = index;
       other[axis] += side;
       const auto theirs = strain_of.find({grid.CellId(other[0], other[1], other[2]), axis});
-      if (theirs != strain_of.end() && 0.5 * (candidates[n + 2] + theirs->second) > tear)
-        faces.push_back(face);
+      const double mean = theirs == strain_of.end() ? 0 : 0.5 * (candidates[n + 2] + theirs->second);
+      if (mean > tear) torn.push_back({mean, face});
     }
   }
+  double largest = 0;
+  for (const auto &entry : torn)
+    largest = std::max(largest, entry.first);
+  std::vector<GlobalId> faces;
+  for (const auto &entry : torn)
+    if (!most_strained || entry.first >= largest * (1 - 1e-12)) faces.push_back(entry.second);
   return faces;
 }
 
@@ -306,7 +314,7 @@ PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const
   }
   PetscCall(GatherValues(lattice.Comm(), neighbours, known));
   known.insert(known.end(), all_candidates.begin(), all_candidates.end());
-  faces = TornFaces(grid, all_candidates, known, tear_strain_);
+  faces = TornFaces(grid, all_candidates, known, tear_strain_, tear_most_strained_);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -8,7 +8,8 @@
 //     two steps is still cut);
 //   - tearing: the face between cells c and n along an axis is separated when the mean of their
 //     axial strains e (the mean engineering strain of a cell's 4 edges along that axis) exceeds
-//     material_tear_strain.
+//     material_tear_strain (static problems: only the most strained face at a time, the
+//     equilibrium solved again before the next).
 // Each rank tests its own cells with its local positions (ghosts current); the ranks' findings are
 // gathered so that every rank applies the same change to its copy of the lattice.
 #pragma once
@@ -76,6 +77,7 @@ private:
   std::vector<char> removal_done_;
   std::vector<Blade> blades_;
   double tear_strain_ = 0;
+  bool tear_most_strained_ = false; ///< static: one face (the most strained) per equilibrium
   TopologyCounts counts_;
 };
 
