@@ -28,7 +28,8 @@ static const char help[] =
 // Options that change the physics cannot change on restart (lattice_mask may move: the
 // particle ids in the checkpoint are checked against the lattice anyway).
 static bool ChangesPhysics(const std::string &name) {
-  for (const char *prefix : {"lattice_", "material_", "gravity", "bc_", "damping_", "initial_", "problem"})
+  for (const char *prefix :
+       {"lattice_", "material_", "gravity", "bc_", "damping_", "initial_", "problem", "remove"})
     if (name.rfind(prefix, 0) == 0) return name != "lattice_mask";
   return false;
 }
