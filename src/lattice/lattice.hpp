@@ -126,6 +126,7 @@ private:
   /// Split lattice points: the particle id of each of the 8 cells around the point (slot
   /// di + 2 dj + 4 dk for cell (i - 1 + di, j - 1 + dj, k - 1 + dk)), -1 where no cell exists.
   std::unordered_map<GlobalId, std::array<GlobalId, 8>> split_points_;
+  std::vector<bool> split_flags_; ///< per lattice point: whether split_points_ holds it (a fast test)
   /// Recomputes split_points_ for the lattice points in `points`.
   void UpdateSplitPoints(const std::vector<GlobalId> &points);
 };

@@ -36,7 +36,7 @@ bool Lattice::FaceSeparated(GlobalId face) const {
 }
 
 bool Lattice::IsSplitPoint(GlobalId i, GlobalId j, GlobalId k) const {
-  return !split_points_.empty() && split_points_.count(ParticleId(i, j, k)) != 0;
+  return !split_points_.empty() && split_flags_[ParticleId(i, j, k)];
 }
 
 GlobalId Lattice::RemoveCells(const std::vector<GlobalId> &cells) {
@@ -106,6 +106,7 @@ GlobalId Lattice::SeparateFaces(const std::vector<GlobalId> &faces) {
 // Groups the cells around each point by the faces through it that are not separated (a point
 // without a separated face keeps one particle for all its cells, as before any change).
 void Lattice::UpdateSplitPoints(const std::vector<GlobalId> &points) {
+  if (split_flags_.empty() && !points.empty()) split_flags_.assign(GridPointCount(), false);
   for (GlobalId point : points) {
     const std::array<GlobalId, 3> p = ParticleIndex(point);
     std::array<GlobalId, 8> cell;
@@ -129,6 +130,7 @@ void Lattice::UpdateSplitPoints(const std::vector<GlobalId> &points) {
       }
     if (!separated) {
       split_points_.erase(point);
+      split_flags_[point] = false;
       continue;
     }
     // each group's particle: the point's id for the group of its lowest cell, else from the
@@ -146,12 +148,13 @@ void Lattice::UpdateSplitPoints(const std::vector<GlobalId> &points) {
       particle[slot] = particle[root];
     }
     split_points_[point] = particle;
+    split_flags_[point] = true;
   }
 }
 
 GlobalId Lattice::CornerParticle(GlobalId i, GlobalId j, GlobalId k, int corner) const {
   const GlobalId point = ParticleId(i + (corner & 1), j + ((corner >> 1) & 1), k + (corner >> 2));
-  if (split_points_.empty()) return point;
+  if (split_points_.empty() || !split_flags_[point]) return point;
   const auto found = split_points_.find(point);
   return found == split_points_.end() ? point : found->second[7 - corner];
 }
