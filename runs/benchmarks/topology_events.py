@@ -7,6 +7,7 @@ h = 1 mm, E = 20 kPa, nu = 0.3, z0 fixed, Verlet at a fixed step):
     for the run's steps; the cost per step of finding the cut faces (detect_seconds / steps) and of
     one change (rebuild_seconds / events: the lattice changed, partitioned anew with METIS, the
     system rebuilt, the state moved through the natural order);
+  - tearing: material_tear_strain 0.5, which no face reaches: the cost per step of checking;
   - resection: at the first step the octant x, y, z < 49.5 mm is removed: at 2 ranks one rank
     loses a quarter of its cells and the other none, so the rebuild partitions the cells left anew
     (a rebalance); at 1 rank it is a plain change.
@@ -67,6 +68,7 @@ def main():
         plain = run(args, ranks, [], os.path.join(args.work, "plain-%d" % ranks))
         cut = run(args, ranks, blade, os.path.join(args.work, "cut-%d" % ranks))
         removed = run(args, ranks, resection, os.path.join(args.work, "resection-%d" % ranks))
+        tearing = run(args, ranks, ["-material_tear_strain", "0.5"], os.path.join(args.work, "tearing-%d" % ranks))
         step = plain["loop_seconds"] / plain["steps"]
         t = cut["topology"]
         r = removed["topology"]
@@ -77,6 +79,9 @@ def main():
         whole = (cut["loop_seconds"] - plain["loop_seconds"] - t["detect_seconds"]) / max(t["events"], 1)
         print("       a cut's whole cost (the loop's time beyond the plain run's, less the finding, per change): "
               "%.4g s (%.1f steps)" % (whole, whole / step))
+        tear_check = tearing["topology"]["detect_seconds"] / tearing["steps"]
+        print("       checking for tears (material_tear_strain 0.5, none tears): %.4g s per step (%.2f steps)" %
+              (tear_check, tear_check / step))
         print("       cut faces %d (rebalances %d); resection removed %d cells; ratios to a step: detect %.2f, "
               "cut rebuild %.1f, resection %.1f" % (
                   t["cut_faces"], t["rebalances"], r["removed_cells"], t["detect_seconds"] / cut["steps"] / step,

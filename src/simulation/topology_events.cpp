@@ -234,20 +234,26 @@ void TopologyEvents::DetectCuts(const MechanicalSystem &system, const PetscScala
 
 namespace {
 
-/// The axial strains of the local cells: per axis, the mean strain of the cell's 4 edges along it.
-std::vector<std::array<double, 3>> AxialStrains(const DistributedLattice &lattice, const PetscScalar *x) {
-  const PetscInt *corners = lattice.Corners().data();
-  const double h = lattice.GetLattice().Spacing();
-  std::vector<std::array<double, 3>> strain(lattice.LocalCellCount());
-  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
-    for (int axis = 0; axis < 3; ++axis) {
-      double sum = 0;
-      for (int a = 0; a < corner_count; ++a)
-        if (CornerOffset(a, axis) == 0)
-          sum += (Corner(x, corners, c, a + (1 << axis)) - Corner(x, corners, c, a)).norm() / h - 1;
-      strain[c][axis] = sum / 4;
+/// The axial strain of local cell c along axis: the mean strain of its 4 edges along it.
+double AxialStrain(const PetscScalar *x, const PetscInt *corners, PetscInt c, int axis, double h) {
+  double sum = 0;
+  for (int a = 0; a < corner_count; ++a)
+    if (CornerOffset(a, axis) == 0)
+      sum += (Corner(x, corners, c, a + (1 << axis)) - Corner(x, corners, c, a)).norm();
+  return sum / (4 * h) - 1;
+}
+
+/// The largest squared length of local cell c's 4 edges along axis (no square roots: a cell whose
+/// edges are all shorter than h (1 + s) has an axial strain below s).
+double LongestEdgeSquared(const PetscScalar *x, const PetscInt *corners, PetscInt c, int axis) {
+  double longest = 0;
+  for (int a = 0; a < corner_count; ++a)
+    if (CornerOffset(a, axis) == 0) {
+      const PetscScalar *p = x + 3 * corners[8 * c + a], *q = x + 3 * corners[8 * c + a + (1 << axis)];
+      const double dx = q[0] - p[0], dy = q[1] - p[1], dz = q[2] - p[2];
+      longest = std::max(longest, dx * dx + dy * dy + dz * dz);
     }
-  return strain;
+  return longest;
 }
 
 /// The faces, along each candidate's axis, whose two cells' mean strain exceeds `tear` (with
@@ -291,12 +297,15 @@ PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const
   const DistributedLattice &lattice = system.Lattice();
   const Lattice &grid = lattice.GetLattice();
   const std::vector<GlobalId> &ids = lattice.CellIds();
-  const std::vector<std::array<double, 3>> strain = AxialStrains(lattice, x);
+  const PetscInt *corners = lattice.Corners().data();
+  const double h = grid.Spacing(), limit = h * (1 + tear_strain_);
   std::vector<double> candidates, all_candidates;
-  for (size_t c = 0; c < strain.size(); ++c)
-    for (int axis = 0; axis < 3; ++axis)
-      if (strain[c][axis] > tear_strain_)
-        candidates.insert(candidates.end(), {(double)ids[c], (double)axis, strain[c][axis]});
+  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
+    for (int axis = 0; axis < 3; ++axis) {
+      if (LongestEdgeSquared(x, corners, c, axis) <= limit * limit) continue;
+      const double strain = AxialStrain(x, corners, c, axis, h);
+      if (strain > tear_strain_) candidates.insert(candidates.end(), {(double)ids[c], (double)axis, strain});
+    }
   PetscCall(GatherValues(lattice.Comm(), candidates, all_candidates));
   // the strains of the candidates' neighbours along the candidate's axis, from their ranks
   std::vector<double> neighbours, known;
@@ -309,7 +318,8 @@ PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const
       const GlobalId other = grid.CellId(index[0], index[1], index[2]);
       const auto found = std::lower_bound(ids.begin(), ids.end(), other);
       if (found == ids.end() || *found != other) continue;
-      neighbours.insert(neighbours.end(), {(double)other, (double)axis, strain[found - ids.begin()][axis]});
+      neighbours.insert(neighbours.end(),
+                        {(double)other, (double)axis, AxialStrain(x, corners, found - ids.begin(), axis, h)});
     }
   }
   PetscCall(GatherValues(lattice.Comm(), neighbours, known));
