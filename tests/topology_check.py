@@ -26,7 +26,8 @@
    face to tear is the one at the notch's root, the tear runs through the whole ligament (9
    faces), and 1 and 2 ranks agree within 1e-10.
 6. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
-   resection: every sample is answered.
+   resection: every sample is answered. A live blade (runs/topology/live_incision.yaml) driven
+   along a circle by the client cuts the same circular incision at 1 and 2 ranks.
 7. Implicit integrators across changes: the cut bar with alpha2 (direct solver, and CG + GAMG at
    2 ranks) ends ok, cut through.
 8. Bad topology options get one line naming the option and exit code 2 (the cell multigrid is
@@ -348,6 +349,36 @@ def check_live_loop(mpiexec, mss, work):
         fail("the live loop did not go on across the resection: %s %s" % (out, err))
 
 
+def check_live_incision(mpiexec, mss, work):
+    """A live blade (runs/topology/live_incision.yaml): tool_client.py presses it 2 cm into the tissue
+    sample and drives it along a circle; every sample is answered, the blade cuts a circular
+    incision (32 faces), and 1 and 2 ranks cut the same faces and agree within 1e-10 (the lockstep
+    protocol makes the run reproducible)."""
+    tools = os.path.join(ROOT, "runs", "tools")
+    directories = []
+    for ranks in (1, 2):
+        socket_path = os.path.join("/tmp", "mss-incision-%d-%d.sock" % (os.getpid(), ranks))
+        client = subprocess.Popen([sys.executable, os.path.join(tools, "tool_client.py"), "--socket", socket_path,
+                                   "--start", "0.05,0.05,0.12", "--radius", "0.02", "--depth", "0.02", "--descent",
+                                   "0.05", "--period", "0.2", "--output", os.path.join(work, "blade-%d.csv" % ranks)],
+                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+        directory = os.path.join(work, "incision-%d" % ranks)
+        try:
+            run(mpiexec, mss, ranks, os.path.join(SCENES, "live_incision.yaml"), directory,
+                ["-tool_blade_input", socket_path])
+            out, err = client.communicate(timeout=60)
+        finally:
+            if client.poll() is None:
+                client.kill()
+        s = summary(directory)
+        print("live incision at %d ranks: %d samples, %d faces cut in %d changes" %
+              (ranks, s["tools"]["blade"]["samples"], s["topology"]["cut_faces"], s["topology"]["events"]))
+        if client.returncode != 0 or s["tools"]["blade"]["samples"] != 250 or s["topology"]["cut_faces"] != 32:
+            fail("the live blade did not cut its incision: %s %s" % (out, err))
+        directories.append(directory)
+    compare(directories[0], directories[1], 0.02, "live incision 1 vs 2 ranks")
+
+
 def check_bad_input(mpiexec, mss, work):
     cases = [
         (["-remove_pocket_position", "1,1,1"], "remove_pocket"),
@@ -385,6 +416,7 @@ def main():
     check_labels(mpiexec, mss, work)
     check_tearing(mpiexec, mss, work)
     check_live_loop(mpiexec, mss, work)
+    check_live_incision(mpiexec, mss, work)
     check_bad_input(mpiexec, mss, work)
     print("topology checks passed")
 

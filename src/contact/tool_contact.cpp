@@ -187,8 +187,9 @@ PetscErrorCode ToolContact::CheckStart(Vec positions) const {
   PetscCall(VecGetArrayRead(positions, &x));
   const double tolerance =
       1e-9 * lattice_->GetLattice().Spacing(); // a tool touching the surface is not inside
-  for (size_t t = 0; t < tools_.size(); ++t)   // every particle: a tool may start wholly inside
-    for (PetscInt p = 0; p < lattice_->OwnedCount() && !inside[t]; ++p)
+  // every particle: a tool may start wholly inside; a blade (no contact force) may start anywhere
+  for (size_t t = 0; t < tools_.size(); ++t)
+    for (PetscInt p = 0; p < lattice_->OwnedCount() && !inside[t] && !tools_[t].description.cuts; ++p)
       inside[t] = DistanceToTool(tools_[t].description.shape, tools_[t].center,
                                  Eigen::Map<const Eigen::Vector3d>(x + 3 * p))
                       .gap < -tolerance;
