@@ -85,15 +85,34 @@ def analytic(xs, sigma):
     return 4 * sigma / E * np.sqrt(np.maximum(a * a - xs * xs, 0)) * factor
 
 
+def plot(curves, path):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    figure, axes = plt.subplots(figsize=(6, 4))
+    a = W / 8
+    fine = np.linspace(-a, a, 201)
+    for (cells, xs, opening, sigma), marker in zip(curves, ("o", "s")):
+        axes.plot(xs * 1e3, opening * 1e3, marker, label="mss, h = %g mm" % (W / cells * 1e3))
+    axes.plot(fine * 1e3, analytic(fine, curves[-1][3]) * 1e3, "k-", label="through-crack formula")
+    axes.set_xlabel("x along the slit (mm)")
+    axes.set_ylabel("opening (mm)")
+    axes.set_title("incision of 10 mm in a 40 mm sheet, 1 % strain")
+    axes.legend()
+    figure.tight_layout()
+    figure.savefig(path, dpi=120)
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--mss", default="build/mss")
     parser.add_argument("--mpiexec", default="mpirun -n 1")
     parser.add_argument("--work", default="output/crack-opening")
     parser.add_argument("--check", action="store_true")
+    parser.add_argument("--plot", help="write a figure of the openings to this PNG file")
     args = parser.parse_args()
     print("sheet %g mm wide, slit 2a = %g mm, strain %g: opening (mm) along the slit" % (W * 1e3, W / 4 * 1e3, EPS))
-    ratios = []
+    ratios, curves = [], []
     for cells in (40, 80):
         profile, sigma = run(args, cells, os.path.join(args.work, "cells-%d" % cells))
         if len(profile) == 0:
@@ -105,10 +124,13 @@ def main():
         error = np.sqrt(np.sum((opening[inner] - reference[inner]) ** 2) / np.sum(reference[inner] ** 2))
         ratio = opening[centre] / reference[centre]
         ratios.append(ratio)
+        curves.append((cells, xs, opening, sigma))
         print("h = %.3g mm: %d slit points, remote stress %.4g Pa (E eps = %.4g); centre opening %.4g mm, "
               "formula %.4g mm (ratio %.3f); L2 error over |x| < 3a/4: %.3f" % (
                   W / cells * 1e3, len(xs), sigma, E * EPS, opening[centre] * 1e3, reference[centre] * 1e3, ratio,
                   error))
+    if args.plot:
+        plot(curves, args.plot)
     if args.check:
         if not (abs(ratios[1] - 1) < 0.1 and abs(ratios[1] - 1) <= abs(ratios[0] - 1) + 0.02):
             sys.exit("FAILED: the opening does not approach the formula (ratios %s)" % ratios)
