@@ -7,7 +7,7 @@
    under tension: all 16 faces of the section separate (350 particles from 325: the 25 lattice
    points of the section split), the reaction on x1 falls below 3 % of its value before the cut,
    and the halves part by more than half the pull. The same at 1, 2 and 4 ranks within 1e-10 of
-   the largest displacement. Where pvpython is installed, ParaView reads the frames: the body in
+   the largest displacement; two runs at 3 ranks are bitwise equal. Where pvpython is installed, ParaView reads the frames: the body in
    its mesh of each time, the separated faces as their own grid.
 2. Restart: the cut bar with checkpoints at 2 ranks, restarted from a checkpoint written while
    the blade was cutting: the final state equals the continuous run's bit for bit at 2 ranks and
@@ -128,6 +128,13 @@ def check_cut_bar(mpiexec, mss, work):
         fail("the two halves did not separate")
     for directory, ranks in zip(directories[1:], (2, 4)):
         compare(directories[0], directory, 0.003, "cut bar 1 vs %d ranks" % ranks)
+    # repeated at 3 ranks: bitwise run to run, and the same as at 1 rank
+    repeated = [run_at(mpiexec, mss, os.path.join(work, "repeat-%d" % n), "cut_bar", (3,),
+                       ["-ts_max_time", "0.8", "-output_interval", "0.01"])[0] for n in (1, 2)]
+    _, bitwise = compare(repeated[0], repeated[1], 0.003, "cut bar at 3 ranks, run twice")
+    if not bitwise:
+        fail("two runs of the cut bar at 3 ranks differ")
+    compare(directories[0], repeated[0], 0.003, "cut bar 1 vs 3 ranks")
     check_paraview(directories[0])
 
 
@@ -323,30 +330,34 @@ def check_tearing(mpiexec, mss, work):
             fail("%s: the ranks tore differently" % name)
 
 
-def check_live_loop(mpiexec, mss, work):
-    """The live loop goes on across a change: a corner of the tissue sample is resected at 0.05 s
-    while runs/tools/tool_client.py drives the probe; all 150 samples are answered."""
-    tools = os.path.join(ROOT, "runs", "tools")
-    socket_path = os.path.join("/tmp", "mss-topology-%d.sock" % os.getpid())
-    forces = os.path.join(work, "live-forces.csv")
-    client = subprocess.Popen([sys.executable, os.path.join(tools, "tool_client.py"), "--socket", socket_path,
-                               "--start", "0.05,0.05,0.1201", "--period", "0.2", "--output", forces],
+def live_run(mpiexec, mss, ranks, scene, directory, tool, client_options, options):
+    """Runs a scene whose tool takes its targets from runs/tools/tool_client.py; its summary."""
+    socket_path = os.path.join("/tmp", "mss-%s-%d-%d.sock" % (os.path.basename(directory), os.getpid(), ranks))
+    client = subprocess.Popen([sys.executable, os.path.join(ROOT, "runs", "tools", "tool_client.py"), "--socket",
+                               socket_path, "--output", directory + "-forces.csv"] + client_options,
                               stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    directory = os.path.join(work, "live")
     try:
-        run(mpiexec, mss, 2, os.path.join(tools, "live_probe.yaml"), directory,
-            ["-tool_probe_input", socket_path, "-ts_max_time", "0.15", "-removes", "corner", "-remove_corner_time",
-             "0.05", "-remove_corner_shape", "box", "-remove_corner_half_extents", "0.02,0.02,0.02",
-             "-remove_corner_position", "0.01,0.01,0.09"])
+        run(mpiexec, mss, ranks, scene, directory, ["-tool_%s_input" % tool, socket_path] + options)
         out, err = client.communicate(timeout=60)
     finally:
         if client.poll() is None:
             client.kill()
-    s = summary(directory)
+    if client.returncode != 0:
+        fail("tool_client.py: %s %s" % (out, err))
+    return summary(directory)
+
+
+def check_live_loop(mpiexec, mss, work):
+    """The live loop goes on across a change: a corner of the tissue sample is resected at 0.05 s
+    while runs/tools/tool_client.py drives the probe; all 150 samples are answered."""
+    s = live_run(mpiexec, mss, 2, os.path.join(ROOT, "runs", "tools", "live_probe.yaml"),
+                 os.path.join(work, "live"), "probe", ["--start", "0.05,0.05,0.1201", "--period", "0.2"],
+                 ["-ts_max_time", "0.15", "-removes", "corner", "-remove_corner_time", "0.05", "-remove_corner_shape",
+                  "box", "-remove_corner_half_extents", "0.02,0.02,0.02", "-remove_corner_position", "0.01,0.01,0.09"])
     print("live loop across a resection: %d samples, %d cells removed, rebuilt in %.4f s" %
           (s["tools"]["probe"]["samples"], s["topology"]["removed_cells"], s["topology"]["rebuild_seconds"]))
-    if client.returncode != 0 or s["tools"]["probe"]["samples"] != 150 or s["topology"]["removed_cells"] != 27:
-        fail("the live loop did not go on across the resection: %s %s" % (out, err))
+    if s["tools"]["probe"]["samples"] != 150 or s["topology"]["removed_cells"] != 27:
+        fail("the live loop did not go on across the resection")
 
 
 def check_live_incision(mpiexec, mss, work):
@@ -354,27 +365,16 @@ def check_live_incision(mpiexec, mss, work):
     sample and drives it along a circle; every sample is answered, the blade cuts a circular
     incision (32 faces), and 1 and 2 ranks cut the same faces and agree within 1e-10 (the lockstep
     protocol makes the run reproducible)."""
-    tools = os.path.join(ROOT, "runs", "tools")
     directories = []
     for ranks in (1, 2):
-        socket_path = os.path.join("/tmp", "mss-incision-%d-%d.sock" % (os.getpid(), ranks))
-        client = subprocess.Popen([sys.executable, os.path.join(tools, "tool_client.py"), "--socket", socket_path,
-                                   "--start", "0.05,0.05,0.12", "--radius", "0.02", "--depth", "0.02", "--descent",
-                                   "0.05", "--period", "0.2", "--output", os.path.join(work, "blade-%d.csv" % ranks)],
-                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         directory = os.path.join(work, "incision-%d" % ranks)
-        try:
-            run(mpiexec, mss, ranks, os.path.join(SCENES, "live_incision.yaml"), directory,
-                ["-tool_blade_input", socket_path])
-            out, err = client.communicate(timeout=60)
-        finally:
-            if client.poll() is None:
-                client.kill()
-        s = summary(directory)
+        s = live_run(mpiexec, mss, ranks, os.path.join(SCENES, "live_incision.yaml"), directory, "blade",
+                     ["--start", "0.05,0.05,0.12", "--radius", "0.02", "--depth", "0.02", "--descent", "0.05",
+                      "--period", "0.2"], [])
         print("live incision at %d ranks: %d samples, %d faces cut in %d changes" %
               (ranks, s["tools"]["blade"]["samples"], s["topology"]["cut_faces"], s["topology"]["events"]))
-        if client.returncode != 0 or s["tools"]["blade"]["samples"] != 250 or s["topology"]["cut_faces"] != 32:
-            fail("the live blade did not cut its incision: %s %s" % (out, err))
+        if s["tools"]["blade"]["samples"] != 250 or s["topology"]["cut_faces"] != 32:
+            fail("the live blade did not cut its incision")
         directories.append(directory)
     compare(directories[0], directories[1], 0.02, "live incision 1 vs 2 ranks")
 

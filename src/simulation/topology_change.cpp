@@ -51,25 +51,23 @@ PetscErrorCode CheckRemovalRegions(MPI_Comm comm, const Scene &scene, const Latt
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-/// A new vector of `lattice`'s natural order holding, for each of its particles, the value of its
-/// parent at natural position from[n] of `old_natural`. Collective.
-PetscErrorCode MoveNatural(const DistributedLattice &lattice, Vec old_natural,
-                           const std::vector<PetscInt> &from, Vec *natural) {
+/// A scatter from a natural vector of the old lattice to one of `lattice`: each particle of
+/// `lattice` takes the value at natural position from[n] of the old order. Collective.
+PetscErrorCode CreateMigration(const DistributedLattice &lattice, Vec old_natural,
+                               const std::vector<PetscInt> &from, VecScatter *scatter) {
   PetscFunctionBeginUser;
-  PetscCall(lattice.CreateNaturalVector(natural));
+  Vec natural;
+  PetscCall(lattice.CreateNaturalVector(&natural));
   PetscInt first;
-  PetscCall(VecGetOwnershipRange(*natural, &first, nullptr));
+  PetscCall(VecGetOwnershipRange(natural, &first, nullptr));
   IS from_set, to_set;
   PetscCall(
       ISCreateBlock(lattice.Comm(), 3, (PetscInt)from.size(), from.data(), PETSC_COPY_VALUES, &from_set));
   PetscCall(ISCreateStride(lattice.Comm(), 3 * (PetscInt)from.size(), first, 1, &to_set));
-  VecScatter scatter;
-  PetscCall(VecScatterCreate(old_natural, from_set, *natural, to_set, &scatter));
-  PetscCall(VecScatterBegin(scatter, old_natural, *natural, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(VecScatterEnd(scatter, old_natural, *natural, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(VecScatterDestroy(&scatter));
+  PetscCall(VecScatterCreate(old_natural, from_set, natural, to_set, scatter));
   PetscCall(ISDestroy(&from_set));
   PetscCall(ISDestroy(&to_set));
+  PetscCall(VecDestroy(&natural));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -105,9 +103,13 @@ PetscErrorCode Simulation::MoveState(const mss::Lattice &before, const Distribut
   for (auto &entry : restart_vectors_)
     PetscCall(VecDestroy(&entry.second));
   restart_vectors_.clear();
+  VecScatter migration = nullptr; // the same for every vector of the state
+  if (!state.empty()) PetscCall(CreateMigration(distributed, old_natural.front(), from, &migration));
   for (size_t n = 0; n < state.size(); ++n) {
     Vec natural, moved;
-    PetscCall(MoveNatural(distributed, old_natural[n], from, &natural));
+    PetscCall(distributed.CreateNaturalVector(&natural));
+    PetscCall(VecScatterBegin(migration, old_natural[n], natural, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecScatterEnd(migration, old_natural[n], natural, INSERT_VALUES, SCATTER_FORWARD));
     PetscCall(distributed.CreateParticleVector(&moved));
     PetscCall(distributed.FromNatural(natural, moved));
     PetscCall(VecGhostUpdateBegin(moved, INSERT_VALUES, SCATTER_FORWARD));
@@ -116,6 +118,7 @@ PetscErrorCode Simulation::MoveState(const mss::Lattice &before, const Distribut
     PetscCall(VecDestroy(&natural));
     PetscCall(VecDestroy(&old_natural[n]));
   }
+  PetscCall(VecScatterDestroy(&migration));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

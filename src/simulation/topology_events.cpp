@@ -148,15 +148,23 @@ PetscErrorCode TopologyEvents::Detect(const MechanicalSystem &system, Vec positi
   const PetscScalar *x;
   PetscCall(VecGhostGetLocalForm(positions, &local));
   PetscCall(VecGetArrayRead(local, &x));
-  std::vector<GlobalId> cells, faces, cut, torn;
+  std::vector<GlobalId> cells, cut, torn;
   PetscCall(DetectRemovals(system, x, time, cells));
   DetectCuts(system, x, cut);
   if (tear_strain_ > 0) PetscCall(DetectTears(system, x, torn));
   PetscCall(VecRestoreArrayRead(local, &x));
   PetscCall(VecGhostRestoreLocalForm(positions, &local));
-  PetscCall(GatherIds(comm, cells, change.removed_cells));
-  std::vector<GlobalId> all_cut, all_torn;
-  PetscCall(GatherIds(comm, cut, all_cut));
+  // the ranks' removed cells and cut faces in one gather: removed cells as -1 - id
+  std::vector<GlobalId> found = cut, all_found, all_cut, all_torn;
+  for (GlobalId cell : cells)
+    found.push_back(-1 - cell);
+  PetscCall(GatherIds(comm, found, all_found));
+  for (GlobalId id : all_found)
+    if (id < 0)
+      change.removed_cells.push_back(-1 - id);
+    else
+      all_cut.push_back(id);
+  std::sort(change.removed_cells.begin(), change.removed_cells.end());
   all_torn = torn; // decided alike on every rank from gathered strains
   std::sort(all_torn.begin(), all_torn.end());
   all_torn.erase(std::unique(all_torn.begin(), all_torn.end()), all_torn.end());
