@@ -99,6 +99,7 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
   std::vector<GlobalId> ghosts;
   std::vector<std::array<GlobalId, 3>> ghost_positions;
   auto owner_rank = [&](GlobalId particle) {
+    if (size_ == 1) return 0;
     const auto owner_cell = lattice_.CellIndex(lattice_.ParticleOwnerCell(particle));
     return partition.CellRank(owner_cell[0], owner_cell[1], owner_cell[2]);
   };
@@ -292,6 +293,10 @@ static PetscErrorCode CreateNaturalScatter(MPI_Comm comm, Vec source, Vec target
 
 PetscErrorCode DistributedLattice::BuildNaturalOrder() {
   PetscFunctionBeginUser;
+  natural_offset_ = 0;
+  natural_ids_.clear();
+  natural_is_local_ = size_ == 1; // one rank: its owned particles, sorted by id, are the natural order
+  if (natural_is_local_) PetscFunctionReturn(PETSC_SUCCESS);
   // particles
   std::vector<GlobalId> owned(particle_ids_.begin(), particle_ids_.begin() + owned_count_),
       planes(owned_count_);

@@ -30,10 +30,11 @@ int ExposedCorners(const Lattice &lattice, const Scene &scene, GlobalId particle
   const GlobalId i = point[0], j = point[1], k = point[2];
   int exposed = 0;
   cells = 0;
+  // only at a split point may the cells around hold other particles there
+  const bool split = particle >= lattice.GridPointCount() || lattice.IsSplitPoint(i, j, k);
   for (int c = 0; c < 8; ++c) {
     const GlobalId ci = i - 1 + (c & 1), cj = j - 1 + ((c >> 1) & 1), ck = k - 1 + ((c >> 2) & 1);
     if (!lattice.CellExists(ci, cj, ck)) continue;
-    const bool split = lattice.HasTopologyChanges();
     if (split && lattice.CornerParticle(ci, cj, ck, 7 - c) != particle) continue;
     ++cells;
     // the three faces of the cell through the particle, and the cells across them
@@ -54,16 +55,23 @@ int ExposedCorners(const Lattice &lattice, const Scene &scene, GlobalId particle
 } // namespace
 
 PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene &scene, Vec mass,
-                                  double default_stiffness) {
+                                  double default_stiffness, const std::vector<PetscInt> &candidate_cells) {
   PetscFunctionBeginUser;
   lattice_ = &lattice;
   if (scene.tools.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   const Lattice &global = lattice.GetLattice();
   const double h = global.Spacing();
+  std::vector<char> candidate(lattice.OwnedCount(), 0); // owned corners of the candidate cells
+  for (PetscInt c : candidate_cells)
+    for (int a = 0; a < 8; ++a)
+      if (lattice.Corners()[8 * c + a] < lattice.OwnedCount()) candidate[lattice.Corners()[8 * c + a]] = 1;
+  std::vector<PetscInt> candidates;
+  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p)
+    if (candidate[p]) candidates.push_back(p);
   // owned surface particles, sorted by tile
   std::vector<std::pair<GlobalId, PetscInt>> keyed;
   std::vector<double> area_of(lattice.OwnedCount(), 0.0);
-  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
+  for (PetscInt p : candidates) {
     const auto index = global.ParticleIndex(lattice.ParticleIds()[p]);
     int cells;
     const int exposed = ExposedCorners(global, scene, lattice.ParticleIds()[p], cells);

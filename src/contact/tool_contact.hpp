@@ -41,8 +41,10 @@ public:
 
   /// The tools of the scene on the lattice's owned surface particles. mass: lumped masses.
   /// default_stiffness: the penalty stiffness of a tool without tool_NAME_stiffness.
+  /// candidate_cells: local cells whose corners include every surface particle (a particle whose
+  /// cells all have their 26 neighbours and no split corner is not on the surface).
   PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene, Vec mass,
-                       double default_stiffness);
+                       double default_stiffness, const std::vector<PetscInt> &candidate_cells);
   bool Empty() const { return tools_.empty(); }
   size_t ToolCount() const { return tools_.size(); }
   const ToolDescription &Description(size_t tool) const { return tools_[tool].description; }

@@ -53,6 +53,8 @@ public:
   std::array<GlobalId, 3> CellIndex(GlobalId id) const;
   std::array<GlobalId, 3> ParticleIndex(GlobalId id) const;
 
+  /// Whether every cell of the box exists (no shape, mask, label map or removal).
+  bool IsFullBox() const { return mask_.empty(); }
   /// Whether cell (i, j, k) exists; false outside the box.
   bool CellExists(GlobalId i, GlobalId j, GlobalId k) const {
     if (i < 0 || j < 0 || k < 0 || i >= cells_[0] || j >= cells_[1] || k >= cells_[2]) return false;
@@ -104,6 +106,8 @@ public:
   /// Whether the lattice point (i, j, k) touches a separated face (its cells may hold several
   /// particles there).
   bool IsSplitPoint(GlobalId i, GlobalId j, GlobalId k) const;
+  /// The same for the lattice point of id `point` (below GridPointCount()).
+  bool IsSplitPoint(GlobalId point) const { return !split_points_.empty() && split_flags_[point]; }
   /// The particle of `before` (this lattice before a change) that particle `id` of `after` comes
   /// from: the one its owner cell held at the same corner.
   GlobalId ParentParticle(const Lattice &after, GlobalId id) const;

@@ -36,7 +36,7 @@ bool Lattice::FaceSeparated(GlobalId face) const {
 }
 
 bool Lattice::IsSplitPoint(GlobalId i, GlobalId j, GlobalId k) const {
-  return !split_points_.empty() && split_flags_[ParticleId(i, j, k)];
+  return IsSplitPoint(ParticleId(i, j, k));
 }
 
 GlobalId Lattice::RemoveCells(const std::vector<GlobalId> &cells) {

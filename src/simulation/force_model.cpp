@@ -188,19 +188,29 @@ void ForEachSharingCell(const std::array<GlobalId, 3> &index, const ElementSprin
         visit(index[0] + oi * direction[0], index[1] + oj * direction[1], index[2] + ok * direction[2]);
 }
 
+/// Whether a corner of the cell at `index` is a lattice point split by a separated face.
+bool HasSplitCorner(const Lattice &grid, const std::array<GlobalId, 3> &index) {
+  if (!grid.HasTopologyChanges()) return false;
+  for (int a = 0; a < corner_count; ++a)
+    if (grid.IsSplitPoint(index[0] + CornerOffset(a, 0), index[1] + CornerOffset(a, 1),
+                          index[2] + CornerOffset(a, 2)))
+      return true;
+  return false;
+}
+
 /// Interior: all 26 neighbours exist (so the cell owns just interior_springs) and the cells
 /// sharing those springs have the cell's label (so each spring has the bulk stiffness of its kind).
 bool IsInteriorCell(const Lattice &grid, const std::array<GlobalId, 3> &index, CellLabel label) {
-  for (int dk = -1; dk <= 1; ++dk)
-    for (int dj = -1; dj <= 1; ++dj)
-      for (int di = -1; di <= 1; ++di)
-        if (!grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk)) return false;
-  if (grid.HasTopologyChanges()) // a corner split by a separated face: its springs are not the bulk's
-    for (int a = 0; a < corner_count; ++a)
-      if (grid.IsSplitPoint(index[0] + CornerOffset(a, 0), index[1] + CornerOffset(a, 1),
-                            index[2] + CornerOffset(a, 2)))
-        return false;
-  if (grid.Labels().size() == 1) return true; // one label: every existing cell has it
+  const std::array<GlobalId, 3> &n = grid.Cells();
+  for (int axis = 0; axis < 3; ++axis)
+    if (index[axis] == 0 || index[axis] + 1 == n[axis]) return false; // on the box's boundary
+  if (!grid.IsFullBox())
+    for (int dk = -1; dk <= 1; ++dk)
+      for (int dj = -1; dj <= 1; ++dj)
+        for (int di = -1; di <= 1; ++di)
+          if (!grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk)) return false;
+  if (HasSplitCorner(grid, index)) return false; // its springs there are not the bulk's
+  if (grid.Labels().size() == 1) return true;    // one label: every existing cell has it
   bool same = true;
   for (const int s : interior_springs)
     ForEachSharingCell(index, element_springs[s],
@@ -233,6 +243,8 @@ OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3>
   OwnedSprings owned;
   const CellLabel label = grid.Label(index[0], index[1], index[2]);
   pattern = 0, mixed = false;
+  // without a split corner every cell sharing a spring joins the same two particles
+  const bool split = HasSplitCorner(grid, index);
   for (int s = 0; s < element_spring_count; ++s) {
     const ElementSpring &spring = element_springs[s];
     int existing = 0;
@@ -241,7 +253,7 @@ OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3>
     ForEachSharingCell(index, spring, [&](GlobalId i, GlobalId j, GlobalId k) {
       const CellLabel other = grid.Label(i, j, k);
       if (other == 0) return;
-      if (grid.HasTopologyChanges() && !SharesSpringParticles(grid, index, spring, i, j, k)) return;
+      if (split && !SharesSpringParticles(grid, index, spring, i, j, k)) return;
       ++existing;
       stiffness += SpringShares(constants[label_materials[other]])[(int)spring.kind];
       one_material &= other == label;
@@ -263,8 +275,13 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
   const auto &ids = lattice_->CellIds();
   std::vector<ClassEntry> interior, boundary, interface;
   std::vector<OwnedSprings> springs;
+  std::array<GlobalId, 3> index = {0, 0, 0};
   for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
-    const auto index = grid.CellIndex(ids[c]);
+    // the next cell along x: its index without divisions
+    if (c > 0 && ids[c] == ids[c - 1] + 1 && index[0] + 1 < grid.Cells()[0])
+      ++index[0];
+    else
+      index = grid.CellIndex(ids[c]);
     const std::uint64_t material = cell_materials_[c];
     if (IsInteriorCell(grid, index, grid.Label(index[0], index[1], index[2]))) {
       interior.push_back({c, material << 32, 0});
@@ -285,6 +302,18 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
   BuildBatches(interior, springs, corners, CellClass::interior, interior_);
   BuildBatches(boundary, springs, corners, CellClass::boundary, boundary_);
   BuildBatches(interface, springs, corners, CellClass::interface, interface_);
+}
+
+std::vector<PetscInt> ForceModel::NonInteriorCells() const {
+  std::vector<PetscInt> cells;
+  for (const CellBatches *batches : {&boundary_, &interface_}) {
+    for (PetscInt first : batches->rows)
+      for (PetscInt c = first; c < first + cell_batch; ++c)
+        cells.push_back(c);
+    cells.insert(cells.end(), batches->cells.begin(), batches->cells.end());
+  }
+  std::sort(cells.begin(), cells.end());
+  return cells;
 }
 
 std::vector<std::string> ForceModel::ActiveTerms() const {

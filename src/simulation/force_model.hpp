@@ -85,6 +85,9 @@ public:
   std::array<size_t, 3> RowBatchCounts() const {
     return {interior_.rows.size(), boundary_.rows.size(), interface_.rows.size()};
   }
+  /// The local cells outside the interior class (a cell of that class has all 26 neighbours, of
+  /// its material, and no corner split by a separated face), increasing.
+  std::vector<PetscInt> NonInteriorCells() const;
   /// Energies only.
   PetscErrorCode ComputeEnergy(Vec positions, ModelEnergy &energy) const;
   /// A new stiffness matrix, preallocated for the lattice, bs = 3, with the rigid-body near-null

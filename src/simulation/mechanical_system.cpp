@@ -25,7 +25,8 @@ PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const 
                              material.young_modulus / (1 - material.poisson_ratio * material.poisson_ratio));
   }
   const double contact_stiffness = 10.0 * plane_modulus * lattice.GetLattice().Spacing();
-  PetscCall(tools_.Setup(lattice, scene, model_.LumpedMass(), contact_stiffness));
+  PetscCall(tools_.Setup(lattice, scene, model_.LumpedMass(), contact_stiffness,
+                         scene.tools.empty() ? std::vector<PetscInt>{} : model_.NonInteriorCells()));
   if (scene.problem == ProblemKind::dynamic) {
     damping_mass_ = scene.damping_mass;
     damping_stiffness_ = scene.damping_stiffness;

@@ -115,8 +115,7 @@ private:
   const BlockPartition *SavedPartition();
   /// The steps of ChangeTopology (topology_change.cpp).
   PetscErrorCode MoveState(const mss::Lattice &before, const DistributedLattice &distributed,
-                           const std::vector<std::pair<std::string, Vec>> &state,
-                           std::vector<Vec> &old_natural);
+                           const std::vector<std::pair<std::string, Vec>> &state, bool repartitioned);
   PetscErrorCode ReplaceSystem(std::unique_ptr<DistributedLattice> distributed,
                                const CheckpointHeader &header);
   /// The summary's and the stdout line's account of the lattice after a change.

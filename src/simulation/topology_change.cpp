@@ -87,38 +87,126 @@ PetscErrorCode Simulation::ApplySavedTopology() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// The state (natural order of the old lattice) moved to the particles of `distributed`: each
-// from its parent in `before`, through a scatter between the two natural orders; the result in
-// restart_vectors_ (particle layout of the new lattice, ghosts current). Destroys old_natural.
-PetscErrorCode Simulation::MoveState(const mss::Lattice &before, const DistributedLattice &distributed,
-                                     const std::vector<std::pair<std::string, Vec>> &state,
-                                     std::vector<Vec> &old_natural) {
+namespace {
+
+/// For each owned particle of `distributed` (the lattice `after` on the partition of `old`, the
+/// distributed lattice of `before`), the local index in `old` of its parent. With the partition
+/// kept, a particle's owner cell was a cell of this rank before the change, so its parent is a
+/// particle (owned or ghost) of this rank in `old`. Parents that are the particle itself come in
+/// increasing order and are found by one walk through the owned ids; the others by bisection.
+PetscErrorCode ParentSlots(const mss::Lattice &before, const mss::Lattice &after,
+                           const DistributedLattice &old, const DistributedLattice &distributed,
+                           std::vector<PetscInt> &slots) {
   PetscFunctionBeginUser;
+  const std::vector<GlobalId> &old_ids = old.ParticleIds(), &ids = distributed.ParticleIds();
+  const auto owned_begin = old_ids.begin(), owned_end = owned_begin + old.OwnedCount();
+  auto find = [&](GlobalId parent) -> PetscInt {
+    auto found = std::lower_bound(owned_begin, owned_end, parent);
+    if (found != owned_end && *found == parent) return (PetscInt)(found - owned_begin);
+    found = std::lower_bound(owned_end, old_ids.end(), parent);
+    return found != old_ids.end() && *found == parent ? (PetscInt)(found - owned_begin) : -1;
+  };
+  slots.resize(distributed.OwnedCount());
+  auto cursor = owned_begin;
+  for (PetscInt p = 0; p < distributed.OwnedCount(); ++p) {
+    const GlobalId id = ids[p];
+    if (id < before.GridPointCount() && !before.IsSplitPoint(id)) { // its own parent
+      while (cursor != owned_end && *cursor < id)
+        ++cursor;
+      slots[p] = cursor != owned_end && *cursor == id ? (PetscInt)(cursor - owned_begin) : find(id);
+    } else
+      slots[p] = find(before.ParentParticle(after, id));
+    PetscCheck(slots[p] >= 0, PETSC_COMM_SELF, PETSC_ERR_PLIB,
+               "the parent of particle %" PetscInt64_FMT " is not a particle of this rank", (PetscInt64)id);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The state moved to `distributed` on the partition of `old`: each owned particle copies its
+/// parent's values from this rank's part of the old vector (ghosts made current first).
+PetscErrorCode MoveStateLocally(const mss::Lattice &before, const mss::Lattice &after,
+                                const DistributedLattice &old, const DistributedLattice &distributed,
+                                const std::vector<std::pair<std::string, Vec>> &state,
+                                std::map<std::string, Vec> &moved) {
+  PetscFunctionBeginUser;
+  std::vector<PetscInt> slots;
+  PetscCall(ParentSlots(before, after, old, distributed, slots));
+  for (const auto &entry : state) {
+    Vec local, vector;
+    const PetscScalar *from;
+    PetscScalar *to;
+    PetscCall(VecGhostUpdateBegin(entry.second, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecGhostUpdateEnd(entry.second, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(distributed.CreateParticleVector(&vector));
+    PetscCall(VecGhostGetLocalForm(entry.second, &local));
+    PetscCall(VecGetArrayRead(local, &from));
+    PetscCall(VecGetArray(vector, &to));
+    for (size_t p = 0; p < slots.size(); ++p)
+      for (int d = 0; d < 3; ++d)
+        to[3 * p + d] = from[3 * slots[p] + d];
+    PetscCall(VecRestoreArray(vector, &to));
+    PetscCall(VecRestoreArrayRead(local, &from));
+    PetscCall(VecGhostRestoreLocalForm(entry.second, &local));
+    PetscCall(VecGhostUpdateBegin(vector, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecGhostUpdateEnd(vector, INSERT_VALUES, SCATTER_FORWARD));
+    moved[entry.first] = vector;
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+/// The state moved to `distributed` on a new partition: through the natural orders of the old
+/// lattice and the new one, each particle from its parent, with one scatter for every vector.
+PetscErrorCode MoveStateThroughNaturalOrder(const mss::Lattice &before, const mss::Lattice &after,
+                                            const DistributedLattice &old,
+                                            const DistributedLattice &distributed,
+                                            const std::vector<std::pair<std::string, Vec>> &state,
+                                            std::map<std::string, Vec> &moved) {
+  PetscFunctionBeginUser;
+  if (state.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   const DistributedLattice::IdRange ids = distributed.NaturalIds();
   std::vector<GlobalId> parents(ids.size());
   for (size_t n = 0; n < ids.size(); ++n)
-    parents[n] = before.ParentParticle(lattice_, ids[n]);
+    parents[n] = before.ParentParticle(after, ids[n]);
   std::vector<PetscInt> from;
-  PetscCall(distributed_->NaturalPositions(parents, from));
-  for (auto &entry : restart_vectors_)
-    PetscCall(VecDestroy(&entry.second));
-  restart_vectors_.clear();
-  VecScatter migration = nullptr; // the same for every vector of the state
-  if (!state.empty()) PetscCall(CreateMigration(distributed, old_natural.front(), from, &migration));
-  for (size_t n = 0; n < state.size(); ++n) {
-    Vec natural, moved;
+  PetscCall(old.NaturalPositions(parents, from));
+  Vec old_natural;
+  PetscCall(old.CreateNaturalVector(&old_natural));
+  VecScatter migration; // the same for every vector of the state
+  PetscCall(CreateMigration(distributed, old_natural, from, &migration));
+  for (const auto &entry : state) {
+    Vec natural, vector;
+    PetscCall(old.ToNatural(entry.second, old_natural));
     PetscCall(distributed.CreateNaturalVector(&natural));
-    PetscCall(VecScatterBegin(migration, old_natural[n], natural, INSERT_VALUES, SCATTER_FORWARD));
-    PetscCall(VecScatterEnd(migration, old_natural[n], natural, INSERT_VALUES, SCATTER_FORWARD));
-    PetscCall(distributed.CreateParticleVector(&moved));
-    PetscCall(distributed.FromNatural(natural, moved));
-    PetscCall(VecGhostUpdateBegin(moved, INSERT_VALUES, SCATTER_FORWARD));
-    PetscCall(VecGhostUpdateEnd(moved, INSERT_VALUES, SCATTER_FORWARD));
-    restart_vectors_[state[n].first] = moved;
+    PetscCall(VecScatterBegin(migration, old_natural, natural, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecScatterEnd(migration, old_natural, natural, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(distributed.CreateParticleVector(&vector));
+    PetscCall(distributed.FromNatural(natural, vector));
+    PetscCall(VecGhostUpdateBegin(vector, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecGhostUpdateEnd(vector, INSERT_VALUES, SCATTER_FORWARD));
+    moved[entry.first] = vector;
     PetscCall(VecDestroy(&natural));
-    PetscCall(VecDestroy(&old_natural[n]));
   }
   PetscCall(VecScatterDestroy(&migration));
+  PetscCall(VecDestroy(&old_natural));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+// The state moved to the particles of `distributed` (the lattice after the change), each from its
+// parent in `before`: locally when the partition is kept, else through the natural orders. The
+// result in restart_vectors_ (particle layout of the new lattice, ghosts current).
+PetscErrorCode Simulation::MoveState(const mss::Lattice &before, const DistributedLattice &distributed,
+                                     const std::vector<std::pair<std::string, Vec>> &state, bool repartitioned) {
+  PetscFunctionBeginUser;
+  std::map<std::string, Vec> moved; // the state may be the restart vectors themselves: replaced after
+  if (repartitioned)
+    PetscCall(MoveStateThroughNaturalOrder(before, lattice_, *distributed_, distributed, state, moved));
+  else
+    PetscCall(MoveStateLocally(before, lattice_, *distributed_, distributed, state, moved));
+  for (auto &entry : restart_vectors_)
+    PetscCall(VecDestroy(&entry.second));
+  restart_vectors_.swap(moved);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -151,11 +239,6 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   PetscFunctionBeginUser;
   PetscCall(PetscLogStagePush(stages_.setup));
   const double start = MPI_Wtime();
-  std::vector<Vec> old_natural(state.size()); // the state in the natural order of its lattice
-  for (size_t n = 0; n < state.size(); ++n) {
-    PetscCall(distributed_->CreateNaturalVector(&old_natural[n]));
-    PetscCall(distributed_->ToNatural(state[n].second, old_natural[n]));
-  }
   const mss::Lattice before = lattice_;
   lattice_.RemoveCells(change.removed_cells);
   lattice_.SeparateFaces(change.separated_faces);
@@ -168,7 +251,7 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   auto distributed = std::make_unique<DistributedLattice>();
   PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
                                rebalance ? nullptr : &distributed_->Partition()));
-  PetscCall(MoveState(before, *distributed, state, old_natural));
+  PetscCall(MoveState(before, *distributed, state, rebalance));
   PetscCall(ReplaceSystem(std::move(distributed), header));
   PetscCall(PetscLogStagePop());
   TopologyCounts &counts = topology_.Counts();
