@@ -46,6 +46,8 @@ PetscErrorCode FrameWriter::Setup(const DistributedLattice &lattice, Vec referen
   PetscFunctionBeginUser;
   directory_ = directory;
   mesh_ = mesh;
+  mesh_pending_ = false;
+  reference_ = reference;
   PetscMPIInt rank;
   PetscCallMPI(MPI_Comm_rank(lattice.Comm(), &rank));
   if (rank == 0) mkdir((directory + "/frames").c_str(), 0755);
@@ -56,8 +58,20 @@ PetscErrorCode FrameWriter::Setup(const DistributedLattice &lattice, Vec referen
 
 PetscErrorCode FrameWriter::ChangeMesh(const DistributedLattice &lattice, Vec reference) {
   PetscFunctionBeginUser;
+  lattice_ = &lattice;
+  reference_ = reference;
+  mesh_pending_ = true;
+  for (Vec *vector : {&natural_positions_, &natural_reference_, &cell_values_, &natural_cell_values_})
+    PetscCall(VecDestroy(vector)); // laid out for the lattice before the change
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode FrameWriter::FlushMesh() {
+  PetscFunctionBeginUser;
+  if (!mesh_pending_) PetscFunctionReturn(PETSC_SUCCESS);
   ++mesh_;
-  PetscCall(WriteMesh(lattice, reference));
+  mesh_pending_ = false;
+  PetscCall(WriteMesh(*lattice_, reference_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -297,6 +311,7 @@ PetscErrorCode FrameWriter::Write(double time, Vec positions, const std::vector<
                                   const std::vector<ParticleField> &particle_fields,
                                   const std::vector<FrameSurface> &surfaces) {
   PetscFunctionBeginUser;
+  PetscCall(FlushMesh());
   const DistributedLattice &lattice = *lattice_;
   const PetscInt frame = (PetscInt)times_.size();
   char name[64];

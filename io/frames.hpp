@@ -48,8 +48,13 @@ public:
   /// reference is the ghosted vector of rest positions. Collective.
   PetscErrorCode Setup(const DistributedLattice &lattice, Vec reference, const std::string &directory,
                        int mesh = 0);
-  /// After a topology change: the next mesh, on the new lattice; later frames use it. Collective.
+  /// After a topology change: the next frames use a new mesh, on the new lattice (which, with
+  /// reference, must live until the next change). The mesh file is written with the next frame
+  /// or FlushMesh, so that changes between two frames write one mesh.
   PetscErrorCode ChangeMesh(const DistributedLattice &lattice, Vec reference);
+  /// Writes the mesh of a change not yet written (before a checkpoint, which names the current
+  /// mesh). Collective.
+  PetscErrorCode FlushMesh();
   /// Writes one frame at `time` (positions and displacements, and the cell fields, the same
   /// names at every frame) and updates frames.xdmf. Collective.
   PetscErrorCode Write(double time, Vec positions, const std::vector<CellField> &cell_fields,
@@ -81,6 +86,8 @@ private:
   std::string directory_;
   std::vector<double> times_;
   int mesh_ = 0;                         ///< the mesh of the next frames
+  bool mesh_pending_ = false;            ///< a change whose mesh (mesh_ + 1) is not written yet
+  Vec reference_ = nullptr;              ///< rest positions on lattice_ (the model's)
   GlobalId separated_faces_ = 0;         ///< quadrilaterals of separated faces in the current mesh
   std::vector<FrameMesh> frame_meshes_;  ///< per frame written
   std::vector<std::string> field_names_; ///< the cell fields of the frames written so far

@@ -443,6 +443,7 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
                                            const std::vector<double> &integrator_scalars, std::string &path) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogStagePush(stages_.output));
+  if (frames_) PetscCall(frames_->FlushMesh()); // the checkpoint names the mesh of its topology
   CheckpointHeader header;
   std::vector<std::pair<std::string, Vec>> all_vectors = vectors;
   PetscCall(CheckpointState(time, step, dt, previous_time, integrator_scalars, header, all_vectors));
