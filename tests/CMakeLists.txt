@@ -57,6 +57,10 @@ add_mpi_test(parallel_forces_rows parallel_force_test RANKS 1 2 3 4 ARGS -shape 
 add_mpi_test(parallel_forces_sphere parallel_force_test RANKS 1 2 3 4 ARGS -shape sphere -cells 9,9,9 -max_blocks 20)
 add_mpi_test(parallel_forces_labels parallel_force_test RANKS 1 2 3 4 ARGS -shape box -cells 21,12,10 -labels -row_batches)
 
+add_executable(topology_reuse_test topology_reuse_test.cpp)
+target_link_libraries(topology_reuse_test PRIVATE mss_simulation)
+add_mpi_test(topology_reuse topology_reuse_test RANKS 1 2 3 4)
+
 add_executable(homogenization_test homogenization_test.cpp)
 target_link_libraries(homogenization_test PRIVATE mss_simulation)
 add_mpi_test(homogenization homogenization_test RANKS 1 2 4 OUTPUT)

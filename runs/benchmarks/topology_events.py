@@ -12,6 +12,11 @@ h = 1 mm, E = 20 kPa, nu = 0.3, z0 fixed, Verlet at a fixed step):
     loses a quarter of its cells and the other none, so the rebuild partitions the cells left anew
     (a rebalance); at 1 rank it is a plain change.
 
+Then the same cost at the size of a tissue sample (runs/benchmarks/tissue_sample.yaml: 10^3 cells of
+1 cm, E = 20 kPa, nu = 0.4999, its default integrator, implicit_volume): a blade 4 cm across y
+moves down through the top at x = 4.95 cm, 1 cm per 6 steps, cutting the faces x = 5 cm as it
+goes; one change's cost (rebuild_seconds / events) against the loop seconds per step without it.
+
 Each at the --ranks given (mpiexec -n R). Prints; asserts nothing.
 
   runs/benchmarks/topology_events.py --mss build/mss --mpiexec "mpirun" --ranks 1,2
@@ -27,12 +32,12 @@ H = 0.001
 DT = 1e-6
 
 
-def run(args, ranks, options, directory):
-    command = shlex.split(args.mpiexec) + ["-n", str(ranks), args.mss, "run", "-lattice_cells", "99,99,99",
-                                           "-lattice_spacing", str(H), "-material_E", "20000", "-material_nu", "0.3",
-                                           "-bc_z0", "fixed", "-ts_type", "verlet", "-ts_dt", str(DT),
-                                           "-ts_max_time", str(args.steps * DT), "-output_dir", directory,
-                                           "-output_overwrite", "true", "-progress_interval", "0"] + options
+def run(args, ranks, options, directory, scene=None):
+    """The block of 10^6 particles with `options`, or `scene` (a list of options) instead."""
+    block = ["-lattice_cells", "99,99,99", "-lattice_spacing", str(H), "-material_E", "20000", "-material_nu", "0.3",
+             "-bc_z0", "fixed", "-ts_type", "verlet", "-ts_dt", str(DT), "-ts_max_time", str(args.steps * DT)]
+    command = shlex.split(args.mpiexec) + ["-n", str(ranks), args.mss, "run"] + (scene or block) + [
+        "-output_dir", directory, "-output_overwrite", "true", "-progress_interval", "0"] + options
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
         sys.exit("FAILED: %s\n%s%s" % (" ".join(command), result.stdout, result.stderr))
@@ -86,6 +91,29 @@ def main():
               "cut rebuild %.1f, resection %.1f" % (
                   t["cut_faces"], t["rebalances"], r["removed_cells"], t["detect_seconds"] / cut["steps"] / step,
                   t["rebuild_seconds"] / max(t["events"], 1) / step, r["rebuild_seconds"] / max(r["events"], 1) / step))
+    tissue_sample(args)
+
+
+def tissue_sample(args):
+    """A blade cutting the 1,000-cell tissue sample: one change against a step."""
+    root = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..")
+    scene = [os.path.join(root, "runs", "benchmarks", "tissue_sample.yaml"), "-ts_max_time", "0.15"]
+    probe = run(args, 1, ["-ts_max_steps", "1"], os.path.join(args.work, "tissue-probe"), scene)
+    dt = probe["dt"]
+    blade = ["-tools", "blade", "-tool_blade_shape", "capsule", "-tool_blade_radius", "0.001",
+             "-tool_blade_length", "0.04", "-tool_blade_axis", "0,1,0", "-tool_blade_position", "0.0495,0.05,0.105",
+             "-tool_blade_velocity", "0,0,%.6g" % (-0.01 / (6 * dt)), "-tool_blade_cuts", "true"]
+    print("tissue sample (10^3 cells of 1 cm, nu 0.4999, %s, dt %.4g s), 0.15 s simulated" %
+          (probe["integrator"], dt))
+    print("%5s  %14s  %16s  %12s  %10s" % ("ranks", "step (ms)", "one cut (ms)", "cut events", "cut faces"))
+    for ranks in [int(r) for r in args.ranks.split(",")]:
+        plain = run(args, ranks, [], os.path.join(args.work, "tissue-plain-%d" % ranks), scene)
+        cut = run(args, ranks, blade, os.path.join(args.work, "tissue-cut-%d" % ranks), scene)
+        step = plain["loop_seconds"] / plain["steps"]
+        t = cut["topology"]
+        change = t["rebuild_seconds"] / max(t["events"], 1)
+        print("%5d  %14.4g  %16.4g  %12d  %10d   (%.1f steps)" % (ranks, 1e3 * step, 1e3 * change, t["events"],
+                                                                   t["cut_faces"], change / step))
 
 
 if __name__ == "__main__":

@@ -108,6 +108,12 @@ public:
   bool IsSplitPoint(GlobalId i, GlobalId j, GlobalId k) const;
   /// The same for the lattice point of id `point` (below GridPointCount()).
   bool IsSplitPoint(GlobalId point) const { return !split_points_.empty() && split_flags_[point]; }
+  /// Per cell of the box: whether a change of this lattice that removes `cells` and separates
+  /// `faces` reaches it: a cell within one cell of a removed one, or with a corner at a corner of a
+  /// separated face. What depends on a cell's neighbours (its class, the springs it owns) can
+  /// change only there.
+  std::vector<bool> CellsNearChange(const std::vector<GlobalId> &cells,
+                                    const std::vector<GlobalId> &faces) const;
   /// The particle of `before` (this lattice before a change) that particle `id` of `after` comes
   /// from: the one its owner cell held at the same corner.
   GlobalId ParentParticle(const Lattice &after, GlobalId id) const;

@@ -152,6 +152,33 @@ void Lattice::UpdateSplitPoints(const std::vector<GlobalId> &points) {
   }
 }
 
+std::vector<bool> Lattice::CellsNearChange(const std::vector<GlobalId> &cells,
+                                           const std::vector<GlobalId> &faces) const {
+  std::vector<bool> near(BoxCellCount(), false);
+  // the cells (i, j, k) + (0..extent - 1) - 1 along each axis, those inside the box
+  auto mark = [&](const std::array<GlobalId, 3> &first, const std::array<GlobalId, 3> &extent) {
+    for (GlobalId k = std::max<GlobalId>(first[2], 0); k < std::min(first[2] + extent[2], cells_[2]); ++k)
+      for (GlobalId j = std::max<GlobalId>(first[1], 0); j < std::min(first[1] + extent[1], cells_[1]); ++j)
+        for (GlobalId i = std::max<GlobalId>(first[0], 0); i < std::min(first[0] + extent[0], cells_[0]); ++i)
+          near[CellId(i, j, k)] = true;
+  };
+  for (GlobalId cell : cells) {
+    if (cell < 0 || cell >= BoxCellCount()) continue;
+    const std::array<GlobalId, 3> c = CellIndex(cell);
+    mark({c[0] - 1, c[1] - 1, c[2] - 1}, {3, 3, 3});
+  }
+  for (GlobalId face : faces) { // the cells around its 4 corners: 3 x 3 across it, 2 along its axis
+    if (face < 0 || face >= 3 * BoxCellCount()) continue;
+    const int axis = (int)(face % 3);
+    std::array<GlobalId, 3> first = CellIndex(face / 3), extent = {3, 3, 3};
+    for (int d = 0; d < 3; ++d)
+      first[d] -= d != axis;
+    extent[axis] = 2;
+    mark(first, extent);
+  }
+  return near;
+}
+
 GlobalId Lattice::CornerParticle(GlobalId i, GlobalId j, GlobalId k, int corner) const {
   const GlobalId point = ParticleId(i + (corner & 1), j + ((corner >> 1) & 1), k + (corner >> 2));
   if (split_points_.empty() || !split_flags_[point]) return point;

@@ -34,6 +34,23 @@ const ModelEvents &GetModelEvents() {
   return events;
 }
 
+/// The springs a non-interior cell owns: multiplicity (boundary) or summed stiffness (interface).
+struct OwnedSprings {
+  std::array<unsigned char, element_spring_count> multiplicity{};
+  std::array<double, element_spring_count> stiffness{};
+};
+
+/// What ClassifyCells found for each local cell: its class, its sort key (material << 32 | the
+/// springs it owns) and its entry of `springs` (non-interior cells; -1 for interior ones).
+struct ForceModel::Classification {
+  std::vector<CellClass> cell_class;
+  std::vector<std::uint64_t> key;
+  std::vector<std::int32_t> entry;
+  std::vector<OwnedSprings> springs;
+};
+
+ForceModel::ForceModel() = default;
+
 ForceModel::~ForceModel() {
   VecDestroy(&reference_);
   VecDestroy(&mass_);
@@ -42,6 +59,11 @@ ForceModel::~ForceModel() {
 
 PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const std::vector<Material> &materials,
                                  const Eigen::Vector3d &gravity) {
+  return Setup(lattice, materials, gravity, ClassificationReuse{});
+}
+
+PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const std::vector<Material> &materials,
+                                 const Eigen::Vector3d &gravity, const ClassificationReuse &reuse) {
   PetscFunctionBeginUser;
   PetscCheck(materials.size() == lattice.GetLattice().Labels().size() && !materials.empty(), lattice.Comm(),
              PETSC_ERR_ARG_SIZ, "one material per label of the lattice");
@@ -88,7 +110,7 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const std::v
   PetscCall(VecGhostRestoreLocalForm(mass_, &local));
   PetscCall(VecGhostUpdateBegin(mass_, ADD_VALUES, SCATTER_REVERSE));
   PetscCall(VecGhostUpdateEnd(mass_, ADD_VALUES, SCATTER_REVERSE));
-  ClassifyCells(label_materials);
+  ClassifyCells(label_materials, reuse);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -113,12 +135,6 @@ struct ClassEntry {
   PetscInt cell;
   std::uint64_t key;
   size_t data;
-};
-
-/// The springs a non-interior cell owns: multiplicity (boundary) or summed stiffness (interface).
-struct OwnedSprings {
-  std::array<unsigned char, element_spring_count> multiplicity{};
-  std::array<double, element_spring_count> stiffness{};
 };
 
 /// Splits a class list (in order) into row batches (8 consecutive entries with consecutive cells,
@@ -270,27 +286,64 @@ OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3>
 
 } // namespace
 
-void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials) {
+void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials,
+                               const ClassificationReuse &reuse) {
   const mss::Lattice &grid = lattice_->GetLattice();
   const auto &ids = lattice_->CellIds();
-  std::vector<ClassEntry> interior, boundary, interface;
-  std::vector<OwnedSprings> springs;
+  const size_t count = ids.size();
+  auto classification = std::make_unique<Classification>();
+  Classification &found = *classification;
+  found.cell_class.resize(count), found.key.resize(count), found.entry.resize(count);
+  // the previous model's cells, sorted like ours: walked along to find the cells to copy
+  const Classification *previous = reuse.previous ? reuse.previous->classification_.get() : nullptr;
+  const std::vector<GlobalId> *previous_ids = previous ? &reuse.previous->lattice_->CellIds() : nullptr;
+  size_t cursor = 0;
   std::array<GlobalId, 3> index = {0, 0, 0};
-  for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c) {
+  GlobalId indexed = -2; // the cell whose lattice index `index` holds
+  for (size_t c = 0; c < count; ++c) {
+    if (previous && !(*reuse.changed)[ids[c]]) { // out of the change's reach: as before
+      while (cursor < previous_ids->size() && (*previous_ids)[cursor] < ids[c])
+        ++cursor;
+      if (cursor < previous_ids->size() && (*previous_ids)[cursor] == ids[c]) {
+        const std::int32_t entry = previous->entry[cursor];
+        found.cell_class[c] = previous->cell_class[cursor], found.key[c] = previous->key[cursor];
+        found.entry[c] = entry < 0 ? -1 : (std::int32_t)found.springs.size();
+        if (entry >= 0) found.springs.push_back(previous->springs[entry]);
+        continue;
+      }
+    }
     // the next cell along x: its index without divisions
-    if (c > 0 && ids[c] == ids[c - 1] + 1 && index[0] + 1 < grid.Cells()[0])
+    if (ids[c] == indexed + 1 && index[0] + 1 < grid.Cells()[0])
       ++index[0];
     else
       index = grid.CellIndex(ids[c]);
+    indexed = ids[c];
     const std::uint64_t material = cell_materials_[c];
     if (IsInteriorCell(grid, index, grid.Label(index[0], index[1], index[2]))) {
-      interior.push_back({c, material << 32, 0});
+      found.cell_class[c] = CellClass::interior, found.key[c] = material << 32, found.entry[c] = -1;
       continue;
     }
     std::uint32_t pattern;
     bool mixed;
-    springs.push_back(CellOwnedSprings(grid, index, ids[c], constants_, label_materials, pattern, mixed));
-    (mixed ? interface : boundary).push_back({c, material << 32 | pattern, springs.size() - 1});
+    found.springs.push_back(
+        CellOwnedSprings(grid, index, ids[c], constants_, label_materials, pattern, mixed));
+    found.cell_class[c] = mixed ? CellClass::interface : CellClass::boundary;
+    found.key[c] = material << 32 | pattern;
+    found.entry[c] = (std::int32_t)found.springs.size() - 1;
+  }
+  std::vector<ClassEntry> interior, boundary, interface;
+  for (size_t c = 0; c < count; ++c) {
+    const ClassEntry entry = {(PetscInt)c, found.key[c], (size_t)std::max(found.entry[c], 0)};
+    switch (found.cell_class[c]) {
+    case CellClass::interior:
+      interior.push_back(entry);
+      break;
+    case CellClass::boundary:
+      boundary.push_back(entry);
+      break;
+    default:
+      interface.push_back(entry);
+    }
   }
   // Non-interior cells sorted by material and the springs they own (stably: lattice order
   // within a pattern), so that the cells of a batch evaluate the same springs and rows along a
@@ -299,9 +352,13 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
     std::stable_sort(list->begin(), list->end(),
                      [](const ClassEntry &a, const ClassEntry &b) { return a.key < b.key; });
   const PetscInt *corners = lattice_->Corners().data();
-  BuildBatches(interior, springs, corners, CellClass::interior, interior_);
-  BuildBatches(boundary, springs, corners, CellClass::boundary, boundary_);
-  BuildBatches(interface, springs, corners, CellClass::interface, interface_);
+  BuildBatches(interior, found.springs, corners, CellClass::interior, interior_);
+  BuildBatches(boundary, found.springs, corners, CellClass::boundary, boundary_);
+  BuildBatches(interface, found.springs, corners, CellClass::interface, interface_);
+  if (keep_classification_)
+    classification_ = std::move(classification);
+  else
+    classification_.reset();
 }
 
 std::vector<PetscInt> ForceModel::NonInteriorCells() const {

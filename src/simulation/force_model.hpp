@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -39,9 +40,19 @@ struct VolumeStatistics {
   std::vector<double> material_minimum_ratio; ///< per material
 };
 
+class ForceModel;
+
+/// A set-up after a topology change (on the same partition) may take the classification of the
+/// cells the change did not reach (ClassifyCells: their class and the springs they own) from the
+/// model of the lattice before it, which must have kept it (KeepClassification).
+struct ClassificationReuse {
+  const ForceModel *previous = nullptr;
+  const std::vector<bool> *changed = nullptr; ///< per cell of the box: whether the change reached it
+};
+
 class ForceModel {
 public:
-  ForceModel() = default;
+  ForceModel();
   ForceModel(const ForceModel &) = delete;
   ForceModel &operator=(const ForceModel &) = delete;
   ~ForceModel();
@@ -50,6 +61,11 @@ public:
   /// of its Labels(); each cell takes its label's.
   PetscErrorCode Setup(const DistributedLattice &lattice, const std::vector<Material> &materials,
                        const Eigen::Vector3d &gravity);
+  /// The same, reusing what `reuse` allows.
+  PetscErrorCode Setup(const DistributedLattice &lattice, const std::vector<Material> &materials,
+                       const Eigen::Vector3d &gravity, const ClassificationReuse &reuse);
+  /// Keeps each cell's classification for a later set-up to reuse (scenes whose topology changes).
+  void KeepClassification(bool keep) { keep_classification_ = keep; }
   /// One material for every cell.
   PetscErrorCode Setup(const DistributedLattice &lattice, const Material &material,
                        const Eigen::Vector3d &gravity) {
@@ -114,7 +130,7 @@ private:
   PetscErrorCode AddCellHessians(const PetscScalar *x, const std::vector<PetscInt> &cells, PetscInt round,
                                  Mat stiffness) const;
   /// Fills interior_, boundary_ and interface_; label_materials from LabelMaterials().
-  void ClassifyCells(const std::vector<std::uint16_t> &label_materials);
+  void ClassifyCells(const std::vector<std::uint16_t> &label_materials, const ClassificationReuse &reuse);
   /// Material index of every label (0 for labels absent from the lattice).
   std::vector<std::uint16_t> LabelMaterials() const;
 
@@ -128,6 +144,9 @@ private:
   Vec reference_ = nullptr, mass_ = nullptr;
   // Spring ownership for the explicit hot loop (force_batches.hpp).
   CellBatches interior_, boundary_, interface_;
+  bool keep_classification_ = false;
+  struct Classification;                                     ///< each local cell's (force_model.cpp)
+  std::unique_ptr<Classification> classification_;           ///< kept by KeepClassification
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
   mutable AssemblyRounds assembly_rounds_;                   ///< computed at the first assembly
 };

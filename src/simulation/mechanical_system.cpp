@@ -10,9 +10,11 @@ MechanicalSystem::~MechanicalSystem() {
 }
 
 PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const Scene &scene,
-                                       const std::vector<Material> &materials) {
+                                       const std::vector<Material> &materials,
+                                       const ClassificationReuse &reuse) {
   PetscFunctionBeginUser;
-  PetscCall(model_.Setup(lattice, materials, scene.gravity));
+  model_.KeepClassification(scene.ChangesTopology()); // for the set-up after a change
+  PetscCall(model_.Setup(lattice, materials, scene.gravity, reuse));
   PetscCall(conditions_.Setup(lattice, scene, model_.ReferencePositions()));
   // scales of the stiffest material: the constraint rows' and the contact penalty (penetration
   // h / 10 under a contact pressure E / (1 - nu^2))

@@ -37,8 +37,9 @@ public:
   /// Builds the model and the boundary conditions of the scene on the lattice (which must outlive
   /// the system); the reference stiffness K0 only when the scene has stiffness damping.
   /// materials: one per label of the lattice (ResolveLabelMaterials).
+  /// reuse: after a topology change, what the model may take from the system before it.
   PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene,
-                       const std::vector<Material> &materials);
+                       const std::vector<Material> &materials, const ClassificationReuse &reuse = {});
 
   ForceModel &Model() { return model_; }
   const ForceModel &Model() const { return model_; }

@@ -117,7 +117,7 @@ private:
   PetscErrorCode MoveState(const mss::Lattice &before, const DistributedLattice &distributed,
                            const std::vector<std::pair<std::string, Vec>> &state, bool repartitioned);
   PetscErrorCode ReplaceSystem(std::unique_ptr<DistributedLattice> distributed,
-                               const CheckpointHeader &header);
+                               const CheckpointHeader &header, const ClassificationReuse &reuse);
   /// The summary's and the stdout line's account of the lattice after a change.
   PetscErrorCode RecordTopology(double time, double seconds, bool rebalanced);
   /// The columns of history.csv.

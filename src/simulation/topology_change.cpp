@@ -197,7 +197,8 @@ PetscErrorCode MoveStateThroughNaturalOrder(const mss::Lattice &before, const ms
 // parent in `before`: locally when the partition is kept, else through the natural orders. The
 // result in restart_vectors_ (particle layout of the new lattice, ghosts current).
 PetscErrorCode Simulation::MoveState(const mss::Lattice &before, const DistributedLattice &distributed,
-                                     const std::vector<std::pair<std::string, Vec>> &state, bool repartitioned) {
+                                     const std::vector<std::pair<std::string, Vec>> &state,
+                                     bool repartitioned) {
   PetscFunctionBeginUser;
   std::map<std::string, Vec> moved; // the state may be the restart vectors themselves: replaced after
   if (repartitioned)
@@ -213,10 +214,10 @@ PetscErrorCode Simulation::MoveState(const mss::Lattice &before, const Distribut
 // The mechanical system on the new lattice (the live inputs' connections carry over) and the
 // simulation's vectors, from the moved state as from a checkpoint.
 PetscErrorCode Simulation::ReplaceSystem(std::unique_ptr<DistributedLattice> distributed,
-                                         const CheckpointHeader &header) {
+                                         const CheckpointHeader &header, const ClassificationReuse &reuse) {
   PetscFunctionBeginUser;
   auto system = std::make_unique<MechanicalSystem>();
-  PetscCall(system->Setup(*distributed, scene_, materials_));
+  PetscCall(system->Setup(*distributed, scene_, materials_, reuse));
   system->Tools().TakeInputs(system_->Tools());
   system_ = std::move(system);
   distributed_ = std::move(distributed);
@@ -252,7 +253,12 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
                                rebalance ? nullptr : &distributed_->Partition()));
   PetscCall(MoveState(before, *distributed, state, rebalance));
-  PetscCall(ReplaceSystem(std::move(distributed), header));
+  // on the same partition, the cells out of the change's reach keep their classification
+  const std::vector<bool> changed =
+      rebalance ? std::vector<bool>{} : before.CellsNearChange(change.removed_cells, change.separated_faces);
+  PetscCall(
+      ReplaceSystem(std::move(distributed), header,
+                    rebalance ? ClassificationReuse{} : ClassificationReuse{&system_->Model(), &changed}));
   PetscCall(PetscLogStagePop());
   TopologyCounts &counts = topology_.Counts();
   ++counts.events;
