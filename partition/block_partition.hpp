@@ -35,6 +35,11 @@ public:
     return block_rank_[(i / block_edge_) +
                        block_counts_[0] * ((j / block_edge_) + block_counts_[1] * (k / block_edge_))];
   }
+  /// The ranks of the row of blocks along x holding cells (., j, k): cell (i, j, k) is owned by
+  /// BlockRanksAlongX(j, k)[i / BlockEdge()].
+  const int *BlockRanksAlongX(GlobalId j, GlobalId k) const {
+    return &block_rank_[block_counts_[0] * ((j / block_edge_) + block_counts_[1] * (k / block_edge_))];
+  }
   int BlockEdge() const { return block_edge_; }
   GlobalId BlockCount() const { return block_counts_[0] * block_counts_[1] * block_counts_[2]; }
   double PartitionSeconds() const { return seconds_; }

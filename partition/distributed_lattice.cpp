@@ -61,15 +61,32 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
   const auto &cells = lattice_.Cells();
   GlobalId low[3] = {cells[0], cells[1], cells[2]}, high[3] = {-1, -1, -1};
   cell_ids_.clear();
+  const GlobalId edge = partition.BlockEdge();
   for (GlobalId k = 0; k < cells[2]; ++k)
-    for (GlobalId j = 0; j < cells[1]; ++j)
-      for (GlobalId i = 0; i < cells[0]; ++i)
-        if (lattice_.CellExists(i, j, k) && partition.CellRank(i, j, k) == rank_) {
-          cell_ids_.push_back(lattice_.CellId(i, j, k));
-          const GlobalId index[3] = {i, j, k};
-          for (int axis = 0; axis < 3; ++axis)
-            low[axis] = std::min(low[axis], index[axis]), high[axis] = std::max(high[axis], index[axis]);
-        }
+    for (GlobalId j = 0; j < cells[1]; ++j) {
+      const int *block_ranks = partition.BlockRanksAlongX(j, k);
+      for (GlobalId block = 0; block * edge < cells[0]; ++block) {
+        if (block_ranks[block] != rank_) continue; // another rank's block: none of its cells
+        for (GlobalId i = block * edge; i < std::min((block + 1) * edge, cells[0]); ++i)
+          if (lattice_.CellExists(i, j, k)) {
+            cell_ids_.push_back(lattice_.CellId(i, j, k));
+            const GlobalId index[3] = {i, j, k};
+            for (int axis = 0; axis < 3; ++axis)
+              low[axis] = std::min(low[axis], index[axis]), high[axis] = std::max(high[axis], index[axis]);
+          }
+      }
+    }
+  // the lattice index of each local cell in turn (increasing ids): the next along x without divisions
+  std::array<GlobalId, 3> index = {0, 0, 0};
+  GlobalId indexed = -2;
+  auto cell_index = [&](GlobalId id) {
+    if (id == indexed + 1 && index[0] + 1 < cells[0])
+      ++index[0];
+    else
+      index = lattice_.CellIndex(id);
+    indexed = id;
+    return index;
+  };
   particle_ids_.clear();
   ghost_owner_.clear();
   cell_corners_.assign(8 * cell_ids_.size(), -1);
@@ -84,15 +101,24 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
   // particles split off lattice points (by a topology change): ids above every lattice point's
   std::vector<GlobalId> split;
   const GlobalId grid_points = lattice_.GridPointCount();
+  // box_index of the corners of a cell, from its first corner's
+  const GlobalId corner_offset[8] = {0,
+                                     1,
+                                     extent[0],
+                                     extent[0] + 1,
+                                     extent[0] * extent[1],
+                                     extent[0] * extent[1] + 1,
+                                     extent[0] * extent[1] + extent[0],
+                                     extent[0] * extent[1] + extent[0] + 1};
   for (GlobalId id : cell_ids_) {
-    const auto c = lattice_.CellIndex(id);
-    for (int a = 0; a < 8; ++a) {
-      const GlobalId particle = lattice_.CornerParticle(c[0], c[1], c[2], a);
-      if (particle >= grid_points)
-        split.push_back(particle);
+    const auto c = cell_index(id);
+    const std::array<GlobalId, 8> particles = lattice_.CornerParticles(c[0], c[1], c[2]);
+    const GlobalId first = box_index(c[0], c[1], c[2]);
+    for (int a = 0; a < 8; ++a)
+      if (particles[a] >= grid_points)
+        split.push_back(particles[a]);
       else
-        local_index[box_index(c[0] + (a & 1), c[1] + ((a >> 1) & 1), c[2] + (a >> 2))] = -1;
-    }
+        local_index[first + corner_offset[a]] = -1;
   }
   std::sort(split.begin(), split.end());
   split.erase(std::unique(split.begin(), split.end()), split.end());
@@ -138,15 +164,16 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
   for (PetscInt &index : split_index)
     if (index < 0) index = owned_count_ + (-1 - index);
   particle_ids_.insert(particle_ids_.end(), ghosts.begin(), ghosts.end());
+  indexed = -2;
   for (size_t c = 0; c < cell_ids_.size(); ++c) {
-    const auto index = lattice_.CellIndex(cell_ids_[c]);
-    for (int a = 0; a < 8; ++a) {
-      const GlobalId particle = lattice_.CornerParticle(index[0], index[1], index[2], a);
+    const auto cell = cell_index(cell_ids_[c]);
+    const std::array<GlobalId, 8> particles = lattice_.CornerParticles(cell[0], cell[1], cell[2]);
+    const GlobalId first = box_index(cell[0], cell[1], cell[2]);
+    for (int a = 0; a < 8; ++a)
       cell_corners_[8 * c + a] =
-          particle >= grid_points
-              ? split_index[std::lower_bound(split.begin(), split.end(), particle) - split.begin()]
-              : local_index[box_index(index[0] + (a & 1), index[1] + ((a >> 1) & 1), index[2] + (a >> 2))];
-    }
+          particles[a] >= grid_points
+              ? split_index[std::lower_bound(split.begin(), split.end(), particles[a]) - split.begin()]
+              : local_index[first + corner_offset[a]];
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -101,6 +101,8 @@ public:
   GlobalId SeparateFaces(const std::vector<GlobalId> &faces);
   /// Particle id of corner a of existing cell (i, j, k).
   GlobalId CornerParticle(GlobalId i, GlobalId j, GlobalId k, int corner) const;
+  /// The particle ids of the 8 corners of existing cell (i, j, k), corner a = di + 2 dj + 4 dk.
+  std::array<GlobalId, 8> CornerParticles(GlobalId i, GlobalId j, GlobalId k) const;
   /// The existing cell of lowest id among those using particle `id` (its owner), or -1.
   GlobalId ParticleOwnerCell(GlobalId id) const;
   /// Whether the lattice point (i, j, k) touches a separated face (its cells may hold several

@@ -186,6 +186,17 @@ GlobalId Lattice::CornerParticle(GlobalId i, GlobalId j, GlobalId k, int corner)
   return found == split_points_.end() ? point : found->second[7 - corner];
 }
 
+std::array<GlobalId, 8> Lattice::CornerParticles(GlobalId i, GlobalId j, GlobalId k) const {
+  const GlobalId px = cells_[0] + 1, pxy = px * (cells_[1] + 1), base = ParticleId(i, j, k);
+  const std::array<GlobalId, 8> point = {base,       base + 1,       base + px,       base + px + 1,
+                                         base + pxy, base + pxy + 1, base + pxy + px, base + pxy + px + 1};
+  if (split_points_.empty()) return point;
+  std::array<GlobalId, 8> particle = point;
+  for (int a = 0; a < 8; ++a)
+    if (split_flags_[point[a]]) particle[a] = split_points_.find(point[a])->second[7 - a];
+  return particle;
+}
+
 GlobalId Lattice::ParticleOwnerCell(GlobalId id) const {
   if (id >= GridPointCount()) return (id - GridPointCount()) / 8;
   const std::array<GlobalId, 3> p = ParticleIndex(id);
