@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <limits>
 #include <numeric>
+#include <queue>
 
 namespace mss {
 
@@ -246,6 +247,38 @@ PetscErrorCode DistributedLattice::BuildGhostIndices() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// The ids of `runs` (one run per sender, runs[offsets[r]..offsets[r + 1]), each sorted, as every
+// rank's ids are) merged into `merged`, increasing, and the place of each in it.
+static void MergeRuns(const std::vector<GlobalId> &runs, const std::vector<int> &offsets,
+                      std::vector<GlobalId> &merged, std::vector<size_t> &place) {
+  const int count = (int)offsets.size() - 1;
+  bool sorted = true;
+  for (int r = 0; r < count && sorted; ++r)
+    sorted = std::is_sorted(runs.begin() + offsets[r], runs.begin() + offsets[r + 1]);
+  place.resize(runs.size());
+  if (!sorted) { // not expected: sort them all
+    merged = runs;
+    std::sort(merged.begin(), merged.end());
+    for (size_t n = 0; n < runs.size(); ++n)
+      place[n] = std::lower_bound(merged.begin(), merged.end(), runs[n]) - merged.begin();
+    return;
+  }
+  using Head = std::pair<GlobalId, int>; // the next id of a run, and the run
+  std::priority_queue<Head, std::vector<Head>, std::greater<Head>> heads;
+  std::vector<int> next(offsets.begin(), offsets.end() - 1);
+  for (int r = 0; r < count; ++r)
+    if (next[r] < offsets[r + 1]) heads.push({runs[next[r]], r});
+  merged.clear();
+  merged.reserve(runs.size());
+  while (!heads.empty()) {
+    const int r = heads.top().second;
+    heads.pop();
+    place[next[r]] = merged.size();
+    merged.push_back(runs[next[r]]);
+    if (++next[r] < offsets[r + 1]) heads.push({runs[next[r]], r});
+  }
+}
+
 // The natural order of items (particles or cells) with sorted global ids on each rank: ranks
 // take contiguous, balanced ranges of k-planes (natural ids grow plane by plane). Returns this
 // rank's chunk of natural ids, its offset, and for every local item its natural position.
@@ -276,23 +309,21 @@ static PetscErrorCode BuildNaturalLayout(MPI_Comm comm, const std::vector<Global
     slot[plane_rank[plane_of_item[n]]].push_back(n);
   }
   std::vector<std::vector<PetscInt>> answer;
-  PetscCall(ExchangeRequests(
-      comm, MPI_INT64_T, MPIU_INT, request, answer,
-      [&](const std::vector<GlobalId> &received, const std::vector<int> &,
-          std::vector<PetscInt> &indices) -> PetscErrorCode {
-        PetscFunctionBeginUser;
-        natural_ids = received;
-        std::sort(natural_ids.begin(), natural_ids.end());
-        GlobalId count = natural_ids.size();
-        natural_offset = 0;
-        PetscCallMPI(MPI_Exscan(&count, &natural_offset, 1, MPI_INT64_T, MPI_SUM, comm));
-        if (rank == 0) natural_offset = 0;
-        for (size_t n = 0; n < received.size(); ++n)
-          indices[n] = (PetscInt)(natural_offset +
-                                  (std::lower_bound(natural_ids.begin(), natural_ids.end(), received[n]) -
-                                   natural_ids.begin()));
-        PetscFunctionReturn(PETSC_SUCCESS);
-      }));
+  PetscCall(ExchangeRequests(comm, MPI_INT64_T, MPIU_INT, request, answer,
+                             [&](const std::vector<GlobalId> &received, const std::vector<int> &offsets,
+                                 std::vector<PetscInt> &indices) -> PetscErrorCode {
+                               PetscFunctionBeginUser;
+                               std::vector<size_t> place;
+                               MergeRuns(received, offsets, natural_ids, place);
+                               GlobalId count = natural_ids.size();
+                               natural_offset = 0;
+                               PetscCallMPI(
+                                   MPI_Exscan(&count, &natural_offset, 1, MPI_INT64_T, MPI_SUM, comm));
+                               if (rank == 0) natural_offset = 0;
+                               for (size_t n = 0; n < received.size(); ++n)
+                                 indices[n] = (PetscInt)(natural_offset + (GlobalId)place[n]);
+                               PetscFunctionReturn(PETSC_SUCCESS);
+                             }));
   destination.assign(ids.size(), -1);
   for (int r = 0; r < size; ++r)
     for (size_t n = 0; n < slot[r].size(); ++n)
@@ -328,9 +359,10 @@ PetscErrorCode DistributedLattice::BuildNaturalOrder() {
   std::vector<GlobalId> owned(particle_ids_.begin(), particle_ids_.begin() + owned_count_),
       planes(owned_count_);
   // particles split off lattice points have the largest ids: they come after the last plane
-  const GlobalId point_planes = lattice_.Cells()[2] + 1;
+  const GlobalId point_planes = lattice_.Cells()[2] + 1,
+                 plane_points = (lattice_.Cells()[0] + 1) * (lattice_.Cells()[1] + 1);
   for (PetscInt p = 0; p < owned_count_; ++p)
-    planes[p] = owned[p] >= lattice_.GridPointCount() ? point_planes : lattice_.ParticleIndex(owned[p])[2];
+    planes[p] = owned[p] >= lattice_.GridPointCount() ? point_planes : owned[p] / plane_points;
   std::vector<PetscInt> destination;
   PetscCall(
       BuildNaturalLayout(comm_, owned, planes, point_planes + 1, natural_ids_, natural_offset_, destination));
