@@ -422,11 +422,15 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
     PetscCall(VecGetArrayRead(mass_, &mass));
     PetscCall(VecGetArrayRead(positions, &owned_positions));
     PetscCall(VecGetArray(forces, &f));
-    for (PetscInt q = 0; q < 3 * lattice_->OwnedCount(); ++q) {
-      const double weight = mass[q] * scaled_gravity_[q % 3];
-      f[q] += weight;
-      energies[2] -= weight * owned_positions[q];
-    }
+    const double g[3] = {scaled_gravity_[0], scaled_gravity_[1], scaled_gravity_[2]};
+    const PetscInt owned = lattice_->OwnedCount();
+    for (PetscInt p = 0; p < owned; ++p)
+      for (int d = 0; d < 3; ++d)
+        f[3 * p + d] += mass[3 * p + d] * g[d];
+    if (energy) // a separate pass: the sum's chain of additions would slow the forces' loop
+      for (PetscInt p = 0; p < owned; ++p)
+        for (int d = 0; d < 3; ++d)
+          energies[2] -= mass[3 * p + d] * g[d] * owned_positions[3 * p + d];
     PetscCall(VecRestoreArray(forces, &f));
     PetscCall(VecRestoreArrayRead(positions, &owned_positions));
     PetscCall(VecRestoreArrayRead(mass_, &mass));
