@@ -381,6 +381,30 @@ std::vector<std::string> ForceModel::ActiveTerms() const {
   return terms;
 }
 
+void ForceModel::AddCellForces(const PetscScalar *x, PetscScalar *f, double *energies,
+                               const double *cell_pressure) const {
+  BatchForceArguments arguments;
+  arguments.constants = constants_.data();
+  arguments.positions = x;
+  arguments.corners = lattice_->Corners().data();
+  arguments.interior = &interior_;
+  arguments.boundary = &boundary_;
+  arguments.interface = &interface_;
+  arguments.pressure = cell_pressure;
+  arguments.forces = f;
+  arguments.energies = energies;
+  AddAllBatchForces(ActiveSimdPath(), arguments);
+}
+
+double ForceModel::GravityEnergy(const PetscScalar *mass, const PetscScalar *owned_positions) const {
+  const double g[3] = {scaled_gravity_[0], scaled_gravity_[1], scaled_gravity_[2]};
+  double energy = 0;
+  for (PetscInt p = 0; p < lattice_->OwnedCount(); ++p)
+    for (int d = 0; d < 3; ++d)
+      energy -= mass[3 * p + d] * g[d] * owned_positions[3 * p + d];
+  return energy;
+}
+
 PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy *energy,
                                          const double *cell_pressure) const {
   Vec position_local, force_local;
@@ -394,24 +418,13 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
   PetscCall(VecSet(force_local, 0.0));
   PetscCall(VecGetArrayRead(position_local, &x));
   PetscCall(VecGetArray(force_local, &f));
-  const PetscInt cell_count = lattice_->LocalCellCount();
   double energies[3] = {0, 0, 0};
-  BatchForceArguments arguments;
-  arguments.constants = constants_.data();
-  arguments.positions = x;
-  arguments.corners = lattice_->Corners().data();
-  arguments.interior = &interior_;
-  arguments.boundary = &boundary_;
-  arguments.interface = &interface_;
-  arguments.pressure = cell_pressure;
-  arguments.forces = f;
-  arguments.energies = energy ? energies : nullptr;
-  AddAllBatchForces(ActiveSimdPath(), arguments);
+  AddCellForces(x, f, energy ? energies : nullptr, cell_pressure);
   PetscCall(VecRestoreArray(force_local, &f));
   PetscCall(VecRestoreArrayRead(position_local, &x));
   PetscCall(VecGhostRestoreLocalForm(forces, &force_local));
   PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
-  PetscCall(PetscLogFlops(400.0 * cell_count));
+  PetscCall(PetscLogFlops(400.0 * lattice_->LocalCellCount()));
   PetscCall(PetscLogEventEnd(GetModelEvents().force, 0, 0, 0, 0));
   PetscCall(PetscLogEventBegin(GetModelEvents().ghost_exchange, 0, 0, 0, 0));
   PetscCall(VecGhostUpdateBegin(forces, ADD_VALUES, SCATTER_REVERSE));
@@ -423,14 +436,11 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
     PetscCall(VecGetArrayRead(positions, &owned_positions));
     PetscCall(VecGetArray(forces, &f));
     const double g[3] = {scaled_gravity_[0], scaled_gravity_[1], scaled_gravity_[2]};
-    const PetscInt owned = lattice_->OwnedCount();
-    for (PetscInt p = 0; p < owned; ++p)
+    for (PetscInt p = 0; p < lattice_->OwnedCount(); ++p)
       for (int d = 0; d < 3; ++d)
         f[3 * p + d] += mass[3 * p + d] * g[d];
-    if (energy) // a separate pass: the sum's chain of additions would slow the forces' loop
-      for (PetscInt p = 0; p < owned; ++p)
-        for (int d = 0; d < 3; ++d)
-          energies[2] -= mass[3 * p + d] * g[d] * owned_positions[3 * p + d];
+    // a separate pass: the sum's chain of additions would slow the forces' loop
+    if (energy) energies[2] = GravityEnergy(mass, owned_positions);
     PetscCall(VecRestoreArray(forces, &f));
     PetscCall(VecRestoreArrayRead(positions, &owned_positions));
     PetscCall(VecRestoreArrayRead(mass_, &mass));
@@ -443,16 +453,27 @@ PetscErrorCode ForceModel::ComputeForces(Vec positions, Vec forces, ModelEnergy 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// The hot loop's energies (its forces go to a scratch array, neither exchanged nor kept).
 PetscErrorCode ForceModel::ComputeEnergy(Vec positions, ModelEnergy &energy) const {
+  Vec position_local;
+  const PetscScalar *x;
   PetscFunctionBeginUser;
+  PetscCall(ExchangeGhostPositions(positions));
+  PetscCall(VecGhostGetLocalForm(positions, &position_local));
+  PetscCall(VecGetArrayRead(position_local, &x));
+  std::vector<double> scratch(3 * (size_t)lattice_->LocalCount(), 0.0);
   double energies[3] = {0, 0, 0};
-  PetscCall(VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) {
-    const ElementConstants &constants = Constants(c);
-    energies[0] += SpringElementEnergy(constants, element);
-    if (constants.has_volume_correction) energies[1] += VolumeElementEnergy(constants, element);
-    if (has_gravity_) energies[2] -= constants.corner_mass * scaled_gravity_.dot(element.rowwise().sum());
-    return PETSC_SUCCESS;
-  }));
+  AddCellForces(x, scratch.data(), energies, nullptr);
+  PetscCall(VecRestoreArrayRead(position_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(positions, &position_local));
+  if (has_gravity_) {
+    const PetscScalar *mass, *owned_positions;
+    PetscCall(VecGetArrayRead(mass_, &mass));
+    PetscCall(VecGetArrayRead(positions, &owned_positions));
+    energies[2] = GravityEnergy(mass, owned_positions);
+    PetscCall(VecRestoreArrayRead(positions, &owned_positions));
+    PetscCall(VecRestoreArrayRead(mass_, &mass));
+  }
   double total[3];
   PetscCallMPI(MPI_Allreduce(energies, total, 3, MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
   energy.spring = total[0], energy.volume = total[1], energy.gravity = total[2];

@@ -104,7 +104,7 @@ public:
   /// The local cells outside the interior class (a cell of that class has all 26 neighbours, of
   /// its material, and no corner split by a separated face), increasing.
   std::vector<PetscInt> NonInteriorCells() const;
-  /// Energies only.
+  /// Energies only: the hot loop's (its forces are not kept).
   PetscErrorCode ComputeEnergy(Vec positions, ModelEnergy &energy) const;
   /// A new stiffness matrix, preallocated for the lattice, bs = 3, with the rigid-body near-null
   /// space attached. Caller destroys.
@@ -118,13 +118,24 @@ public:
   /// quadratically, to the same equilibrium since the forces are unchanged).
   void SetPositiveSemidefiniteHessian(bool positive) { positive_semidefinite_ = positive; }
   bool PositiveSemidefiniteHessian() const { return positive_semidefinite_; }
-  /// Volume ratio and spring strain statistics at positions.
-  PetscErrorCode ComputeVolumeStatistics(Vec positions, VolumeStatistics &statistics) const;
+  /// Volume ratio and spring strain statistics at positions (the largest spring strain 0 unless
+  /// with_spring_strain: the state checks between steps need the volumes only).
+  PetscErrorCode ComputeVolumeStatistics(Vec positions, VolumeStatistics &statistics,
+                                         bool with_spring_strain = true) const;
   /// Per local cell: V/V0 and the largest spring strain |L - L0|/L0 (for output).
   PetscErrorCode ComputeCellFields(Vec positions, std::vector<double> &volume_ratio,
                                    std::vector<double> &spring_strain) const;
 
 private:
+  /// The hot loop on local arrays (ghosts included): every local cell's forces added to f, and
+  /// its spring and volume energies to energies[0..1] when not null.
+  void AddCellForces(const PetscScalar *x, PetscScalar *f, double *energies,
+                     const double *cell_pressure) const;
+  /// -sum m g . x over the owned particles (mass: the lumped masses, x: owned positions).
+  double GravityEnergy(const PetscScalar *mass, const PetscScalar *owned_positions) const;
+  /// ComputeCellFields, the spring strains 0 unless with_strain.
+  PetscErrorCode CellFields(Vec positions, bool with_strain, std::vector<double> &volume_ratio,
+                            std::vector<double> &spring_strain) const;
   /// Adds the element Hessians of `cells` (x: local positions) to the rows of their corners in
   /// assembly round `round`.
   PetscErrorCode AddCellHessians(const PetscScalar *x, const std::vector<PetscInt> &cells, PetscInt round,

@@ -17,11 +17,17 @@ namespace mss {
 
 PetscErrorCode ForceModel::ComputeCellFields(Vec positions, std::vector<double> &volume_ratio,
                                              std::vector<double> &spring_strain) const {
+  return CellFields(positions, true, volume_ratio, spring_strain);
+}
+
+PetscErrorCode ForceModel::CellFields(Vec positions, bool with_strain, std::vector<double> &volume_ratio,
+                                      std::vector<double> &spring_strain) const {
   PetscFunctionBeginUser;
   volume_ratio.resize(lattice_->LocalCellCount());
-  spring_strain.resize(lattice_->LocalCellCount());
+  spring_strain.assign(lattice_->LocalCellCount(), 0.0);
   PetscCall(VisitCells(*lattice_, positions, [&](PetscInt c, const ElementVectors &element) {
     volume_ratio[c] = ElementVolume(element) / Geometry().rest_volume;
+    if (!with_strain) return PETSC_SUCCESS;
     double strain = 0;
     for (const ElementSpring &spring : element_springs) {
       const double rest = spring.kind == SpringKind::edge            ? Geometry().edge_length
@@ -36,10 +42,11 @@ PetscErrorCode ForceModel::ComputeCellFields(Vec positions, std::vector<double> 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode ForceModel::ComputeVolumeStatistics(Vec positions, VolumeStatistics &statistics) const {
+PetscErrorCode ForceModel::ComputeVolumeStatistics(Vec positions, VolumeStatistics &statistics,
+                                                   bool with_spring_strain) const {
   std::vector<double> volume_ratio, spring_strain;
   PetscFunctionBeginUser;
-  PetscCall(ComputeCellFields(positions, volume_ratio, spring_strain));
+  PetscCall(CellFields(positions, with_spring_strain, volume_ratio, spring_strain));
   double local_total = 0, local_strain = 0;
   const size_t materials = materials_.size();
   std::vector<double> material_total(materials, 0.0), material_minimum(materials, 1e300);

@@ -29,7 +29,7 @@ PetscErrorCode StepView::Volume(const VolumeStatistics **volume) {
   PetscFunctionBeginUser;
   if (!volume_computed_) {
     PetscCall(LoadState());
-    PetscCall(simulation_.Model().ComputeVolumeStatistics(formulation_.Positions(), volume_));
+    PetscCall(simulation_.Model().ComputeVolumeStatistics(formulation_.Positions(), volume_, false));
     volume_computed_ = true;
   }
   *volume = &volume_;

@@ -26,6 +26,7 @@ public:
   Formulation &GetFormulation() const { return formulation_; }
   /// The formulation's Positions() and Velocity() hold the step's state after this.
   PetscErrorCode LoadState();
+  /// The volume statistics of the step's state, computed once (volumes only: no spring strain).
   PetscErrorCode Volume(const VolumeStatistics **volume);
 
   std::string message;         ///< set by a monitor to stop the run
