@@ -52,7 +52,16 @@ def main():
     parser.add_argument("--ranks", default="1,2")
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--work", default="output/benchmark-topology")
+    parser.add_argument("--parts", default="block,tissue", help="block (10^6 particles), tissue (the sample)")
     args = parser.parse_args()
+    if "block" in args.parts.split(","):
+        block(args)
+    if "tissue" in args.parts.split(","):
+        tissue_sample(args)
+
+
+def block(args):
+    """The block of 10^6 particles: a cut, a resection, the tearing check, against a step."""
     top = 99 * H
     speed = 0.6 * H / DT  # the blade moves 0.6 h per step
     blade = ["-tools", "blade", "-tool_blade_shape", "capsule", "-tool_blade_radius", "1e-4",
@@ -91,7 +100,6 @@ def main():
               "cut rebuild %.1f, resection %.1f" % (
                   t["cut_faces"], t["rebalances"], r["removed_cells"], t["detect_seconds"] / cut["steps"] / step,
                   t["rebuild_seconds"] / max(t["events"], 1) / step, r["rebuild_seconds"] / max(r["events"], 1) / step))
-    tissue_sample(args)
 
 
 def tissue_sample(args):
@@ -105,15 +113,19 @@ def tissue_sample(args):
              "-tool_blade_velocity", "0,0,%.6g" % (-0.01 / (6 * dt)), "-tool_blade_cuts", "true"]
     print("tissue sample (10^3 cells of 1 cm, nu 0.4999, %s, dt %.4g s), 0.15 s simulated" %
           (probe["integrator"], dt))
-    print("%5s  %14s  %16s  %12s  %10s" % ("ranks", "step (ms)", "one cut (ms)", "cut events", "cut faces"))
+    print("%5s  %14s  %16s  %18s  %12s  %10s" % ("ranks", "step (ms)", "one cut (ms)", "whole cost (ms)",
+                                                  "cut events", "cut faces"))
     for ranks in [int(r) for r in args.ranks.split(",")]:
         plain = run(args, ranks, [], os.path.join(args.work, "tissue-plain-%d" % ranks), scene)
         cut = run(args, ranks, blade, os.path.join(args.work, "tissue-cut-%d" % ranks), scene)
         step = plain["loop_seconds"] / plain["steps"]
         t = cut["topology"]
         change = t["rebuild_seconds"] / max(t["events"], 1)
-        print("%5d  %14.4g  %16.4g  %12d  %10d   (%.1f steps)" % (ranks, 1e3 * step, 1e3 * change, t["events"],
-                                                                   t["cut_faces"], change / step))
+        # the cut run's loop beyond the plain run's, less the finding, per change: the set-up of the
+        # changed system and the new segment's (the pressure system of implicit_volume)
+        whole = (cut["loop_seconds"] - plain["loop_seconds"] - t["detect_seconds"]) / max(t["events"], 1)
+        print("%5d  %14.4g  %16.4g  %18.4g  %12d  %10d   (%.1f and %.1f steps)" % (
+            ranks, 1e3 * step, 1e3 * change, 1e3 * whole, t["events"], t["cut_faces"], change / step, whole / step))
 
 
 if __name__ == "__main__":
