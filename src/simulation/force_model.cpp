@@ -286,13 +286,11 @@ OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3>
 
 } // namespace
 
-void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials,
-                               const ClassificationReuse &reuse) {
+void ForceModel::FindClassification(const std::vector<std::uint16_t> &label_materials,
+                                    const ClassificationReuse &reuse, Classification &found) const {
   const mss::Lattice &grid = lattice_->GetLattice();
   const auto &ids = lattice_->CellIds();
   const size_t count = ids.size();
-  auto classification = std::make_unique<Classification>();
-  Classification &found = *classification;
   found.cell_class.resize(count), found.key.resize(count), found.entry.resize(count);
   // the previous model's cells, sorted like ours: walked along to find the cells to copy
   const Classification *previous = reuse.previous ? reuse.previous->classification_.get() : nullptr;
@@ -331,6 +329,14 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
     found.key[c] = material << 32 | pattern;
     found.entry[c] = (std::int32_t)found.springs.size() - 1;
   }
+}
+
+void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials,
+                               const ClassificationReuse &reuse) {
+  auto classification = std::make_unique<Classification>();
+  Classification &found = *classification;
+  FindClassification(label_materials, reuse, found);
+  const size_t count = found.cell_class.size();
   std::vector<ClassEntry> interior, boundary, interface;
   for (size_t c = 0; c < count; ++c) {
     const ClassEntry entry = {(PetscInt)c, found.key[c], (size_t)std::max(found.entry[c], 0)};

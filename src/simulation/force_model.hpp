@@ -142,6 +142,11 @@ private:
                                  Mat stiffness) const;
   /// Fills interior_, boundary_ and interface_; label_materials from LabelMaterials().
   void ClassifyCells(const std::vector<std::uint16_t> &label_materials, const ClassificationReuse &reuse);
+  struct Classification; ///< each local cell's class, key and owned springs (force_model.cpp)
+  /// The classification of every local cell: copied from reuse.previous for the cells out of the
+  /// change's reach, found for the others.
+  void FindClassification(const std::vector<std::uint16_t> &label_materials, const ClassificationReuse &reuse,
+                          Classification &found) const;
   /// Material index of every label (0 for labels absent from the lattice).
   std::vector<std::uint16_t> LabelMaterials() const;
 
@@ -156,7 +161,6 @@ private:
   // Spring ownership for the explicit hot loop (force_batches.hpp).
   CellBatches interior_, boundary_, interface_;
   bool keep_classification_ = false;
-  struct Classification;                                     ///< each local cell's (force_model.cpp)
   std::unique_ptr<Classification> classification_;           ///< kept by KeepClassification
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
   mutable AssemblyRounds assembly_rounds_;                   ///< computed at the first assembly
