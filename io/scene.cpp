@@ -274,6 +274,8 @@ static PetscErrorCode FirstUnusedOption(bool skip_lazy, std::string &unused) {
                                "sub_",
                                "fieldsplit_",
                                "mat_mumps_",
+                               "mat_cholmod_",
+                               "pressure_mat_cholmod_",
                                "pc_gamg_",
                                "pc_mg_",
                                "stiffness_",
