@@ -44,6 +44,8 @@ CASES = [
     (STATIC + ["-load_retries", "-1"], 2, "load_retries = -1"),
     # a tiny output interval writes a frame every step and ends
     (["-output_interval", "1e-300", "-ts_max_steps", "5"], 0, None),
+    # CHOLMOD's own options, read when the pressure solver factorizes (after the option check)
+    (["-ts_type", "implicit_volume", "-ts_max_steps", "3", "-pressure_mat_cholmod_factor", "SIMPLICIAL"], 0, None),
     # static: a part with no boundary condition is refused before solving
     (STATIC + ["-lattice_mask", "MASK"], 2, "ill-posed: a part of the body (27 of 54 cells, from cell (6, 0, 0))"),
     # static: inverted or exploded states are failed runs, not "ok"
