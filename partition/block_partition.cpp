@@ -94,17 +94,6 @@ BlockPartition BlockPartition::FromBlockRanks(const Lattice &lattice, PetscInt m
   return partition;
 }
 
-bool BlockPartition::Unbalanced(const Lattice &lattice, int ranks, double tolerance) const {
-  std::vector<GlobalId> cells(ranks, 0);
-  const auto &n = lattice.Cells();
-  for (GlobalId k = 0; k < n[2]; ++k)
-    for (GlobalId j = 0; j < n[1]; ++j)
-      for (GlobalId i = 0; i < n[0]; ++i)
-        if (lattice.CellExists(i, j, k)) ++cells[CellRank(i, j, k)];
-  const GlobalId most = *std::max_element(cells.begin(), cells.end());
-  return (double)most > (1 + tolerance) * (double)lattice.CellCount() / ranks;
-}
-
 PetscErrorCode BlockPartition::Create(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks,
                                       BlockPartition &partition) {
   PetscMPIInt rank, size;

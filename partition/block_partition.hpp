@@ -26,9 +26,6 @@ public:
                                        const std::vector<int> &block_ranks);
   const std::vector<int> &BlockRanks() const { return block_rank_; }
   bool Empty() const { return block_rank_.empty(); }
-  /// Whether the most loaded of `ranks` ranks holds more than (1 + tolerance) times the mean of
-  /// the lattice's cells.
-  bool Unbalanced(const Lattice &lattice, int ranks, double tolerance) const;
 
   /// Rank that owns cell (i, j, k).
   int CellRank(GlobalId i, GlobalId j, GlobalId k) const {

@@ -60,6 +60,8 @@ public:
     if (i < 0 || j < 0 || k < 0 || i >= cells_[0] || j >= cells_[1] || k >= cells_[2]) return false;
     return mask_.empty() || mask_[CellId(i, j, k)] != 0;
   }
+  /// Whether the cell of id `cell` (a cell of the box) exists.
+  bool CellExists(GlobalId cell) const { return mask_.empty() || mask_[cell] != 0; }
   /// Label of cell (i, j, k): 0 where no cell exists, 1 everywhere without a label map.
   CellLabel Label(GlobalId i, GlobalId j, GlobalId k) const {
     if (!CellExists(i, j, k)) return 0;

@@ -375,7 +375,6 @@ std::vector<PetscInt> ForceModel::NonInteriorCells() const {
         cells.push_back(c);
     cells.insert(cells.end(), batches->cells.begin(), batches->cells.end());
   }
-  std::sort(cells.begin(), cells.end());
   return cells;
 }
 

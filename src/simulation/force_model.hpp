@@ -102,7 +102,7 @@ public:
     return {interior_.rows.size(), boundary_.rows.size(), interface_.rows.size()};
   }
   /// The local cells outside the interior class (a cell of that class has all 26 neighbours, of
-  /// its material, and no corner split by a separated face), increasing.
+  /// its material, and no corner split by a separated face), in the order of the hot loop's batches.
   std::vector<PetscInt> NonInteriorCells() const;
   /// Energies only: the hot loop's (its forces are not kept).
   PetscErrorCode ComputeEnergy(Vec positions, ModelEnergy &energy) const;

@@ -51,6 +51,21 @@ PetscErrorCode CheckRemovalRegions(MPI_Comm comm, const Scene &scene, const Latt
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+/// Whether `changed` (the lattice after a change) leaves the most loaded rank of `distributed`'s
+/// partition with more than (1 + rebalance_tolerance) times the mean of the cells: each rank
+/// counts its cells still there. Collective.
+PetscErrorCode Unbalanced(const DistributedLattice &distributed, const Lattice &changed, bool &unbalanced) {
+  PetscFunctionBeginUser;
+  GlobalId left = 0, most;
+  for (GlobalId cell : distributed.CellIds())
+    left += changed.CellExists(cell);
+  PetscCallMPI(MPI_Allreduce(&left, &most, 1, MPI_INT64_T, MPI_MAX, distributed.Comm()));
+  PetscMPIInt size;
+  PetscCallMPI(MPI_Comm_size(distributed.Comm(), &size));
+  unbalanced = (double)most > (1 + rebalance_tolerance) * (double)changed.CellCount() / size;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 /// A scatter from a natural vector of the old lattice to one of `lattice`: each particle of
 /// `lattice` takes the value at natural position from[n] of the old order. Collective.
 PetscErrorCode CreateMigration(const DistributedLattice &lattice, Vec old_natural,
@@ -246,9 +261,8 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   PetscCheck(lattice_.CellCount() > 0, comm_, PETSC_ERR_USER_INPUT,
              "the removals left no cell of the body: make the remove_NAME regions smaller");
   // the partition is kept unless the change leaves a rank with over 10 % more cells than the mean
-  PetscMPIInt size;
-  PetscCallMPI(MPI_Comm_size(comm_, &size));
-  const bool rebalance = distributed_->Partition().Unbalanced(lattice_, size, rebalance_tolerance);
+  bool rebalance;
+  PetscCall(Unbalanced(*distributed_, lattice_, rebalance));
   auto distributed = std::make_unique<DistributedLattice>();
   PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
                                rebalance ? nullptr : &distributed_->Partition()));
