@@ -70,13 +70,24 @@ double RelativeDifference(const std::vector<double> &a, const std::vector<double
   return difference / scale;
 }
 
+// Multiplicity 1 for every spring of the first `count` lanes, in the kernel's layout (spring-major,
+// cell_batch lanes per spring).
+std::vector<unsigned char> AllSprings(int count) {
+  std::vector<unsigned char> multiplicity(element_spring_count * cell_batch, 0);
+  for (int s = 0; s < element_spring_count; ++s)
+    for (int c = 0; c < count; ++c)
+      multiplicity[cell_batch * s + c] = 1;
+  return multiplicity;
+}
+
 TEST(BatchedForces, InverseSquareRootsAreAccurate) {
   alignas(64) double squared[cell_batch], inverse[cell_batch];
   for (double base : {1e-8, 1e-4, 1.0, 3.7, 1e6})
     for (int repeat = 0; repeat < 4; ++repeat) {
       for (int c = 0; c < cell_batch; ++c)
         squared[c] = base * (1.0 + 0.37 * c + 0.11 * repeat);
-      InverseSquareRoots(squared, inverse);
+      for (int h = 0; h < cell_batch; h += lane_width)
+        StoreLanes(inverse + h, InverseSquareRoots(LoadLanes(squared + h)));
       for (int c = 0; c < cell_batch; ++c)
         EXPECT_NEAR(inverse[c] * std::sqrt(squared[c]), 1.0, 4e-15) << CompiledPath() << " at " << squared[c];
     }
@@ -102,7 +113,7 @@ TEST(BatchedForces, GatheredBatchEqualsElementKernels) {
       const std::vector<double> expected =
           ReferenceForces(constants, positions, corners, count, expected_energy);
       std::vector<double> forces(positions.size(), 0.0);
-      const std::vector<unsigned char> multiplicity(element_spring_count * count, 1);
+      const std::vector<unsigned char> multiplicity = AllSprings(count);
       AddBatchForces<CellClass::boundary, true>(constants, positions.data(), corners.data(), cells.data(),
                                                 count, multiplicity.data(), forces.data(), energy);
       EXPECT_LT(RelativeDifference(forces, expected), 1e-12) << CompiledPath() << ", nu = " << nu;
@@ -131,7 +142,7 @@ TEST(BatchedForces, ContiguousRowEqualsElementKernels) {
   double expected_energy[2] = {0, 0}, energy[2] = {0, 0};
   const std::vector<double> expected = ReferenceForces(constants, positions, corners, count, expected_energy);
   std::vector<double> forces(positions.size(), 0.0);
-  const std::vector<unsigned char> multiplicity(element_spring_count * count, 1);
+  const std::vector<unsigned char> multiplicity = AllSprings(count);
   const int first = 0;
   AddBatchForces<CellClass::boundary, true, int, BatchLayout::contiguous>(
       constants, positions.data(), corners.data(), &first, count, multiplicity.data(), forces.data(), energy);

@@ -21,15 +21,16 @@ namespace mss {
 /// spring they own joins cells of different materials: its summed stiffness). Every batch holds
 /// cells of one material, whose constants it uses.
 struct CellBatches {
-  std::vector<PetscInt> rows;                  ///< first cell of each contiguous row of 8 cells
-  std::vector<std::uint16_t> row_materials;    ///< material of each row
-  std::vector<PetscInt> cells;                 ///< the other cells, in batches of up to 8
-  std::vector<size_t> batch_starts;            ///< first entry of cells of each batch
-  std::vector<std::uint16_t> batch_materials;  ///< material of each batch
-  std::vector<unsigned char> row_multiplicity; ///< boundary: 28 per cell of rows (8 per row)
-  std::vector<unsigned char> multiplicity;     ///< boundary: 28 per entry of cells
-  std::vector<double> row_stiffness;           ///< interface: 28 per cell of rows
-  std::vector<double> stiffness;               ///< interface: 28 per entry of cells
+  std::vector<PetscInt> rows;                 ///< first cell of each contiguous row of 8 cells
+  std::vector<std::uint16_t> row_materials;   ///< material of each row
+  std::vector<PetscInt> cells;                ///< the other cells, in batches of up to 8
+  std::vector<size_t> batch_starts;           ///< first entry of cells of each batch
+  std::vector<std::uint16_t> batch_materials; ///< material of each batch
+  // Spring data per batch: 28 springs x 8 lanes (a lane per cell of the batch, zero past its cells).
+  std::vector<unsigned char> row_multiplicity; ///< boundary: per row
+  std::vector<unsigned char> multiplicity;     ///< boundary: per gathered batch
+  std::vector<double> row_stiffness;           ///< interface: per row
+  std::vector<double> stiffness;               ///< interface: per gathered batch
 
   size_t BatchCount() const { return rows.size() + batch_starts.size(); }
   size_t BatchSize(size_t batch) const {

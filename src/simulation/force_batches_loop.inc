@@ -23,7 +23,7 @@ void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, doub
         a.pressure, cell_class == CellClass::interface ? batches.row_stiffness.data() + offset : nullptr);
   }
   for (size_t b = 0; b < batches.batch_starts.size(); ++b) {
-    const size_t start = batches.batch_starts[b], offset = (size_t)springs * start;
+    const size_t start = batches.batch_starts[b], offset = (size_t)springs * cell_batch * b;
     AddBatchForces<cell_class, with_energy>(
         a.constants[batches.batch_materials[b]], a.positions, a.corners, batches.cells.data() + start,
         (int)batches.BatchSize(b), cell_class == CellClass::boundary ? batches.multiplicity.data() + offset : nullptr,

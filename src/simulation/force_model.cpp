@@ -137,6 +137,21 @@ struct ClassEntry {
   size_t data;
 };
 
+/// Reorders spring data of cells (element_spring_count values per cell, in batch order) into the
+/// hot loop's layout: per batch (cells starts[b] .. starts[b + 1] - 1) element_spring_count springs
+/// of cell_batch lanes each, zero in the lanes past the batch's cells. Empty data stays empty.
+template <typename Value>
+std::vector<Value> SpringMajor(const std::vector<Value> &per_cell, const std::vector<size_t> &starts) {
+  if (per_cell.empty()) return {};
+  std::vector<Value> lanes((size_t)element_spring_count * cell_batch * (starts.size() - 1), Value(0));
+  for (size_t b = 0; b + 1 < starts.size(); ++b)
+    for (size_t c = 0; c < starts[b + 1] - starts[b]; ++c)
+      for (int s = 0; s < element_spring_count; ++s)
+        lanes[((size_t)element_spring_count * b + s) * cell_batch + c] =
+            per_cell[(size_t)element_spring_count * (starts[b] + c) + s];
+  return lanes;
+}
+
 /// Splits a class list (in order) into row batches (8 consecutive entries with consecutive cells,
 /// one key, contiguous corners) and gathered batches of one material for the rest.
 void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<OwnedSprings> &springs,
@@ -190,6 +205,14 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
     batches.cells.push_back(rest[n].cell);
     append(rest[n], false);
   }
+  std::vector<size_t> row_starts(batches.rows.size() + 1), starts = batches.batch_starts;
+  for (size_t r = 0; r < row_starts.size(); ++r)
+    row_starts[r] = r * cell_batch;
+  starts.push_back(batches.cells.size());
+  batches.row_multiplicity = SpringMajor(batches.row_multiplicity, row_starts);
+  batches.multiplicity = SpringMajor(batches.multiplicity, starts);
+  batches.row_stiffness = SpringMajor(batches.row_stiffness, row_starts);
+  batches.stiffness = SpringMajor(batches.stiffness, starts);
 }
 
 /// Calls visit(i, j, k) for the up to 4 cells that share `spring` of cell `index` (offsets 0 or

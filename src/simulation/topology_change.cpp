@@ -261,7 +261,7 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   PetscCheck(lattice_.CellCount() > 0, comm_, PETSC_ERR_USER_INPUT,
              "the removals left no cell of the body: make the remove_NAME regions smaller");
   // the partition is kept unless the change leaves a rank with over 10 % more cells than the mean
-  bool rebalance;
+  bool rebalance = false;
   PetscCall(Unbalanced(*distributed_, lattice_, rebalance));
   auto distributed = std::make_unique<DistributedLattice>();
   PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
