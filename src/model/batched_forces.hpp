@@ -273,12 +273,17 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
     if constexpr (cell_class != CellClass::interior) {
       const std::array<double, 3> shares = SpringShares(constants);
       for (int s = 0; s < element_spring_count; ++s) {
-        if constexpr (cell_class == CellClass::interface)
-          stiffness[s] = LoadLanes(spring_stiffness + B * s + W * h);
-        else
-          stiffness[s] = LoadByteLanes(multiplicity + B * s + W * h) * shares[(int)element_springs[s].kind];
-        for (int c = 0; c < W; ++c)
-          evaluated[s] |= stiffness[s][c] != 0;
+        if constexpr (cell_class == CellClass::interface) {
+          const double *values = spring_stiffness + B * s + W * h;
+          stiffness[s] = LoadLanes(values);
+          for (int c = 0; c < W; ++c)
+            evaluated[s] |= values[c] != 0;
+        } else {
+          const unsigned char *values = multiplicity + B * s + W * h;
+          stiffness[s] = LoadByteLanes(values) * shares[(int)element_springs[s].kind];
+          for (int c = 0; c < W; ++c)
+            evaluated[s] |= values[c] != 0;
+        }
       }
     }
     Lanes batch_energies[2] = {Broadcast(0.0), Broadcast(0.0)};

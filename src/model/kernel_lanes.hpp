@@ -56,9 +56,11 @@ MSS_KERNEL_INLINE void StoreLanes(double *target, Lanes lanes) {
 /// Lanes from lane_width bytes (spring multiplicities).
 MSS_KERNEL_INLINE Lanes LoadByteLanes(const unsigned char *source) {
   using ByteLanes = unsigned char __attribute__((vector_size(lane_width)));
+  using IntegerLanes = int __attribute__((vector_size(lane_width * sizeof(int))));
   ByteLanes bytes;
   std::memcpy(&bytes, source, sizeof bytes);
-  return __builtin_convertvector(bytes, Lanes);
+  // through 32-bit integers: zero extension and one vector conversion (direct, GCC converts lane by lane)
+  return __builtin_convertvector(__builtin_convertvector(bytes, IntegerLanes), Lanes);
 }
 
 /// 1 / sqrt(squared) in every lane. With AVX-512: the 14-bit estimate (vrsqrt14pd) refined by two
