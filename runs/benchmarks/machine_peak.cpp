@@ -18,20 +18,25 @@ double Seconds() {
   return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
 }
 
-// 12 independent chains a = a x + y; returns GFlop/s (2 flops per lane per multiply-add).
+// 12 independent chains a = a x + y; returns GFlop/s (2 flops per lane per multiply-add). The
+// accumulators are 12 named variables with different start values, not an array: at -O2 GCC
+// keeps an array in memory, and the loop then measures the latency of a store and a load, not the
+// multiply-add units (a third of the peak on this machine); equal start values would let it merge
+// the chains into one.
 #define MSS_FMA_RATE(NAME, TARGET, VECTOR, LANES, SET, FMA, ADD)                                             \
   __attribute__((target(TARGET))) double NAME(long iterations) {                                             \
-    VECTOR acc[12], x = SET(1.0000001), y = SET(0.9999999);                                                  \
-    for (auto &a : acc)                                                                                      \
-      a = SET(0.0);                                                                                          \
+    const VECTOR x = SET(1.0000001), y = SET(0.9999999);                                                     \
+    VECTOR a0 = SET(0.0), a1 = SET(0.1), a2 = SET(0.2), a3 = SET(0.3), a4 = SET(0.4), a5 = SET(0.5),         \
+           a6 = SET(0.6), a7 = SET(0.7), a8 = SET(0.8), a9 = SET(0.9), a10 = SET(1.0), a11 = SET(1.1);       \
     const double start = Seconds();                                                                          \
-    for (long i = 0; i < iterations; ++i)                                                                    \
-      for (auto &a : acc)                                                                                    \
-        a = FMA(a, x, y);                                                                                    \
+    for (long i = 0; i < iterations; ++i) {                                                                  \
+      a0 = FMA(a0, x, y), a1 = FMA(a1, x, y), a2 = FMA(a2, x, y), a3 = FMA(a3, x, y);                        \
+      a4 = FMA(a4, x, y), a5 = FMA(a5, x, y), a6 = FMA(a6, x, y), a7 = FMA(a7, x, y);                        \
+      a8 = FMA(a8, x, y), a9 = FMA(a9, x, y), a10 = FMA(a10, x, y), a11 = FMA(a11, x, y);                    \
+    }                                                                                                        \
     const double seconds = Seconds() - start;                                                                \
-    VECTOR sum = acc[0];                                                                                     \
-    for (int k = 1; k < 12; ++k)                                                                             \
-      sum = ADD(sum, acc[k]);                                                                                \
+    const VECTOR sum = ADD(ADD(ADD(ADD(a0, a1), ADD(a2, a3)), ADD(ADD(a4, a5), ADD(a6, a7))),                \
+                           ADD(ADD(a8, a9), ADD(a10, a11)));                                                 \
     alignas(64) double lanes[LANES];                                                                         \
     std::memcpy(lanes, &sum, sizeof(sum));                                                                   \
     volatile double sink = lanes[0];                                                                         \
