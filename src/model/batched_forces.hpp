@@ -45,10 +45,20 @@ inline std::array<double, 3> RestLengths(const ElementConstants &constants) {
 /// Corner positions and forces of a batch, x[component][corner] with a lane per cell.
 using BatchCorners = Lanes[3][corner_count];
 
-/// One spring's force k (L - L0) / L along it, added to both ends (and its energy).
+/// What a batch's forces are made of, computed from all three components of its corners first:
+/// each spring's scale k (L - L0) / L, and the volume term's -pressure/4 times the cross products
+/// yz, zx, xy of its averaged edge vectors (per component). The forces are then summed one
+/// component at a time (ComponentForces), so that a component's 8 corner positions and forces and
+/// these scales fit the registers.
+struct BatchScales {
+  Lanes spring[element_spring_count]; ///< interior batches: by owned spring (interior_springs order)
+  Lanes volume[3][3];                 ///< [component][yz, zx, xy]
+};
+
+/// One spring's scale k (L - L0) / L (and its energy).
 template <bool with_energy>
-MSS_KERNEL_INLINE void AddSpringForce(const BatchCorners &x, int i, int j, double rest, Lanes stiffness,
-                                      BatchCorners &f, Lanes &energy) {
+MSS_KERNEL_INLINE Lanes SpringScale(const BatchCorners &x, int i, int j, double rest, Lanes stiffness,
+                                    Lanes &energy) {
   const Lanes dx = x[0][j] - x[0][i], dy = x[1][j] - x[1][i], dz = x[2][j] - x[2][i];
   const Lanes squared = dx * dx + dy * dy + dz * dz;
   const Lanes inverse = InverseSquareRoots(squared);
@@ -56,19 +66,15 @@ MSS_KERNEL_INLINE void AddSpringForce(const BatchCorners &x, int i, int j, doubl
     const Lanes stretch = squared * inverse - rest;
     energy += 0.5 * stiffness * stretch * stretch;
   }
-  const Lanes scale = stiffness * (1.0 - rest * inverse);
-  f[0][i] += scale * dx, f[1][i] += scale * dy, f[2][i] += scale * dz;
-  f[0][j] -= scale * dx, f[1][j] -= scale * dy, f[2][j] -= scale * dz;
+  return stiffness * (1.0 - rest * inverse);
 }
 
-/// The volume term of a batch with pressure `scale_source`: the cells' own s (V - V0), or the
-/// given one. Averaged edge vectors e[axis][component] by a butterfly over the corners
-/// (a = i + 2 j + 4 k): sums and differences along i, then along j and k; the force on corner a is
-/// -pressure/4 (s_i yz + s_j zx + s_k xy) with the corner's sides s = +-1, by the same butterfly
-/// backwards.
+/// The volume term's scales with the cells' own pressure s (V - V0), or the given one. Averaged
+/// edge vectors e[axis][component] by a butterfly over the corners (a = i + 2 j + 4 k): sums and
+/// differences along i, then along j and k.
 template <bool with_energy, bool from_given>
-MSS_KERNEL_INLINE void AddVolumeForces(const ElementConstants &constants, const BatchCorners &x, Lanes given,
-                                       BatchCorners &f, Lanes &energy) {
+MSS_KERNEL_INLINE void VolumeScales(const ElementConstants &constants, const BatchCorners &x, Lanes given,
+                                    Lanes (&volume)[3][3], Lanes &energy) {
   Lanes e[3][3];
   for (int d = 0; d < 3; ++d) {
     const Lanes *v = x[d];
@@ -91,41 +97,69 @@ MSS_KERNEL_INLINE void AddVolumeForces(const ElementConstants &constants, const 
     scale = -0.25 * given;
   else
     scale = -0.25 * (constants.volume_energy_scale * change);
-  for (int d = 0; d < 3; ++d) {
-    const Lanes u = scale * yz[d], v = scale * zx[d], w = scale * xy[d];
-    const Lanes plus = u + v, minus = u - v; // s_i = s_j, s_i = -s_j
-    const Lanes ppp = plus + w, ppm = plus - w, pmp = minus + w, pmm = minus - w;
-    f[d][7] += ppp, f[d][3] += ppm, f[d][5] += pmp, f[d][1] += pmm; // s_i = +1
-    f[d][0] -= ppp, f[d][4] -= ppm, f[d][2] -= pmp, f[d][6] -= pmm; // s_i = -1
-  }
+  for (int d = 0; d < 3; ++d)
+    volume[d][0] = scale * yz[d], volume[d][1] = scale * zx[d], volume[d][2] = scale * xy[d];
 }
 
-/// The spring and volume forces of one batch from its corner positions x into f (zero on entry).
-/// Interior batches evaluate the 13 springs they own with bulk stiffness; the others every spring
-/// whose stiffness (stiffness[s], per lane) is nonzero in some lane (evaluated[s]).
+/// The scales of one batch. Interior batches evaluate the 13 springs they own with bulk
+/// stiffness; the others every spring whose stiffness (stiffness[s], per lane) is nonzero in some
+/// lane (evaluated[s]).
 template <CellClass cell_class, bool with_energy, bool from_given>
-MSS_KERNEL_INLINE void BatchCellForces(const ElementConstants &constants, const BatchCorners &x,
-                                       const Lanes *stiffness, const bool *evaluated, Lanes given,
-                                       BatchCorners &f, Lanes energies[2]) {
+MSS_KERNEL_INLINE void ComputeBatchScales(const ElementConstants &constants, const BatchCorners &x,
+                                          const Lanes *stiffness, const bool *evaluated, Lanes given,
+                                          BatchScales &scales, Lanes energies[2]) {
   const std::array<double, 3> shares = SpringShares(constants), rests = RestLengths(constants);
   if constexpr (cell_class == CellClass::interior) {
     constexpr double sharing[3] = {4, 2, 1}; // cells sharing an edge, a face diagonal, an inner diagonal
     Unrolled(std::make_integer_sequence<int, interior_spring_count>{}, [&](auto n) MSS_KERNEL_LAMBDA {
       constexpr ElementSpring spring = element_springs[interior_springs[n]];
       const int kind = (int)spring.kind;
-      AddSpringForce<with_energy>(x, spring.first, spring.second, rests[kind],
-                                  Broadcast(sharing[kind] * shares[kind]), f, energies[0]);
+      scales.spring[n] = SpringScale<with_energy>(x, spring.first, spring.second, rests[kind],
+                                                  Broadcast(sharing[kind] * shares[kind]), energies[0]);
     });
   } else {
     Unrolled(std::make_integer_sequence<int, element_spring_count>{}, [&](auto s) MSS_KERNEL_LAMBDA {
       constexpr ElementSpring spring = element_springs[s];
-      if (evaluated[s])
-        AddSpringForce<with_energy>(x, spring.first, spring.second, rests[(int)spring.kind], stiffness[s], f,
-                                    energies[0]);
+      scales.spring[s] = evaluated[s]
+                             ? SpringScale<with_energy>(x, spring.first, spring.second,
+                                                        rests[(int)spring.kind], stiffness[s], energies[0])
+                             : Broadcast(0.0);
     });
   }
   if (constants.has_volume_correction)
-    AddVolumeForces<with_energy, from_given>(constants, x, given, f, energies[1]);
+    VolumeScales<with_energy, from_given>(constants, x, given, scales.volume, energies[1]);
+}
+
+/// Component d of the forces on the 8 corners: each spring's scale times its difference along d
+/// on both ends, then the volume term: scale (s_i yz + s_j zx + s_k xy) on corner a with the
+/// corner's sides s = +-1, by the butterfly backwards.
+template <CellClass cell_class>
+MSS_KERNEL_INLINE void ComponentForces(const BatchCorners &x, int d, const BatchScales &scales,
+                                       const bool *evaluated, bool has_volume_correction,
+                                       Lanes (&f)[corner_count]) {
+  for (int a = 0; a < corner_count; ++a)
+    f[a] = Broadcast(0.0);
+  const Lanes *p = x[d];
+  if constexpr (cell_class == CellClass::interior)
+    Unrolled(std::make_integer_sequence<int, interior_spring_count>{}, [&](auto n) MSS_KERNEL_LAMBDA {
+      constexpr ElementSpring spring = element_springs[interior_springs[n]];
+      const Lanes delta = p[spring.second] - p[spring.first];
+      f[spring.first] += scales.spring[n] * delta, f[spring.second] -= scales.spring[n] * delta;
+    });
+  else
+    Unrolled(std::make_integer_sequence<int, element_spring_count>{}, [&](auto s) MSS_KERNEL_LAMBDA {
+      constexpr ElementSpring spring = element_springs[s];
+      if (evaluated[s]) {
+        const Lanes delta = p[spring.second] - p[spring.first];
+        f[spring.first] += scales.spring[s] * delta, f[spring.second] -= scales.spring[s] * delta;
+      }
+    });
+  if (!has_volume_correction) return;
+  const Lanes u = scales.volume[d][0], v = scales.volume[d][1], w = scales.volume[d][2];
+  const Lanes plus = u + v, minus = u - v; // s_i = s_j, s_i = -s_j
+  const Lanes ppp = plus + w, ppm = plus - w, pmp = minus + w, pmm = minus - w;
+  f[7] += ppp, f[3] += ppm, f[5] += pmp, f[1] += pmm; // s_i = +1
+  f[0] -= ppp, f[4] -= ppm, f[2] -= pmp, f[6] -= pmm; // s_i = -1
 }
 
 /// Corner positions of a batch in memory, x[component][corner][cell].
@@ -206,22 +240,32 @@ MSS_KERNEL_INLINE void LoadRowCornerLanes(const double *positions, const Index *
       x[d][2 * r] = row[d], x[d][2 * r + 1] = ShiftDown(row[d], p[3 * cell_batch + d]);
   }
 }
+/// Row sums of component d (corners 2r and 2r + 1 of row r: cell_batch + 1 particles) into sums.
+MSS_KERNEL_INLINE void RowSumLanes(const Lanes (&f)[corner_count], int d,
+                                   double (&sums)[corner_count / 2][3][cell_batch + 1]) {
+  for (int r = 0; r < corner_count / 2; ++r) {
+    StoreLanes(sums[r][d], f[2 * r] + ShiftUp(f[2 * r + 1]));
+    sums[r][d][cell_batch] = f[2 * r + 1][cell_batch - 1];
+  }
+}
 template <typename Index>
-MSS_KERNEL_INLINE void AddRowForceLanes(const BatchCorners &f, double *forces, const Index *first_corners) {
+MSS_KERNEL_INLINE void AddRowSums(const double (&sums)[corner_count / 2][3][cell_batch + 1], double *forces,
+                                  const Index *first_corners) {
   for (int r = 0; r < corner_count / 2; ++r) {
     double *target = forces + 3 * first_corners[2 * r];
-    Lanes row[3];
-    for (int d = 0; d < 3; ++d)
-      row[d] = f[d][2 * r] + ShiftUp(f[d][2 * r + 1]);
+    const Lanes row[3] = {LoadLanes(sums[r][0]), LoadLanes(sums[r][1]), LoadLanes(sums[r][2])};
     AddToParticleRow(target, row);
     for (int d = 0; d < 3; ++d)
-      target[3 * cell_batch + d] += f[d][2 * r + 1][cell_batch - 1];
+      target[3 * cell_batch + d] += sums[r][d][cell_batch];
   }
 }
 #else
 // Never instantiated without AVX-512 (a row batch is then more than one register).
 template <typename Index> void LoadRowCornerLanes(const double *, const Index *, BatchCorners &) {}
-template <typename Index> void AddRowForceLanes(const BatchCorners &, double *, const Index *) {}
+inline void RowSumLanes(const Lanes (&)[corner_count], int, double (&)[corner_count / 2][3][cell_batch + 1]) {
+}
+template <typename Index>
+void AddRowSums(const double (&)[corner_count / 2][3][cell_batch + 1], double *, const Index *) {}
 #endif
 
 /// Adds the forces of `count` (<= cell_batch) cells to `forces`, and, when with_energy, their
@@ -256,17 +300,15 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
   if (pressure)
     for (int c = 0; c < B; ++c)
       given[c] = pressure[contiguous ? cells[0] + c : cells[c < count ? c : 0]];
+  alignas(64) double row_sums[in_registers ? corner_count / 2 : 1][3][B + 1];
   for (int h = 0; h < B / W; ++h) {
-    BatchCorners x, f;
+    BatchCorners x;
     if constexpr (in_registers)
       LoadRowCornerLanes(positions, corners + 8 * cells[0], x);
     else
       for (int d = 0; d < 3; ++d)
         for (int a = 0; a < corner_count; ++a)
           x[d][a] = LoadLanes(&x_memory[d][a][W * h]);
-    for (int d = 0; d < 3; ++d)
-      for (int a = 0; a < corner_count; ++a)
-        f[d][a] = Broadcast(0.0);
     // Non-interior classes: the stiffness of each spring per lane, and whether any lane has one.
     Lanes stiffness[cell_class == CellClass::interior ? 1 : element_spring_count];
     bool evaluated[element_spring_count] = {};
@@ -286,25 +328,30 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
         }
       }
     }
+    BatchScales scales;
     Lanes batch_energies[2] = {Broadcast(0.0), Broadcast(0.0)};
     if (pressure)
-      BatchCellForces<cell_class, with_energy, true>(constants, x, stiffness, evaluated,
-                                                     LoadLanes(given + W * h), f, batch_energies);
+      ComputeBatchScales<cell_class, with_energy, true>(constants, x, stiffness, evaluated,
+                                                        LoadLanes(given + W * h), scales, batch_energies);
     else
-      BatchCellForces<cell_class, with_energy, false>(constants, x, stiffness, evaluated, Broadcast(0.0), f,
-                                                      batch_energies);
+      ComputeBatchScales<cell_class, with_energy, false>(constants, x, stiffness, evaluated, Broadcast(0.0),
+                                                         scales, batch_energies);
     if constexpr (with_energy)
       for (int c = 0; c < W && W * h + c < count; ++c) {
         energies[0] += batch_energies[0][c];
         energies[1] += batch_energies[1][c];
       }
-    if constexpr (in_registers)
-      AddRowForceLanes(f, forces, corners + 8 * cells[0]);
-    else
-      for (int d = 0; d < 3; ++d)
+    for (int d = 0; d < 3; ++d) {
+      Lanes f[corner_count];
+      ComponentForces<cell_class>(x, d, scales, evaluated, constants.has_volume_correction, f);
+      if constexpr (in_registers)
+        RowSumLanes(f, d, row_sums);
+      else
         for (int a = 0; a < corner_count; ++a)
-          StoreLanes(&f_memory[d][a][W * h], f[d][a]);
+          StoreLanes(&f_memory[d][a][W * h], f[a]);
+    }
   }
+  if constexpr (in_registers) AddRowSums(row_sums, forces, corners + 8 * cells[0]);
   if constexpr (!in_registers) {
     if constexpr (contiguous)
       AddRowForces(f_memory, forces, corners + 8 * cells[0]);
