@@ -19,12 +19,19 @@ namespace {
 class VerletFormulation : public Formulation {
 public:
   using Formulation::Formulation;
-  ~VerletFormulation() override { VecDestroy(&state_); }
+  ~VerletFormulation() override {
+    VecDestroy(&state_);
+    VecDestroy(&inverse_mass_);
+  }
   bool IsExplicit() const override { return true; }
 
   PetscErrorCode Setup(TS ts, const RestartData &, const LinearSolverSetup &) override {
     PetscFunctionBeginUser;
     PetscCall(CreatePackedState(&state_));
+    // 1/m once: a division per coordinate and step cost as much as the rest of the pass
+    PetscCall(VecDuplicate(system_.LumpedMass(), &inverse_mass_));
+    PetscCall(VecCopy(system_.LumpedMass(), inverse_mass_));
+    PetscCall(VecReciprocal(inverse_mass_));
     PetscCall(VerletSetStepFunction(ts, Step, this));
     PetscCall(TSSetSolution(ts, state_));
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -74,20 +81,20 @@ private:
     PetscCall(system_.Conditions().SetPositions(positions_, time + half, 0.0, false));
     system_.MoveTools(time + half);
     PetscCall(system_.ComputeForces(positions_, damped ? velocity_ : nullptr, forces_));
-    const PetscScalar *force, *mass;
+    const PetscScalar *force, *inverse_mass;
     PetscScalar *u, *midpoint;
     PetscCall(VecGetArray(state, &u));
     PetscCall(VecGetArrayRead(forces_, &force));
-    PetscCall(VecGetArrayRead(system_.LumpedMass(), &mass));
+    PetscCall(VecGetArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecGetArray(positions_, &midpoint));
     PetscScalar *position = u, *velocity = u + n;
     for (PetscInt q = 0; q < n; ++q) {
-      velocity[q] += step * force[q] / mass[q];
+      velocity[q] += step * force[q] * inverse_mass[q];
       position[q] = midpoint[q] + half * velocity[q];
       midpoint[q] = position[q] + half * velocity[q]; // the next step's midpoint
     }
     PetscCall(VecRestoreArray(positions_, &midpoint));
-    PetscCall(VecRestoreArrayRead(system_.LumpedMass(), &mass));
+    PetscCall(VecRestoreArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecRestoreArrayRead(forces_, &force));
     PetscCall(VecRestoreArray(state, &u));
     midpoint_valid_ = true;
@@ -96,7 +103,7 @@ private:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
-  Vec state_ = nullptr;
+  Vec state_ = nullptr, inverse_mass_ = nullptr; ///< inverse_mass_: 1 / lumped mass per coordinate
   bool midpoint_valid_ = false; ///< positions_ holds the midpoint of the step at midpoint_time_
   double midpoint_time_ = 0, midpoint_step_ = 0;
 };
