@@ -13,6 +13,9 @@
 
 #include <array>
 
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi" // Lanes by value: see kernel_lanes.hpp
+
 namespace mss {
 inline namespace MSS_SIMD_NAMESPACE {
 
@@ -362,3 +365,5 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
 
 } // namespace MSS_SIMD_NAMESPACE
 } // namespace mss
+
+#pragma GCC diagnostic pop

@@ -14,6 +14,12 @@
 #include <immintrin.h>
 #endif
 
+// Lanes never cross a call (everything the kernel uses is inlined into it), so the ABI of passing
+// them, which depends on the instruction set, does not matter: -Wpsabi is off in this header and
+// in batched_forces.hpp, not beyond.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wpsabi"
+
 namespace mss {
 inline namespace MSS_SIMD_NAMESPACE {
 
@@ -31,9 +37,6 @@ static_assert(cell_batch % lane_width == 0, "a batch is a whole number of regist
 
 /// One register of lanes, a cell of the (sub-)batch each.
 using Lanes = double __attribute__((vector_size(lane_width * sizeof(double))));
-// Lanes never cross a call (everything the kernel uses is inlined into it), so the ABI of passing
-// them, which depends on the instruction set, does not matter.
-#pragma GCC diagnostic ignored "-Wpsabi"
 /// The kernel's helpers are inlined whatever the compiler's size heuristics say: inlined, the
 /// arrays of lanes they share can stay in registers; called, they go through memory.
 #define MSS_KERNEL_INLINE inline __attribute__((always_inline))
@@ -131,3 +134,5 @@ MSS_KERNEL_INLINE Lanes ShiftUp(Lanes lanes) {
 
 } // namespace MSS_SIMD_NAMESPACE
 } // namespace mss
+
+#pragma GCC diagnostic pop
