@@ -9,12 +9,14 @@
    exponent of F(d) is 1.5 +- 0.25, and every load step converges within 20 Newton iterations
    (3 where the set of particles in contact does not change; more where it does). Quasi-static
    dynamics (Verlet, the sphere pressed over 0.3 s, mass-damped, 0.2 s to settle) ends with the
-   static force within 1e-3.
+   static force within 1e-3, and so does implicit_volume (the contact implicit) at its default step,
+   at least twice the explicit contact's stable step.
 2. Friction: the pressed block moved sideways slides with a tangential force within 3 % of mu N,
    and, moved less, sticks (tangential force below mu N, its bottom face moving under 3 % of the
    top).
 3. The live loop: runs/tools/tool_client.py drives the probe along a circle against mss at 1 and
-   2 ranks; every sample is answered, the probe touches the tissue, and the two runs' forces
+   2 ranks; every sample is answered with one step (the implicit contact does not bound
+   implicit_volume's step), the probe touches the tissue, and the two runs' forces
    agree within 1e-9 relative (the lockstep protocol makes the run reproducible).
 4. Checkpoints: a frictional capsule dragged along a path, restarted from its mid-run checkpoint,
    ends bitwise where the continuous run ends (same rank count), and within 1e-10 at 1 and 4 vs 2
@@ -85,6 +87,22 @@ def check_hertz(mpiexec, mss, work):
     print("hertz: quasi-static dynamic force %.6e N, static %.6e N" % (quasi_static, forces[-1]))
     if abs(quasi_static / forces[-1] - 1) > 1e-3:
         fail("the quasi-static indentation does not end at the static force")
+    # implicit_volume, the contact implicit: its default step beyond the explicit contact's limit
+    # 2 / sqrt(k / m) (default k = 10 E h / (1 - nu^2), m of a corner particle rho h^3 / 8)
+    implicit = os.path.join(work, "hertz-implicit-volume")
+    run(mpiexec, mss, 2, os.path.join(TOOLS, "hertz_indentation.yaml"), implicit,
+        ["-problem", "dynamic", "-ts_type", "implicit_volume", "-ts_max_time", "0.5", "-tool_probe_ramp", "0.3",
+         "-damping_mass", "30", "-output_interval", "0"])
+    s = summary(implicit)
+    h, k = 1e-3, 10 * E * 1e-3 / (1 - nu * nu)
+    contact_limit = 2 / math.sqrt(k / (1000 * h ** 3 / 8))
+    implicit_force = 4 * s["tools"]["probe"]["force"][2]
+    print("hertz: implicit_volume, dt %.3g s (%.2f times the explicit contact limit %.3g s): force %.6e N" %
+          (s["dt"], s["dt"] / contact_limit, contact_limit, implicit_force))
+    if s["dt"] < 2 * contact_limit:
+        fail("implicit_volume's step is still bounded by the contact stiffness")
+    if abs(implicit_force / forces[-1] - 1) > 1e-3:
+        fail("the quasi-static indentation with implicit_volume does not end at the static force")
 
 
 def check_friction(mpiexec, mss, work):
@@ -130,6 +148,8 @@ def live_run(mpiexec, mss, work, ranks):
         fail("the live loop answered %d samples of 150" % len(samples))
     if samples[:, 7].max() < 3 or np.abs(samples[:, 3]).max() <= 0:
         fail("the probe never pressed on the tissue")
+    if summary(directory)["dt"] < 1e-3 * (1 - 1e-9):
+        fail("the live loop takes more than one step per 1 ms sample (dt %g s)" % summary(directory)["dt"])
     return samples
 
 

@@ -9,7 +9,8 @@ a series in chi = sqrt(R d) / t; the block's finite width is in neither referenc
 exponent of F(d) fitted over the deeper half; writes docs/images/hertz_indentation.png.
 --reuse takes the histories of an earlier run in --work instead of running mss again; --scale S
 makes the block S times wider and thicker (the finite-size part of the difference to Hertz), and
---nu picks the Poisson's ratios.
+--nu picks the Poisson's ratios, --refinements the values of R/h, --options adds mss options (a linear
+solver for the large blocks).
 
   runs/validation/hertz_indentation.py --mss build/mss --mpiexec "mpirun -n 2" --work /tmp/hertz
 """
@@ -41,14 +42,14 @@ def run(args, nu, refinement):
     cells = [round(2.4 * args.scale * refinement), round(2.4 * args.scale * refinement),
              round(1.6 * args.scale * refinement)]
     top = cells[2] * h
-    directory = os.path.join(args.work, "nu%g-h%d" % (nu, refinement) + ("-scale%g" % args.scale if args.scale != 1 else ""))
+    directory = os.path.join(args.work, "nu%g-h%g" % (nu, refinement) + ("-scale%g" % args.scale if args.scale != 1 else ""))
     command = shlex.split(args.mpiexec) + [
         args.mss, "run", "-lattice_cells", ",".join(map(str, cells)), "-lattice_spacing", repr(h),
         "-material_E", repr(E), "-material_nu", repr(nu), "-bc_x0", "roller", "-bc_y0", "roller", "-bc_z0", "fixed",
         "-problem", "static", "-load_steps", "8", "-tools", "probe", "-tool_probe_shape", "sphere",
         "-tool_probe_radius", repr(R), "-tool_probe_position", "0,0,%r" % (top + R),
         "-tool_probe_displacement", "0,0,%r" % (-0.1 * R), "-output_interval", "1", "-output_dir", directory,
-        "-output_overwrite", "true", "-progress_interval", "0"]
+        "-output_overwrite", "true", "-progress_interval", "0"] + shlex.split(args.options)
     history = os.path.join(directory, "history.csv")
     if args.reuse and os.path.exists(history):
         stdout = open(os.path.join(directory, "stdout.txt")).read() if os.path.exists(
@@ -79,6 +80,7 @@ def main():
     parser.add_argument("--reuse", action="store_true")
     parser.add_argument("--scale", type=float, default=1.0)
     parser.add_argument("--nu", default="0.3,0.49")
+    parser.add_argument("--options", default="", help="more mss options, e.g. \"-linear_solver cell_multigrid\"")
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "..", "docs", "images",
                                                          "hertz_indentation.png"))
     args = parser.parse_args()
@@ -87,10 +89,10 @@ def main():
           "exponent | Newton iterations per load step |")
     print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for nu in [float(v) for v in args.nu.split(",")]:
-        for refinement in [int(r) for r in args.refinements.split(",")]:
+        for refinement in [float(r) for r in args.refinements.split(",")]:
             depth, force, hertz, layer, exponent, iterations = run(args, nu, refinement)
             results[(nu, refinement)] = (depth, force, hertz)
-            print("| %g | %d | %s | %s | %.3f | %s |" % (nu, refinement,
+            print("| %g | %g | %s | %s | %.3f | %s |" % (nu, refinement,
                                                        " | ".join("%.3f" % (force / hertz)[n] for n in (1, 3, 5, 7)),
                                                        " | ".join("%.3f" % (force / layer)[n] for n in (1, 3, 5, 7)),
                                                        exponent, ",".join(map(str, iterations))), flush=True)
@@ -103,7 +105,7 @@ def main():
     for axis, nu in zip(axes, (0.3, 0.49)):
         for (n, refinement), (depth, force, hertz) in results.items():
             if n == nu:
-                axis.plot(depth / R, force, "o-", label="mss, h = R/%d" % refinement)
+                axis.plot(depth / R, force, "o-", label="mss, h = R/%g" % refinement)
         d = np.linspace(0, 0.1 * R, 50)
         axis.plot(d / R, 4 / 3 * E / (1 - nu * nu) * math.sqrt(R) * d ** 1.5, "k--", label="Hertz (half-space)")
         axis.plot(d / R, 4 / 3 * E / (1 - nu * nu) * math.sqrt(R) * d ** 1.5 * bonded_layer_factor(nu, np.sqrt(R * d) / (1.6 * R)),

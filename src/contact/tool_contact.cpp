@@ -1,6 +1,7 @@
 // Contact with the rigid tools (tool_contact.hpp).
 #include "contact/tool_contact.hpp"
 
+#include "model/implicit_contact.hpp"
 #include "model/tool_mesh.hpp"
 #include "model/tool_motion.hpp"
 
@@ -226,6 +227,52 @@ PetscErrorCode ToolContact::AddForces(Vec positions, Vec forces) const {
   });
   PetscCall(VecRestoreArray(forces, &f));
   PetscCall(VecRestoreArrayRead(positions, &x));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::CollectForces(Vec positions, std::vector<ParticleContactForce> &forces) const {
+  const PetscScalar *x;
+  PetscFunctionBeginUser;
+  forces.clear();
+  PetscCall(VecGetArrayRead(positions, &x));
+  ForEachContact(x, [&](size_t t, PetscInt s, const ContactResponse &response) {
+    forces.push_back({t, s, surface_[s], response.force});
+  });
+  PetscCall(VecRestoreArrayRead(positions, &x));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::SolveImplicit(Vec positions, Vec inverse_mass, double step_squared,
+                                          std::vector<ParticleContactForce> &forces) const {
+  const PetscScalar *w;
+  PetscScalar *x;
+  PetscFunctionBeginUser;
+  PetscCall(VecGetArray(positions, &x));
+  PetscCall(VecGetArrayRead(inverse_mass, &w));
+  for (const ParticleContactForce &contact : forces) // u: the positions without these forces
+    for (int d = 0; d < 3; ++d)
+      x[3 * contact.particle + d] -= step_squared * w[3 * contact.particle + d] * contact.force[d];
+  std::vector<ParticleContactForce> inside;
+  ForEachContact(x, [&](size_t t, PetscInt s, const ContactResponse &) {
+    inside.push_back({t, s, surface_[s], Eigen::Vector3d::Zero()});
+  });
+  const double tolerance = 1e-12 * lattice_->GetLattice().Spacing();
+  static const ContactHistory none;
+  forces.clear();
+  for (const ParticleContactForce &contact : inside) { // in ForEachContact's order: tool by tool
+    const Tool &tool = tools_[contact.tool];
+    Eigen::Map<Eigen::Vector3d> position(x + 3 * contact.particle);
+    if (!(DistanceToTool(tool.description.shape, tool.center, position).gap < 0))
+      continue; // placed out of this tool by an earlier one
+    const ImplicitContactResult result =
+        SolveImplicitContact(tool.law, tool.description.shape, tool.center, position,
+                             Eigen::Map<const Eigen::Vector3d>(w + 3 * contact.particle), step_squared,
+                             tool.history.empty() ? none : tool.history[contact.surface], tolerance);
+    position = result.position;
+    forces.push_back({contact.tool, contact.surface, contact.particle, result.response.force});
+  }
+  PetscCall(VecRestoreArrayRead(inverse_mass, &w));
+  PetscCall(VecRestoreArray(positions, &x));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -26,6 +26,14 @@
 
 namespace mss {
 
+/// The contact force of one tool on one of the rank's surface particles.
+struct ParticleContactForce {
+  size_t tool = 0;
+  PetscInt surface = 0;  ///< index among the rank's surface particles
+  PetscInt particle = 0; ///< owned particle index
+  Eigen::Vector3d force = Eigen::Vector3d::Zero();
+};
+
 /// What a tool feels, after an accepted step.
 struct ToolReport {
   Eigen::Vector3d force = Eigen::Vector3d::Zero(); ///< exerted by the body on the tool (N)
@@ -60,6 +68,15 @@ public:
   PetscErrorCode AddForces(Vec positions, Vec forces) const;
   /// matrix (assembled) += the contact stiffness blocks on the owned particles; reassembles.
   PetscErrorCode AddStiffness(Vec positions, Mat matrix) const;
+  /// The contact forces at positions (ghosted or global), tool by tool.
+  PetscErrorCode CollectForces(Vec positions, std::vector<ParticleContactForce> &forces) const;
+  /// The implicit contact of a step (implicit_volume): forces holds the contact forces that the
+  /// positions (owned entries) include as dt^2 W f; they are taken out, and each particle then
+  /// inside a tool is placed where y = u + dt^2 W f(y) (model/implicit_contact.hpp), tool after
+  /// tool; forces becomes the new contact forces. inverse_mass: W per coordinate (ghosted or
+  /// global), zero on constrained coordinates. Local: no communication.
+  PetscErrorCode SolveImplicit(Vec positions, Vec inverse_mass, double step_squared,
+                               std::vector<ParticleContactForce> &forces) const;
   /// The largest contact stiffness over the mass of a surface particle (1/s^2), for the stable step.
   double LargestFrequencySquared() const { return largest_frequency_squared_; }
 

@@ -402,7 +402,9 @@ PetscErrorCode RunSegment(Simulation &s, bool first, bool &changed) {
   PetscCall(formulation->Setup(ts, s.Restart(), linear_solver));
   const double lattice_omega = MaximumAngularFrequency(
       s.Model().MaterialConstants(), !formulation->VolumeTermImplicit(), formulation->LargestPressure());
-  const double omega = std::sqrt(lattice_omega * lattice_omega + s.System().ContactFrequencySquared());
+  const double contact_squared =
+      formulation->ContactTermImplicit() ? 0.0 : s.System().ContactFrequencySquared();
+  const double omega = std::sqrt(lattice_omega * lattice_omega + contact_squared);
   s.MutableSummary().stable_dt = 2.0 / omega;
   PetscCall(SetDefaults(s, *formulation, 2.0 / omega, ts));
   DynamicRun run;

@@ -51,6 +51,9 @@ public:
   /// Whether the volume correction is outside the explicit part (its stiffness then does not
   /// bound the stable step).
   virtual bool VolumeTermImplicit() const { return false; }
+  /// Whether the tools' contact force is outside the explicit part (its penalty stiffness then
+  /// does not bound the stable step).
+  virtual bool ContactTermImplicit() const { return false; }
   /// The largest cell pressure of the initial state (after Setup) when VolumeTermImplicit: its
   /// geometric stiffness stays explicit and enters the stable step.
   virtual double LargestPressure() const { return 0; }

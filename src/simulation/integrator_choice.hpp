@@ -20,9 +20,12 @@ namespace mss {
 /// 0.5, implicit_volume 0.9 (its measured limit is above 1.35 times the estimate at nu = 0.4999).
 constexpr double verlet_step_fraction = 0.5;
 constexpr double implicit_volume_step_fraction = 0.9;
-/// implicit_volume with a frictional tool: the grasp scene (runs/tools/grasp.yaml) is stable at
-/// 0.83 of the estimate and not at 0.9 (the stick springs and the pressure projection together).
-constexpr double implicit_volume_friction_step_fraction = 0.75;
+/// implicit_volume with a frictional tool (the contact implicit, its stiffness not in the
+/// estimate): the grasp scene (runs/tools/grasp.yaml, mu = 0.5) keeps its grip as with small steps
+/// up to 0.53 of the estimate (squeeze force 4.96 N at 0.36 s, as at 0.19), holds it with 4.6 N at
+/// 0.65 and loses it at 0.75 (the body slips out): the stick springs and the pressure projection
+/// are solved one after the other, not together.
+constexpr double implicit_volume_friction_step_fraction = 0.5;
 /// The step ratio from which implicit_volume is the default.
 constexpr double implicit_volume_step_ratio = 3.0;
 /// A displacement ramp shorter than this many pressure-wave crossings of the body keeps Verlet.

@@ -63,6 +63,8 @@ public:
   PetscErrorCode FromParticleVector(Vec particles);
 
   KSP Solver() const { return solver_; }
+  /// W: the inverse lumped mass per coordinate, zero on constrained coordinates (ghosted).
+  Vec InverseMass() const { return inverse_mass_; }
 
 private:
   PetscErrorCode BuildPattern();

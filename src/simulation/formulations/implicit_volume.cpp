@@ -15,6 +15,12 @@
 // whatever the iteration count; it and F are in checkpoints ("cell_pressure", "start_force") for
 // bitwise restarts. A fixed iteration count, no tolerance test, keeps the arithmetic the same at
 // every rank count.
+// The tools' contact forces are implicit in the same way, particle by particle: the contact force
+// f_n of each particle in contact at x is in F; after the drift, y - dt^2 W f_n is the position
+// without it, and the particle is placed where y = that + dt^2 W f(y), f at y (ToolContact::
+// SolveImplicit, after the drift and after every pressure iteration). Over the step the velocity
+// then receives the contact force of the step's end (Moreau's treatment of contact), so the penalty
+// stiffness does not bound the step; at rest F + f = 0 is again an exact equilibrium.
 #include "simulation/formulation.hpp"
 #include "simulation/formulations/explicit_constraints.hpp"
 #include "simulation/formulations/verlet_ts.hpp"
@@ -38,6 +44,7 @@ public:
   }
   bool IsExplicit() const override { return true; }
   bool VolumeTermImplicit() const override { return true; }
+  bool ContactTermImplicit() const override { return true; }
   double LargestPressure() const override { return largest_pressure_; }
 
   PetscErrorCode Setup(TS ts, const RestartData &restart, const LinearSolverSetup &) override {
@@ -125,14 +132,20 @@ private:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
-  // Newton on the cell pressures with P: end_ (y) and the pressure updated in place.
-  PetscErrorCode CorrectPressure() {
+  // Newton on the cell pressures with P: end_ (y) and the pressure updated in place; the implicit
+  // contact after the drift and after each pressure iteration (contacts_: the forces in end_).
+  PetscErrorCode CorrectPressure(double step) {
     PetscFunctionBeginUser;
+    const bool contact = !system_.Tools().Empty();
+    if (contact)
+      PetscCall(system_.Tools().SolveImplicit(end_, pressure_.InverseMass(), step * step, contacts_));
     for (PetscInt iteration = 0; iteration < iterations_; ++iteration) {
       PetscCall(pressure_.Residual(end_, residual_));
       PetscCall(pressure_.Solve(residual_, correction_));
       PetscCall(VecAXPY(pressure_.Pressure(), 1.0, correction_));
       PetscCall(pressure_.Displace(correction_, end_, work_));
+      if (contact)
+        PetscCall(system_.Tools().SolveImplicit(end_, pressure_.InverseMass(), step * step, contacts_));
     }
     PetscFunctionReturn(PETSC_SUCCESS);
   }
@@ -147,7 +160,13 @@ private:
     PetscCall(Kick(velocity_, 0.5 * step, true, velocity_));
     PetscCall(VecWAXPY(end_, step, velocity_, positions_));
     PetscCall(system_.Conditions().SetPositions(end_, time + step, 0.0, false));
-    PetscCall(CorrectPressure());
+    if (!system_.Tools()
+             .Empty()) { // the contact forces in F (tools at the step's start), then the tools at its end
+      system_.MoveTools(time);
+      PetscCall(system_.Tools().CollectForces(positions_, contacts_));
+      system_.MoveTools(time + step);
+    }
+    PetscCall(CorrectPressure(step));
     PetscCall(VecWAXPY(velocity_, -1.0, positions_, end_)); // dt v_h
     PetscCall(VecScale(velocity_, 1.0 / step));
     PetscCall(system_.Conditions().SetVelocities(velocity_, time + step));
@@ -165,6 +184,7 @@ private:
   bool start_valid_ = false; ///< start_force_ and the gradients belong to the state at start_time_
   double start_time_ = 0;
   Vec residual_ = nullptr, correction_ = nullptr;
+  std::vector<ParticleContactForce> contacts_; ///< the contact forces in end_ (implicit contact)
 };
 
 } // namespace
