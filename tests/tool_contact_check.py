@@ -12,7 +12,8 @@
    static force within 1e-3, and so does implicit_volume (the contact implicit) at its default step,
    at least twice the explicit contact's stable step.
 2. Friction: the pressed block moved sideways slides with a tangential force within 3 % of mu N,
-   and, moved less, sticks (tangential force below mu N, its bottom face moving under 3 % of the
+   Newton converging in at most 8 iterations per load step (the direct solver takes the sliding
+   force's whole derivative: quadratic), and, moved less, sticks (tangential force below mu N, its bottom face moving under 3 % of the
    top).
 3. The live loop: runs/tools/tool_client.py drives the probe along a circle against mss at 1 and
    2 ranks; every sample is answered with one step (the implicit contact does not bound
@@ -109,14 +110,18 @@ def check_friction(mpiexec, mss, work):
     mu = 0.5
     for dx, slides in [(0.003, True), (0.0005, False)]:
         directory = os.path.join(work, "friction-%g" % dx)
-        run(mpiexec, mss, 2, os.path.join(TOOLS, "friction_block.yaml"), directory,
-            ["-bc_z1_displacement", "%g,0,-0.001" % dx])
+        result = run(mpiexec, mss, 2, os.path.join(TOOLS, "friction_block.yaml"), directory,
+                     ["-bc_z1_displacement", "%g,0,-0.001" % dx])
+        iterations = [int(line.split()[-4]) for line in result.stdout.splitlines() if "Newton iterations" in line]
         s = summary(directory)
         force = s["tools"]["floor"]["force"]
         ratio = math.hypot(force[0], force[1]) / abs(force[2])
         bottom = s["faces"]["z0"]["mean_displacement"][0]
-        print("friction: top moved %g m: tangential / normal force %.4f (mu %g), bottom moved %.3g m" %
-              (dx, ratio, mu, bottom))
+        print("friction: top moved %g m: tangential / normal force %.4f (mu %g), bottom moved %.3g m, "
+              "Newton iterations per load step %s" % (dx, ratio, mu, bottom, iterations))
+        if slides and max(iterations) > 8:
+            fail("sliding block: Newton needed %s iterations per load step (more than 8: not quadratic)" %
+                 iterations)
         if slides and abs(ratio / mu - 1) > 0.03:
             fail("sliding block: tangential force %.4f N is not mu N within 3 %%" % ratio)
         if not slides and (ratio > 0.97 * mu or abs(bottom) > 0.03 * dx):

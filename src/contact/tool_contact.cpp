@@ -276,13 +276,15 @@ PetscErrorCode ToolContact::SolveImplicit(Vec positions, Vec inverse_mass, doubl
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode ToolContact::AddStiffness(Vec positions, Mat matrix) const {
+PetscErrorCode ToolContact::AddStiffness(Vec positions, Mat matrix, bool symmetric) const {
   const PetscScalar *x;
   PetscFunctionBeginUser;
   PetscCall(VecGetArrayRead(positions, &x));
   std::vector<std::pair<PetscInt, Eigen::Matrix3d>> blocks;
   ForEachContact(x, [&](size_t, PetscInt s, const ContactResponse &response) {
-    blocks.push_back({lattice_->OwnedOffset() + surface_[s], response.stiffness});
+    blocks.push_back(
+        {lattice_->OwnedOffset() + surface_[s],
+         symmetric ? response.stiffness : Eigen::Matrix3d(response.stiffness + response.unsymmetric)});
   });
   PetscCall(VecRestoreArrayRead(positions, &x));
   for (auto &[row, block] : blocks) {

@@ -67,7 +67,8 @@ public:
   /// forces += contact forces (owned entries of both global vectors).
   PetscErrorCode AddForces(Vec positions, Vec forces) const;
   /// matrix (assembled) += the contact stiffness blocks on the owned particles; reassembles.
-  PetscErrorCode AddStiffness(Vec positions, Mat matrix) const;
+  /// symmetric: without the unsymmetric part of the sliding friction's derivative (CG).
+  PetscErrorCode AddStiffness(Vec positions, Mat matrix, bool symmetric) const;
   /// The contact forces at positions (ghosted or global), tool by tool.
   PetscErrorCode CollectForces(Vec positions, std::vector<ParticleContactForce> &forces) const;
   /// The implicit contact of a step (implicit_volume): forces holds the contact forces that the

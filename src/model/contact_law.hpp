@@ -3,7 +3,9 @@
 // stiffness k_t from the particle's stick point (its anchor, kept in the tool's frame), capped
 // at mu |f_n|: below the cap the particle sticks, at the cap it slips and the anchor follows it.
 // The stiffness returned is the Hessian of the normal energy (exact) plus the tangential spring's
-// (sticking) or the symmetric part of the sliding force's derivative (slipping). Pure function.
+// (sticking) or the symmetric part of the sliding force's derivative (slipping); the rest of the
+// sliding force's derivative (the friction limit growing with the normal force: not symmetric) is
+// apart, for Newton matrices that need not be symmetric (direct solvers). Pure function.
 #pragma once
 
 #include "model/tool_geometry.hpp"
@@ -27,8 +29,11 @@ struct ContactHistory {
 
 struct ContactResponse {
   Eigen::Vector3d force = Eigen::Vector3d::Zero();     ///< on the particle
-  Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero(); ///< - d force / dx (symmetric)
-  double normal_force = 0;                             ///< |f_n| >= 0
+  Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero(); ///< - d force / dx: symmetric part
+  /// - d force / dx = stiffness + unsymmetric (slipping: mu k t n^T, the limit mu k (-gap) along
+  /// the slip direction t growing with the depth; zero otherwise)
+  Eigen::Matrix3d unsymmetric = Eigen::Matrix3d::Zero();
+  double normal_force = 0; ///< |f_n| >= 0
   bool slipping = false;
   ContactHistory history; ///< the state after this contact
 };
@@ -61,6 +66,7 @@ inline ContactResponse EvaluateContact(const ContactLaw &law, const SurfaceDista
   response.slipping = true;
   response.force -= limit * direction;
   response.stiffness += (limit / slip.norm()) * (tangent - direction * direction.transpose());
+  response.unsymmetric = -law.friction * k * direction * n.transpose();
   response.history.anchor = relative - (limit / kt) * direction;
   return response;
 }

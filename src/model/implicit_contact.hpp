@@ -5,7 +5,7 @@
 // (given the friction state of the last accepted step). It is the particle's part of a backward
 // Euler step of the contact force alone: as dt^2 k / m grows the particle is placed on the tool's
 // surface instead of bouncing off a stiff spring, so the contact stiffness does not bound the
-// step. Newton's method on the 3 unknowns, from u, with the contact law's stiffness; a step that
+// step. Newton's method on the 3 unknowns, from u, with the contact law's whole derivative; a step that
 // would leave the tool is halved (out of the tool the force is zero and the iteration would cycle).
 // Pure function.
 #pragma once
@@ -38,7 +38,8 @@ inline ImplicitContactResult SolveImplicitContact(const ContactLaw &law, const T
   for (int iteration = 0; iteration < largest_iterations; ++iteration) {
     const Eigen::Vector3d residual = result.position - u - weight.cwiseProduct(result.response.force);
     const Eigen::Matrix3d jacobian =
-        Eigen::Matrix3d::Identity() + weight.asDiagonal() * result.response.stiffness;
+        Eigen::Matrix3d::Identity() +
+        weight.asDiagonal() * (result.response.stiffness + result.response.unsymmetric);
     Eigen::Vector3d update = jacobian.partialPivLu().solve(residual);
     result.iterations = iteration + 1;
     for (int halving = 0; halving < largest_halvings; ++halving, update *= 0.5) {

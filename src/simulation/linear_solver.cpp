@@ -63,13 +63,11 @@ PetscErrorCode SetDefaultLinearSolver(KSP ksp, Simulation &simulation, GlobalId 
 
 PetscErrorCode ChooseNewtonMatrix(Simulation &simulation, KSP ksp) {
   const JacobianKind kind = simulation.GetScene().jacobian;
-  bool positive = kind == JacobianKind::positive;
+  bool positive = kind == JacobianKind::positive, direct, lu;
   PetscFunctionBeginUser;
-  if (kind == JacobianKind::automatic) {
-    bool direct;
-    PetscCall(IsDirectSolver(ksp, &direct));
-    positive = !direct;
-  }
+  PetscCall(IsDirectSolver(ksp, &direct, &lu));
+  if (kind == JacobianKind::automatic) positive = !direct;
+  simulation.System().SetSymmetricNewtonMatrix(!lu);
   simulation.Model().SetPositiveSemidefiniteHessian(positive);
   simulation.MutableSummary().jacobian = positive ? "positive" : "exact";
   PetscFunctionReturn(PETSC_SUCCESS);

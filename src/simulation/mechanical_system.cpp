@@ -97,7 +97,7 @@ PetscErrorCode MechanicalSystem::ApplyMassAndDamping(double mass_shift, Vec v, V
 PetscErrorCode MechanicalSystem::AssembleStiffness(Vec positions, Mat matrix) const {
   PetscFunctionBeginUser;
   PetscCall(model_.AssembleStiffness(positions, matrix));
-  if (!tools_.Empty()) PetscCall(tools_.AddStiffness(positions, matrix));
+  if (!tools_.Empty()) PetscCall(tools_.AddStiffness(positions, matrix, symmetric_matrix_));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

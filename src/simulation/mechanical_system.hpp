@@ -4,7 +4,8 @@
 // offers what the static and dynamic solvers need, each formula once:
 //   - forces F(x) - C v, and the acceleration M^-1 (F - C v) with constrained rows zero;
 //   - the Newton matrix K(x) + mass_shift M + damping_shift C, constrained rows and columns
-//     replaced by the constraint scale on the diagonal (symmetric, as CG needs);
+//     replaced by the constraint scale on the diagonal (symmetric, as CG needs, unless a direct
+//     solver takes the unsymmetric part of sliding friction);
 //   - energies and the measured quantities (volume, faces' reactions and displacements).
 // A new force term is one more term here, seen by every solver. The tools are placed by
 // MoveTools (dynamic, at the time of the next evaluations) or SetLoad (static).
@@ -79,6 +80,9 @@ public:
   /// y = mass_shift M v + C v.
   PetscErrorCode ApplyMassAndDamping(double mass_shift, Vec v, Vec y, Vec work) const;
 
+  /// Whether Newton matrices must be symmetric (CG; the default): without the unsymmetric part
+  /// of sliding friction's derivative, which a direct solver takes (quadratic convergence).
+  void SetSymmetricNewtonMatrix(bool symmetric) { symmetric_matrix_ = symmetric; }
   /// A matrix with the stiffness's layout (bs 3, near-null space). Caller destroys.
   PetscErrorCode CreateMatrix(Mat *matrix) const { return model_.CreateStiffnessMatrix(matrix); }
   /// matrix = K(positions) with the contact stiffness (no constraints applied).
@@ -105,6 +109,7 @@ private:
   double damping_mass_ = 0, damping_stiffness_ = 0;
   Mat reference_stiffness_ = nullptr; ///< K0, only with stiffness damping
   double constraint_scale_ = 1;
+  bool symmetric_matrix_ = true;
 };
 
 } // namespace mss

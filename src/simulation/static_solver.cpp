@@ -1,4 +1,6 @@
-// Static equilibrium with PETSc SNES (Newton with line search) and load stepping. Unknowns are
+// Static equilibrium with PETSc SNES (Newton with line search: backtracking on the residual's norm,
+// or with tools the critical-point search along the step, F being an energy's gradient) and load
+// stepping. Unknowns are
 // the particle positions; constrained coordinates have the residual scale (x - x_prescribed) and
 // identity rows and columns (times scale) in the Jacobian, so the system stays symmetric. Each
 // load increment starts from the linear response of the whole body to the increment (MODEL.md):
@@ -148,13 +150,26 @@ PetscErrorCode CreateStaticSolver(StaticContext &c, Mat stiffness, Vec residual,
   PetscCall(SNESSetTolerances(*snes, 1e-12 * force_scale, 1e-10, 1e-14, 50, 100000));
   PetscCall(SNESGetKSP(*snes, &ksp));
   PetscCall(SetDefaultLinearSolver(ksp, s));
+  bool touches = false; // a tool that pushes (a blade only cuts)
+  for (const ToolDescription &tool : scene.tools)
+    touches = touches || !tool.cuts;
+  if (touches) { // docs/contact.md: where particles enter contact or start to slide, backtracking
+    SNESLineSearch line_search; // on the residual's norm takes steps of 1-10 %
+    PetscCall(SNESGetLineSearch(*snes, &line_search));
+    PetscCall(SNESLineSearchSetType(line_search, SNESLINESEARCHCP));
+  }
   PetscCall(SNESSetFromOptions(*snes));
   PetscCall(CheckUnusedOptions(s.Comm(), true));
   PetscCall(ChooseNewtonMatrix(s, ksp));
   PetscCall(KSPGetType(ksp, &ksp_type));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCGetType(pc, &pc_type));
-  s.MutableSummary().integrator = std::string("snes newtonls, ksp ") + ksp_type + ", pc " + pc_type;
+  SNESLineSearch line_search;
+  SNESLineSearchType line_search_type;
+  PetscCall(SNESGetLineSearch(*snes, &line_search));
+  PetscCall(SNESLineSearchGetType(line_search, &line_search_type));
+  s.MutableSummary().integrator = std::string("snes newtonls (line search ") + line_search_type + "), ksp " +
+                                  ksp_type + ", pc " + pc_type;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -43,19 +43,31 @@ PetscErrorCode SetDirectSolverFromOptions(KSP ksp) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode IsDirectSolver(KSP ksp, bool *direct) {
-  PC pc;
-  PetscBool redundant, factor;
+namespace {
+// The PC that factors: ksp's own, or the inner one of PCREDUNDANT.
+PetscErrorCode InnerPC(KSP ksp, PC *pc) {
+  PetscBool redundant;
   PetscFunctionBeginUser;
-  PetscCall(KSPGetPC(ksp, &pc));
-  PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCREDUNDANT, &redundant));
+  PetscCall(KSPGetPC(ksp, pc));
+  PetscCall(PetscObjectTypeCompare((PetscObject)*pc, PCREDUNDANT, &redundant));
   if (redundant) {
     KSP inner;
-    PetscCall(PCRedundantGetKSP(pc, &inner));
-    PetscCall(KSPGetPC(inner, &pc));
+    PetscCall(PCRedundantGetKSP(*pc, &inner));
+    PetscCall(KSPGetPC(inner, pc));
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+} // namespace
+
+PetscErrorCode IsDirectSolver(KSP ksp, bool *direct, bool *lu) {
+  PC pc;
+  PetscBool factor, is_lu;
+  PetscFunctionBeginUser;
+  PetscCall(InnerPC(ksp, &pc));
   PetscCall(PetscObjectTypeCompareAny((PetscObject)pc, &factor, PCLU, PCCHOLESKY, ""));
+  PetscCall(PetscObjectTypeCompare((PetscObject)pc, PCLU, &is_lu));
   *direct = factor;
+  if (lu) *lu = is_lu;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -21,7 +21,7 @@ PetscErrorCode SetDirectSolver(KSP ksp, bool symmetric = false, MatSolverType pa
 PetscErrorCode SetDirectSolverFromOptions(KSP ksp);
 
 /// Whether ksp solves by a direct factorization (LU or Cholesky, also inside PCREDUNDANT), after
-/// its options are set.
-PetscErrorCode IsDirectSolver(KSP ksp, bool *direct);
+/// its options are set; lu (optional): whether by LU, which takes an unsymmetric matrix.
+PetscErrorCode IsDirectSolver(KSP ksp, bool *direct, bool *lu = nullptr);
 
 } // namespace mss
