@@ -9,13 +9,16 @@ a series in chi = sqrt(R d) / t; the block's finite width is in neither referenc
 exponent of F(d) fitted over the deeper half; writes docs/images/hertz_indentation.png.
 --reuse takes the histories of an earlier run in --work instead of running mss again; --scale S
 makes the block S times wider and thicker (the finite-size part of the difference to Hertz), and
---nu picks the Poisson's ratios, --refinements the values of R/h, --options adds mss options (a linear
-solver for the large blocks).
+--nu picks the Poisson's ratios, --refinements the values of R/h, --options adds mss options to the
+static runs (a linear solver for the large blocks), --dynamic also runs the quasi-static dynamic
+indentation (the default integrator, the sphere pressed over 0.3 s, mass-damped, 0.2 s to settle)
+and prints its final force over the static one.
 
   runs/validation/hertz_indentation.py --mss build/mss --mpiexec "mpirun -n 2" --work /tmp/hertz
 """
 import argparse
 import csv
+import json
 import math
 import os
 import shlex
@@ -37,29 +40,44 @@ def bonded_layer_factor(nu, chi):
             + 16 * alpha / pi ** 4 * (alpha ** 3 + 3 * pi ** 2 / 5 * beta) * chi ** 4)
 
 
-def run(args, nu, refinement):
-    h = R / refinement
+def block(args, refinement):
+    """The quarter block's cells and top for R/h = refinement."""
     cells = [round(2.4 * args.scale * refinement), round(2.4 * args.scale * refinement),
              round(1.6 * args.scale * refinement)]
-    top = cells[2] * h
-    directory = os.path.join(args.work, "nu%g-h%g" % (nu, refinement) + ("-scale%g" % args.scale if args.scale != 1 else ""))
+    return cells, cells[2] * R / refinement
+
+
+def mss_command(args, nu, refinement, directory, problem):
+    cells, top = block(args, refinement)
     command = shlex.split(args.mpiexec) + [
-        args.mss, "run", "-lattice_cells", ",".join(map(str, cells)), "-lattice_spacing", repr(h),
+        args.mss, "run", "-lattice_cells", ",".join(map(str, cells)), "-lattice_spacing", repr(R / refinement),
         "-material_E", repr(E), "-material_nu", repr(nu), "-bc_x0", "roller", "-bc_y0", "roller", "-bc_z0", "fixed",
-        "-problem", "static", "-load_steps", "8", "-tools", "probe", "-tool_probe_shape", "sphere",
-        "-tool_probe_radius", repr(R), "-tool_probe_position", "0,0,%r" % (top + R),
-        "-tool_probe_displacement", "0,0,%r" % (-0.1 * R), "-output_interval", "1", "-output_dir", directory,
-        "-output_overwrite", "true", "-progress_interval", "0"] + shlex.split(args.options)
-    history = os.path.join(directory, "history.csv")
-    if args.reuse and os.path.exists(history):
-        stdout = open(os.path.join(directory, "stdout.txt")).read() if os.path.exists(
-            os.path.join(directory, "stdout.txt")) else ""
-    else:
-        result = subprocess.run(command, capture_output=True, text=True)
-        if result.returncode != 0:
-            sys.exit("FAILED: %s\n%s%s" % (" ".join(command), result.stdout, result.stderr))
-        stdout = result.stdout
-        open(os.path.join(directory, "stdout.txt"), "w").write(stdout)
+        "-tools", "probe", "-tool_probe_shape", "sphere", "-tool_probe_radius", repr(R),
+        "-tool_probe_position", "0,0,%r" % (top + R), "-tool_probe_displacement", "0,0,%r" % (-0.1 * R),
+        "-output_dir", directory, "-output_overwrite", "true", "-progress_interval", "0"]
+    if problem == "static":
+        return command + ["-problem", "static", "-load_steps", "8", "-output_interval", "1"] + shlex.split(args.options)
+    # quasi-static dynamics: the sphere pressed over 0.3 s, mass-damped, 0.2 s to settle
+    return command + ["-problem", "dynamic", "-tool_probe_ramp", "0.3", "-ts_max_time", "0.5", "-damping_mass", "30",
+                      "-output_interval", "0"]
+
+
+def execute(command, directory, reuse, check):
+    """Runs mss unless reuse finds the output of an earlier run (check: its file); returns stdout."""
+    if reuse and os.path.exists(os.path.join(directory, check)):
+        path = os.path.join(directory, "stdout.txt")
+        return open(path).read() if os.path.exists(path) else ""
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        sys.exit("FAILED: %s\n%s%s" % (" ".join(command), result.stdout, result.stderr))
+    open(os.path.join(directory, "stdout.txt"), "w").write(result.stdout)
+    return result.stdout
+
+
+def run(args, nu, refinement):
+    _, top = block(args, refinement)
+    directory = os.path.join(args.work, "nu%g-h%g" % (nu, refinement) + ("-scale%g" % args.scale if args.scale != 1 else ""))
+    stdout = execute(mss_command(args, nu, refinement, directory, "static"), directory, args.reuse, "history.csv")
     rows = list(csv.DictReader(open(os.path.join(directory, "history.csv"))))[1:]
     depth = np.array([top + R - float(r["tool_probe_z"]) for r in rows])
     force = np.array([4 * float(r["tool_probe_force_z"]) for r in rows])
@@ -69,6 +87,15 @@ def run(args, nu, refinement):
     iterations = [int(line.split()[-4]) for line in stdout.splitlines() if "Newton iterations" in line]
     layer = hertz * bonded_layer_factor(nu, np.sqrt(R * depth) / top)
     return depth, force, hertz, layer, exponent, iterations
+
+
+def run_dynamic(args, nu, refinement):
+    """The quasi-static dynamic indentation: its final force, integrator and loop seconds."""
+    directory = os.path.join(args.work, "dynamic-nu%g-h%g" % (nu, refinement) +
+                             ("-scale%g" % args.scale if args.scale != 1 else ""))
+    execute(mss_command(args, nu, refinement, directory, "dynamic"), directory, args.reuse, "summary.json")
+    summary = json.load(open(os.path.join(directory, "summary.json")))
+    return 4 * summary["tools"]["probe"]["force"][2], summary["integrator"], summary["loop_seconds"]
 
 
 def main():
@@ -83,34 +110,43 @@ def main():
     parser.add_argument("--options", default="", help="more mss options, e.g. \"-linear_solver cell_multigrid\"")
     parser.add_argument("--figure", default=os.path.join(os.path.dirname(__file__), "..", "..", "docs", "images",
                                                          "hertz_indentation.png"))
+    parser.add_argument("--dynamic", action="store_true",
+                        help="also the quasi-static dynamic indentation, its final force against the static one")
     args = parser.parse_args()
     results = {}
-    print("| nu | R/h | F/F_Hertz at d = R/40 | R/20 | 3R/40 | R/10 | F/F_layer at R/40 | R/20 | 3R/40 | R/10 | "
-          "exponent | Newton iterations per load step |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
+    print("| nu | R/h | cells | F/F_Hertz at d = R/40 | R/20 | 3R/40 | R/10 | F/F_layer at R/40 | R/20 | 3R/40 | R/10 | "
+          "exponent | Newton iterations per load step |" + (" dynamic / static at R/10 | integrator | loop s |"
+                                                              if args.dynamic else ""))
+    print("|---" * (13 + 3 * args.dynamic) + "|")
     for nu in [float(v) for v in args.nu.split(",")]:
         for refinement in [float(r) for r in args.refinements.split(",")]:
             depth, force, hertz, layer, exponent, iterations = run(args, nu, refinement)
             results[(nu, refinement)] = (depth, force, hertz)
-            print("| %g | %g | %s | %s | %.3f | %s |" % (nu, refinement,
-                                                       " | ".join("%.3f" % (force / hertz)[n] for n in (1, 3, 5, 7)),
-                                                       " | ".join("%.3f" % (force / layer)[n] for n in (1, 3, 5, 7)),
-                                                       exponent, ",".join(map(str, iterations))), flush=True)
+            cells = block(args, refinement)[0]
+            row = "| %g | %g | %s | %s | %s | %.3f | %s |" % (
+                nu, refinement, "{:,}".format(cells[0] * cells[1] * cells[2]),
+                " | ".join("%.3f" % (force / hertz)[n] for n in (1, 3, 5, 7)),
+                " | ".join("%.3f" % (force / layer)[n] for n in (1, 3, 5, 7)), exponent, ",".join(map(str, iterations)))
+            if args.dynamic:
+                dynamic, integrator, seconds = run_dynamic(args, nu, refinement)
+                row += " %.6f | %s | %.1f |" % (dynamic / force[-1], integrator, seconds)
+            print(row, flush=True)
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     figure, axes = plt.subplots(1, 2, figsize=(10, 4))
-    if args.scale != 1:
-        return
+    thickness = 1.6 * args.scale * R
     for axis, nu in zip(axes, (0.3, 0.49)):
         for (n, refinement), (depth, force, hertz) in results.items():
             if n == nu:
                 axis.plot(depth / R, force, "o-", label="mss, h = R/%g" % refinement)
         d = np.linspace(0, 0.1 * R, 50)
         axis.plot(d / R, 4 / 3 * E / (1 - nu * nu) * math.sqrt(R) * d ** 1.5, "k--", label="Hertz (half-space)")
-        axis.plot(d / R, 4 / 3 * E / (1 - nu * nu) * math.sqrt(R) * d ** 1.5 * bonded_layer_factor(nu, np.sqrt(R * d) / (1.6 * R)),
-                  "k:", label="Hertz, bonded layer t = 1.6 R")
-        axis.set_title("nu = %g" % nu)
+        axis.plot(d / R, 4 / 3 * E / (1 - nu * nu) * math.sqrt(R) * d ** 1.5 *
+                  bonded_layer_factor(nu, np.sqrt(R * d) / thickness), "k:",
+                  label="Hertz, bonded layer t = %g R" % (thickness / R))
+        axis.set_title("nu = %g, quarter block %g R x %g R x %g R" % (nu, 2.4 * args.scale, 2.4 * args.scale,
+                                                                      1.6 * args.scale))
         axis.set_xlabel("depth d / R")
         axis.set_ylabel("force (N)")
         axis.legend()
