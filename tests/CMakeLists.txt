@@ -1,7 +1,7 @@
 # Tests: pure kernel tests (GoogleTest) and MPI tests that run the same program at 1, 2, 3, 4 ranks.
 find_package(GTest REQUIRED)
 
-add_executable(kernel_tests kernel_test.cpp batched_forces_test.cpp material_test.cpp lattice_test.cpp
+add_executable(kernel_tests kernel_test.cpp contact_kernel_test.cpp batched_forces_test.cpp material_test.cpp lattice_test.cpp
                             cell_patch_smoother_test.cpp)
 target_link_libraries(kernel_tests PRIVATE mss_solvers GTest::gtest_main)
 add_test(NAME kernels COMMAND kernel_tests)

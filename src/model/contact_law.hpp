@@ -3,9 +3,10 @@
 // stiffness k_t from the particle's stick point (its anchor, kept in the tool's frame), capped
 // at mu |f_n|: below the cap the particle sticks, at the cap it slips and the anchor follows it.
 // The stiffness returned is the Hessian of the normal energy (exact) plus the tangential spring's
-// (sticking) or the symmetric part of the sliding force's derivative (slipping); the rest of the
-// sliding force's derivative (the friction limit growing with the normal force: not symmetric) is
-// apart, for Newton matrices that need not be symmetric (direct solvers). Pure function.
+// (sticking) or, slipping, the derivative of the sliding force at a fixed friction limit (the
+// turning of its direction: symmetric); the derivative's rest, the limit growing with the normal
+// force (mu k t n^T: not symmetric), is apart, for Newton matrices that need not be symmetric
+// (LU). On a plane their sum is the exact derivative. Pure function.
 #pragma once
 
 #include "model/tool_geometry.hpp"
@@ -29,7 +30,7 @@ struct ContactHistory {
 
 struct ContactResponse {
   Eigen::Vector3d force = Eigen::Vector3d::Zero();     ///< on the particle
-  Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero(); ///< - d force / dx: symmetric part
+  Eigen::Matrix3d stiffness = Eigen::Matrix3d::Zero(); ///< - d force / dx: its symmetric approximation
   /// - d force / dx = stiffness + unsymmetric (slipping: mu k t n^T, the limit mu k (-gap) along
   /// the slip direction t growing with the depth; zero otherwise)
   Eigen::Matrix3d unsymmetric = Eigen::Matrix3d::Zero();
