@@ -296,6 +296,32 @@ PetscErrorCode ToolContact::AddStiffness(Vec positions, Mat matrix, bool symmetr
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+void ToolContact::RecordHistories(Tool &tool, const PetscScalar *x,
+                                  const std::vector<std::pair<PetscInt, ContactHistory>> &contacts) const {
+  for (PetscInt s : tool.known) // forgotten unless near the tool again
+    tool.history[s] = ContactHistory{};
+  tool.known.clear();
+  // out of contact within one lattice spacing of the tool's box: where the particle is now (the
+  // tiles' bounds of the last evaluation at these positions select the candidates)
+  const double margin = lattice_->GetLattice().Spacing();
+  BoundingBox reach = ToolBoundingBox(tool.description.shape, tool.center);
+  reach.lower.array() -= margin, reach.upper.array() += margin;
+  for (size_t tile = 0; tile + 1 < tile_start_.size(); ++tile) {
+    if (!tile_bounds_[tile].Overlaps(reach)) continue;
+    for (PetscInt s = tile_start_[tile]; s < tile_start_[tile + 1]; ++s) {
+      const Eigen::Map<const Eigen::Vector3d> position(x + 3 * surface_[s]);
+      if (!(reach.lower.array() <= position.array() && position.array() <= reach.upper.array()).all())
+        continue;
+      tool.history[s] = {position - tool.center, false, true};
+      tool.known.push_back(s);
+    }
+  }
+  for (const auto &[s, history] : contacts) {
+    if (!tool.history[s].known) tool.known.push_back(s);
+    tool.history[s] = history;
+  }
+}
+
 PetscErrorCode ToolContact::Commit(Vec positions, double time) {
   const PetscScalar *x;
   PetscFunctionBeginUser;
@@ -309,15 +335,8 @@ PetscErrorCode ToolContact::Commit(Vec positions, double time) {
     sums[4 * t + 3] += 1;
     if (!tools_[t].history.empty()) updates[t].push_back({s, response.history});
   });
-  for (size_t t = 0; t < tools_.size(); ++t) {
-    Tool &tool = tools_[t];
-    if (tool.history.empty()) continue;
-    for (size_t s = 0; s < surface_.size(); ++s) // out of contact: where the particle is now
-      tool.history[s] = {Eigen::Map<const Eigen::Vector3d>(x + 3 * surface_[s]) - tool.center, false, true};
-    tool.active.clear();
-    for (const auto &[s, history] : updates[t])
-      tool.history[s] = history, tool.active.push_back(s);
-  }
+  for (size_t t = 0; t < tools_.size(); ++t)
+    if (!tools_[t].history.empty()) RecordHistories(tools_[t], x, updates[t]);
   PetscCall(VecRestoreArrayRead(positions, &x));
   PetscCallMPI(
       MPI_Allreduce(MPI_IN_PLACE, sums.data(), (int)sums.size(), MPI_DOUBLE, MPI_SUM, lattice_->Comm()));
@@ -418,12 +437,12 @@ PetscErrorCode ToolContact::RestoreState(const std::map<std::string, Vec> &vecto
     const PetscScalar *a, *s;
     PetscCall(VecGetArrayRead(anchor->second, &a));
     PetscCall(VecGetArrayRead(state->second, &s));
-    tool.active.clear();
+    tool.known.clear();
     for (PetscInt n = 0; n < (PetscInt)surface_.size(); ++n) {
       tool.history[n].active = s[3 * surface_[n]] == 2;
       tool.history[n].known = s[3 * surface_[n]] != 0;
       tool.history[n].anchor = Eigen::Map<const Eigen::Vector3d>(a + 3 * surface_[n]);
-      if (tool.history[n].active) tool.active.push_back(n);
+      if (tool.history[n].known) tool.known.push_back(n);
     }
     PetscCall(VecRestoreArrayRead(state->second, &s));
     PetscCall(VecRestoreArrayRead(anchor->second, &a));

@@ -113,12 +113,18 @@ private:
     ContactLaw law;
     Eigen::Vector3d center = Eigen::Vector3d::Zero();
     std::vector<ContactHistory> history; ///< per surface particle (friction only)
-    std::vector<PetscInt> active;        ///< surface particles with an active history
+    std::vector<PetscInt> known;         ///< surface particles with a known history (friction only)
     std::unique_ptr<LiveInput> input;    ///< motion input only
     // live input: the straight move from sample_center at sample_time towards the newest target
     Eigen::Vector3d sample_center = Eigen::Vector3d::Zero(), sample_velocity = Eigen::Vector3d::Zero();
     double sample_time = 0, next_sample = 0;
   };
+  /// After an accepted step (friction): the histories of the particles in contact, and of those
+  /// within a lattice spacing of the tool's box their present position; the others forgotten (a
+  /// contact starting from farther in one step sticks from where it starts). Cost: the particles
+  /// near the tool, not the surface.
+  void RecordHistories(Tool &tool, const PetscScalar *x,
+                       const std::vector<std::pair<PetscInt, ContactHistory>> &contacts) const;
   /// Live input: a new sample at `time` towards `target`.
   void StartSample(Tool &tool, double time, const Eigen::Vector3d &target);
   /// Calls visit(tool, surface index, response) for every owned surface particle in contact.

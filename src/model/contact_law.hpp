@@ -20,8 +20,9 @@ struct ContactLaw {
 };
 
 /// A particle's contact state that lasts from step to step (friction only): in contact, its
-/// stick point; out of contact, where it was at the last accepted step (a contact that starts
-/// during a step sticks from there), both relative to the tool's centre.
+/// stick point; out of contact near the tool, where it was at the last accepted step (a contact
+/// that starts during a step sticks from there), both relative to the tool's centre; farther, not
+/// known (a contact starting from there sticks from where it starts).
 struct ContactHistory {
   Eigen::Vector3d anchor = Eigen::Vector3d::Zero();
   bool active = false;
