@@ -164,12 +164,19 @@ PetscErrorCode CreateStaticSolver(StaticContext &c, Mat stiffness, Vec residual,
   PetscCall(KSPGetType(ksp, &ksp_type));
   PetscCall(KSPGetPC(ksp, &pc));
   PetscCall(PCGetType(pc, &pc_type));
-  SNESLineSearch line_search;
-  SNESLineSearchType line_search_type;
-  PetscCall(SNESGetLineSearch(*snes, &line_search));
-  PetscCall(SNESLineSearchGetType(line_search, &line_search_type));
-  s.MutableSummary().integrator = std::string("snes newtonls (line search ") + line_search_type + "), ksp " +
-                                  ksp_type + ", pc " + pc_type;
+  SNESType snes_type;
+  PetscBool newton;
+  PetscCall(SNESGetType(*snes, &snes_type));
+  PetscCall(PetscObjectTypeCompare((PetscObject)*snes, SNESNEWTONLS, &newton));
+  std::string method = std::string("snes ") + snes_type;
+  if (newton) { // the line search of -snes_type ksponly and others has no type
+    SNESLineSearch line_search;
+    SNESLineSearchType line_search_type;
+    PetscCall(SNESGetLineSearch(*snes, &line_search));
+    PetscCall(SNESLineSearchGetType(line_search, &line_search_type));
+    if (line_search_type) method += std::string(" (line search ") + line_search_type + ")";
+  }
+  s.MutableSummary().integrator = method + ", ksp " + ksp_type + ", pc " + pc_type;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

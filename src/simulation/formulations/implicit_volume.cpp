@@ -16,11 +16,12 @@
 // bitwise restarts. A fixed iteration count, no tolerance test, keeps the arithmetic the same at
 // every rank count.
 // The tools' contact forces are implicit in the same way, particle by particle: the contact force
-// f_n of each particle in contact at x is in F; after the drift, y - dt^2 W f_n is the position
-// without it, and the particle is placed where y = that + dt^2 W f(y), f at y (ToolContact::
-// SolveImplicit, after the drift and after every pressure iteration). Over the step the velocity
-// then receives the contact force of the step's end (Moreau's treatment of contact), so the penalty
-// stiffness does not bound the step; at rest F + f = 0 is again an exact equilibrium.
+// f_n of each particle in contact at x is in F; after the drift, u = y - dt^2 W f_n is the
+// position without it, and the particle is placed where y = u + dt^2 W f(y), f at y
+// (SolveImplicit of ToolContact, after the drift and after every pressure iteration). Over the
+// step the velocity then receives the contact force of the step's end (Moreau's treatment of
+// contact), so the penalty stiffness does not bound the step; at rest F + f = 0 is again an exact
+// equilibrium.
 #include "simulation/formulation.hpp"
 #include "simulation/formulations/explicit_constraints.hpp"
 #include "simulation/formulations/verlet_ts.hpp"
