@@ -28,12 +28,10 @@ Eigen::Vector3d ForceAt(const ContactLaw &law, const ToolShape &shape, const Eig
   return EvaluateContact(law, DistanceToTool(shape, center, x), x - center, history).force;
 }
 
-// - d force / dx by central differences against stiffness + unsymmetric.
-void ExpectDerivative(const ContactLaw &law, const ToolShape &shape, const Eigen::Vector3d &x,
-                      const ContactHistory &history, bool slipping) {
+// - d force / dx by central differences.
+Eigen::Matrix3d FiniteDifferenceStiffness(const ContactLaw &law, const ToolShape &shape,
+                                          const Eigen::Vector3d &x, const ContactHistory &history) {
   const Eigen::Vector3d center = Eigen::Vector3d::Zero();
-  const ContactResponse response = EvaluateContact(law, DistanceToTool(shape, center, x), x, history);
-  ASSERT_EQ(response.slipping, slipping);
   const double step = 1e-7;
   Eigen::Matrix3d derivative;
   for (int c = 0; c < 3; ++c) {
@@ -42,6 +40,16 @@ void ExpectDerivative(const ContactLaw &law, const ToolShape &shape, const Eigen
         -(ForceAt(law, shape, center, x + dx, history) - ForceAt(law, shape, center, x - dx, history)) /
         (2 * step);
   }
+  return derivative;
+}
+
+// The finite differences against stiffness + unsymmetric.
+void ExpectDerivative(const ContactLaw &law, const ToolShape &shape, const Eigen::Vector3d &x,
+                      const ContactHistory &history, bool slipping) {
+  const ContactResponse response =
+      EvaluateContact(law, DistanceToTool(shape, Eigen::Vector3d::Zero(), x), x, history);
+  ASSERT_EQ(response.slipping, slipping);
+  const Eigen::Matrix3d derivative = FiniteDifferenceStiffness(law, shape, x, history);
   const Eigen::Matrix3d whole = response.stiffness + response.unsymmetric;
   EXPECT_LT((whole - derivative).norm(), 1e-6 * derivative.norm()) << "whole\n"
                                                                    << whole << "\nfinite\n"
@@ -76,15 +84,7 @@ TEST(ContactLaw, DerivativeOfSlidingOnASphere) {
   ASSERT_TRUE(response.slipping);
   // on a curved tool the tangent plane turns with x: the derivative is exact for a plane only, and
   // here within the part of the tangent's turning (order depth / radius)
-  const double step = 1e-7;
-  Eigen::Matrix3d derivative;
-  for (int c = 0; c < 3; ++c) {
-    const Eigen::Vector3d dx = step * Eigen::Vector3d::Unit(c);
-    derivative.col(c) =
-        -(ForceAt({100.0, 100.0, 0.3}, Sphere(0.01), Eigen::Vector3d::Zero(), x + dx, history) -
-          ForceAt({100.0, 100.0, 0.3}, Sphere(0.01), Eigen::Vector3d::Zero(), x - dx, history)) /
-        (2 * step);
-  }
+  const Eigen::Matrix3d derivative = FiniteDifferenceStiffness({100.0, 100.0, 0.3}, Sphere(0.01), x, history);
   const Eigen::Matrix3d whole = response.stiffness + response.unsymmetric;
   EXPECT_LT((whole - derivative).norm(), (response.stiffness - derivative).norm());
 }

@@ -56,6 +56,11 @@ def summary(directory):
         return json.load(f)
 
 
+def newton_iterations(stdout):
+    """The Newton iterations of each load step, from mss's lines 'load L converged in N Newton iterations'."""
+    return [int(line.split()[-4]) for line in stdout.splitlines() if "Newton iterations" in line]
+
+
 def fail(message):
     sys.exit("FAILED: " + message)
 
@@ -63,7 +68,7 @@ def fail(message):
 def check_hertz(mpiexec, mss, work):
     directory = os.path.join(work, "hertz")
     result = run(mpiexec, mss, 2, os.path.join(TOOLS, "hertz_indentation.yaml"), directory, [])
-    iterations = [int(line.split()[-4]) for line in result.stdout.splitlines() if "Newton iterations" in line]
+    iterations = newton_iterations(result.stdout)
     rows = list(csv.DictReader(open(os.path.join(directory, "history.csv"))))[1:]
     E, nu, R, top = 1e4, 0.3, 0.006, 0.014
     depths = np.array([top - float(r["tool_probe_z"]) for r in rows])
@@ -112,7 +117,7 @@ def check_friction(mpiexec, mss, work):
         directory = os.path.join(work, "friction-%g" % dx)
         result = run(mpiexec, mss, 2, os.path.join(TOOLS, "friction_block.yaml"), directory,
                      ["-bc_z1_displacement", "%g,0,-0.001" % dx])
-        iterations = [int(line.split()[-4]) for line in result.stdout.splitlines() if "Newton iterations" in line]
+        iterations = newton_iterations(result.stdout)
         s = summary(directory)
         force = s["tools"]["floor"]["force"]
         ratio = math.hypot(force[0], force[1]) / abs(force[2])

@@ -236,7 +236,7 @@ PetscErrorCode ToolContact::CollectForces(Vec positions, std::vector<ParticleCon
   forces.clear();
   PetscCall(VecGetArrayRead(positions, &x));
   ForEachContact(x, [&](size_t t, PetscInt s, const ContactResponse &response) {
-    forces.push_back({t, s, surface_[s], response.force});
+    forces.push_back({t, s, response.force});
   });
   PetscCall(VecRestoreArrayRead(positions, &x));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -249,27 +249,29 @@ PetscErrorCode ToolContact::SolveImplicit(Vec positions, Vec inverse_mass, doubl
   PetscFunctionBeginUser;
   PetscCall(VecGetArray(positions, &x));
   PetscCall(VecGetArrayRead(inverse_mass, &w));
-  for (const ParticleContactForce &contact : forces) // u: the positions without these forces
+  for (const ParticleContactForce &contact : forces) { // u: the positions without these forces
+    const PetscInt p = surface_[contact.surface];
     for (int d = 0; d < 3; ++d)
-      x[3 * contact.particle + d] -= step_squared * w[3 * contact.particle + d] * contact.force[d];
+      x[3 * p + d] -= step_squared * w[3 * p + d] * contact.force[d];
+  }
   std::vector<ParticleContactForce> inside;
   ForEachContact(x, [&](size_t t, PetscInt s, const ContactResponse &) {
-    inside.push_back({t, s, surface_[s], Eigen::Vector3d::Zero()});
+    inside.push_back({t, s, Eigen::Vector3d::Zero()});
   });
   const double tolerance = 1e-12 * lattice_->GetLattice().Spacing();
   static const ContactHistory none;
   forces.clear();
   for (const ParticleContactForce &contact : inside) { // in ForEachContact's order: tool by tool
     const Tool &tool = tools_[contact.tool];
-    Eigen::Map<Eigen::Vector3d> position(x + 3 * contact.particle);
+    const PetscInt p = surface_[contact.surface];
+    Eigen::Map<Eigen::Vector3d> position(x + 3 * p);
     if (!(DistanceToTool(tool.description.shape, tool.center, position).gap < 0))
       continue; // placed out of this tool by an earlier one
-    const ImplicitContactResult result =
-        SolveImplicitContact(tool.law, tool.description.shape, tool.center, position,
-                             Eigen::Map<const Eigen::Vector3d>(w + 3 * contact.particle), step_squared,
-                             tool.history.empty() ? none : tool.history[contact.surface], tolerance);
+    const ImplicitContactResult result = SolveImplicitContact(
+        tool.law, tool.description.shape, tool.center, position, Eigen::Map<const Eigen::Vector3d>(w + 3 * p),
+        step_squared, tool.history.empty() ? none : tool.history[contact.surface], tolerance);
     position = result.position;
-    forces.push_back({contact.tool, contact.surface, contact.particle, result.response.force});
+    forces.push_back({contact.tool, contact.surface, result.response.force});
   }
   PetscCall(VecRestoreArrayRead(inverse_mass, &w));
   PetscCall(VecRestoreArray(positions, &x));
@@ -303,15 +305,13 @@ void ToolContact::RecordHistories(Tool &tool, const PetscScalar *x,
   tool.known.clear();
   // out of contact within one lattice spacing of the tool's box: where the particle is now (the
   // tiles' bounds of the last evaluation at these positions select the candidates)
-  const double margin = lattice_->GetLattice().Spacing();
-  BoundingBox reach = ToolBoundingBox(tool.description.shape, tool.center);
-  reach.lower.array() -= margin, reach.upper.array() += margin;
+  const BoundingBox reach =
+      ToolBoundingBox(tool.description.shape, tool.center).Grown(lattice_->GetLattice().Spacing());
   for (size_t tile = 0; tile + 1 < tile_start_.size(); ++tile) {
     if (!tile_bounds_[tile].Overlaps(reach)) continue;
     for (PetscInt s = tile_start_[tile]; s < tile_start_[tile + 1]; ++s) {
       const Eigen::Map<const Eigen::Vector3d> position(x + 3 * surface_[s]);
-      if (!(reach.lower.array() <= position.array() && position.array() <= reach.upper.array()).all())
-        continue;
+      if (!reach.Contains(position)) continue;
       tool.history[s] = {position - tool.center, false, true};
       tool.known.push_back(s);
     }

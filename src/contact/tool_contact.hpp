@@ -29,8 +29,7 @@ namespace mss {
 /// The contact force of one tool on one of the rank's surface particles.
 struct ParticleContactForce {
   size_t tool = 0;
-  PetscInt surface = 0;  ///< index among the rank's surface particles
-  PetscInt particle = 0; ///< owned particle index
+  PetscInt surface = 0; ///< index among the rank's surface particles
   Eigen::Vector3d force = Eigen::Vector3d::Zero();
 };
 

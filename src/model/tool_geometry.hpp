@@ -99,6 +99,11 @@ struct BoundingBox {
   bool Overlaps(const BoundingBox &other) const {
     return (lower.array() <= other.upper.array()).all() && (other.lower.array() <= upper.array()).all();
   }
+  bool Contains(const Eigen::Vector3d &point) const {
+    return (lower.array() <= point.array()).all() && (point.array() <= upper.array()).all();
+  }
+  /// The box grown by margin on every side.
+  BoundingBox Grown(double margin) const { return {lower.array() - margin, upper.array() + margin}; }
 };
 
 inline BoundingBox ToolBoundingBox(const ToolShape &shape, const Eigen::Vector3d &center) {
