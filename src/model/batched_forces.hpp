@@ -77,7 +77,7 @@ MSS_KERNEL_INLINE Lanes SpringScale(const BatchCorners &x, int i, int j, double 
 /// differences along i, then along j and k.
 template <bool with_energy, bool from_given>
 MSS_KERNEL_INLINE void VolumeScales(const ElementConstants &constants, const BatchCorners &x, Lanes given,
-                                    Lanes (&volume)[3][3], Lanes &energy) {
+                                    const Lanes *weight, Lanes (&volume)[3][3], Lanes &energy) {
   Lanes e[3][3];
   for (int d = 0; d < 3; ++d) {
     const Lanes *v = x[d];
@@ -94,23 +94,38 @@ MSS_KERNEL_INLINE void VolumeScales(const ElementConstants &constants, const Bat
   const Lanes xy[3] = {e[0][1] * e[1][2] - e[0][2] * e[1][1], e[0][2] * e[1][0] - e[0][0] * e[1][2],
                        e[0][0] * e[1][1] - e[0][1] * e[1][0]};
   const Lanes change = e[0][0] * yz[0] + e[0][1] * yz[1] + e[0][2] * yz[2] - constants.rest_volume;
-  if constexpr (with_energy) energy += 0.5 * constants.volume_energy_scale * change * change;
   Lanes scale;
   if constexpr (from_given)
     scale = -0.25 * given;
   else
     scale = -0.25 * (constants.volume_energy_scale * change);
+  if (weight) scale *= *weight; // lanes of weight 0: cells of another batch
+  if constexpr (with_energy)
+    energy += (weight ? *weight : Broadcast(1.0)) * (0.5 * constants.volume_energy_scale * change * change);
   for (int d = 0; d < 3; ++d)
     volume[d][0] = scale * yz[d], volume[d][1] = scale * zx[d], volume[d][2] = scale * xy[d];
 }
 
+/// Whether a non-interior batch evaluates spring s: boundary batches every spring their cells can
+/// own with their low faces (known at compile time: a lane that does not own one has stiffness 0),
+/// interface batches (low_faces 7) those whose stiffness is nonzero in some lane (evaluated[s]).
+template <CellClass cell_class, unsigned low_faces, int s>
+MSS_KERNEL_INLINE bool Evaluated(const bool *evaluated) {
+  if constexpr (!OwnableWithLowFaces(element_springs[s], low_faces))
+    return false;
+  else if constexpr (cell_class == CellClass::boundary)
+    return true;
+  else
+    return evaluated[s];
+}
+
 /// The scales of one batch. Interior batches evaluate the 13 springs they own with bulk
-/// stiffness; the others every spring whose stiffness (stiffness[s], per lane) is nonzero in some
-/// lane (evaluated[s]).
-template <CellClass cell_class, bool with_energy, bool from_given>
+/// stiffness; the others the springs of Evaluated with their stiffness per lane (stiffness[s]),
+/// and the volume term times volume_weight (null: 1).
+template <CellClass cell_class, unsigned low_faces, bool with_energy, bool from_given>
 MSS_KERNEL_INLINE void ComputeBatchScales(const ElementConstants &constants, const BatchCorners &x,
                                           const Lanes *stiffness, const bool *evaluated, Lanes given,
-                                          BatchScales &scales, Lanes energies[2]) {
+                                          const Lanes *volume_weight, BatchScales &scales, Lanes energies[2]) {
   const std::array<double, 3> shares = SpringShares(constants), rests = RestLengths(constants);
   if constexpr (cell_class == CellClass::interior) {
     constexpr double sharing[3] = {4, 2, 1}; // cells sharing an edge, a face diagonal, an inner diagonal
@@ -123,20 +138,23 @@ MSS_KERNEL_INLINE void ComputeBatchScales(const ElementConstants &constants, con
   } else {
     Unrolled(std::make_integer_sequence<int, element_spring_count>{}, [&](auto s) MSS_KERNEL_LAMBDA {
       constexpr ElementSpring spring = element_springs[s];
-      scales.spring[s] = evaluated[s]
-                             ? SpringScale<with_energy>(x, spring.first, spring.second,
-                                                        rests[(int)spring.kind], stiffness[s], energies[0])
-                             : Broadcast(0.0);
+      if constexpr (OwnableWithLowFaces(spring, low_faces)) {
+        if (Evaluated<cell_class, low_faces, s>(evaluated))
+          scales.spring[s] = SpringScale<with_energy>(x, spring.first, spring.second, rests[(int)spring.kind],
+                                                      stiffness[s], energies[0]);
+        else // interface batches only
+          scales.spring[s] = Broadcast(0.0);
+      }
     });
   }
   if (constants.has_volume_correction)
-    VolumeScales<with_energy, from_given>(constants, x, given, scales.volume, energies[1]);
+    VolumeScales<with_energy, from_given>(constants, x, given, volume_weight, scales.volume, energies[1]);
 }
 
 /// Component d of the forces on the 8 corners: each spring's scale times its difference along d
 /// on both ends, then the volume term: scale (s_i yz + s_j zx + s_k xy) on corner a with the
 /// corner's sides s = +-1, by the butterfly backwards.
-template <CellClass cell_class>
+template <CellClass cell_class, unsigned low_faces>
 MSS_KERNEL_INLINE void ComponentForces(const BatchCorners &x, int d, const BatchScales &scales,
                                        const bool *evaluated, bool has_volume_correction,
                                        Lanes (&f)[corner_count]) {
@@ -152,7 +170,7 @@ MSS_KERNEL_INLINE void ComponentForces(const BatchCorners &x, int d, const Batch
   else
     Unrolled(std::make_integer_sequence<int, element_spring_count>{}, [&](auto s) MSS_KERNEL_LAMBDA {
       constexpr ElementSpring spring = element_springs[s];
-      if (evaluated[s]) {
+      if (Evaluated<cell_class, low_faces, s>(evaluated)) {
         const Lanes delta = p[spring.second] - p[spring.first];
         f[spring.first] += scales.spring[s] * delta, f[spring.second] -= scales.spring[s] * delta;
       }
@@ -275,12 +293,17 @@ void AddRowSums(const double (&)[corner_count / 2][3][cell_batch + 1], double *,
 /// spring and volume energies to energies[0] and energies[1]. Cell c of the batch is local cell
 /// cells[c], with corner a at local particle corners[8 cells[c] + a]; positions and forces hold 3
 /// values per local particle. Boundary batches read the multiplicity of spring s of cell c at
-/// multiplicity[cell_batch s + c] (0 for c >= count).
+/// multiplicity[cell_batch s + c] (0 for the lanes that are not the batch's cells), and evaluate
+/// the springs their cells can own with the low faces `low_faces` (OwnableWithLowFaces).
+/// A contiguous batch's lanes are cells[0] + c; its cells are the last `count` of them: the
+/// lanes before are cells of the previous batch of the row (a row's last batch ends at the row's
+/// end), which must have multiplicity 0 (boundary) and whose volume term is masked.
 /// pressure, when not null, holds a pressure per local cell that replaces the volume term's own
 /// scale (V - V0): the force on corner a is then -pressure dV/dP_a (the implicit-volume
 /// integrator's explicit part; energies stay those of the state). Interface batches read the
 /// stiffness of spring s of cell c at spring_stiffness[cell_batch s + c] (0: not owned or c >= count).
-template <CellClass cell_class, bool with_energy, typename Index, BatchLayout layout = BatchLayout::gathered>
+template <CellClass cell_class, bool with_energy, typename Index, BatchLayout layout = BatchLayout::gathered,
+          unsigned low_faces = 7>
 inline void AddBatchForces(const ElementConstants &constants, const double *positions, const Index *corners,
                            const Index *cells, int count, const unsigned char *multiplicity, double *forces,
                            double energies[2], const double *pressure = nullptr,
@@ -291,6 +314,8 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
   // (and for gathered batches) the corners pass through memory, x[component][corner][cell], and
   // the batch through the registers in sub-batches of W cells.
   constexpr bool in_registers = contiguous && W == B;
+  // the lanes of the batch's own cells: [first_lane, last_lane)
+  const int first_lane = contiguous ? B - count : 0, last_lane = contiguous ? B : count;
   alignas(64) double x_memory[in_registers ? 1 : 3][corner_count][B],
       f_memory[in_registers ? 1 : 3][corner_count][B];
   if constexpr (!in_registers) {
@@ -312,41 +337,44 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
       for (int d = 0; d < 3; ++d)
         for (int a = 0; a < corner_count; ++a)
           x[d][a] = LoadLanes(&x_memory[d][a][W * h]);
-    // Non-interior classes: the stiffness of each spring per lane, and whether any lane has one.
+    // Non-interior classes: the stiffness of each spring they can own per lane (interface: and
+    // whether any lane has one), and the volume term's lane weights.
     Lanes stiffness[cell_class == CellClass::interior ? 1 : element_spring_count];
     bool evaluated[element_spring_count] = {};
+    Lanes volume_weight;
     if constexpr (cell_class != CellClass::interior) {
       const std::array<double, 3> shares = SpringShares(constants);
-      for (int s = 0; s < element_spring_count; ++s) {
+      Unrolled(std::make_integer_sequence<int, element_spring_count>{}, [&](auto s) MSS_KERNEL_LAMBDA {
+        if constexpr (!OwnableWithLowFaces(element_springs[s], low_faces)) return;
         if constexpr (cell_class == CellClass::interface) {
           const double *values = spring_stiffness + B * s + W * h;
           stiffness[s] = LoadLanes(values);
           for (int c = 0; c < W; ++c)
             evaluated[s] |= values[c] != 0;
-        } else {
-          const unsigned char *values = multiplicity + B * s + W * h;
-          stiffness[s] = LoadByteLanes(values) * shares[(int)element_springs[s].kind];
-          for (int c = 0; c < W; ++c)
-            evaluated[s] |= values[c] != 0;
-        }
-      }
+        } else
+          stiffness[s] = LoadByteLanes(multiplicity + B * s + W * h) * shares[(int)element_springs[s].kind];
+      });
+      for (int c = 0; c < W; ++c)
+        volume_weight[c] = W * h + c >= first_lane ? 1.0 : 0.0;
     }
+    const Lanes *weight = cell_class == CellClass::interior || first_lane == 0 ? nullptr : &volume_weight;
     BatchScales scales;
     Lanes batch_energies[2] = {Broadcast(0.0), Broadcast(0.0)};
     if (pressure)
-      ComputeBatchScales<cell_class, with_energy, true>(constants, x, stiffness, evaluated,
-                                                        LoadLanes(given + W * h), scales, batch_energies);
+      ComputeBatchScales<cell_class, low_faces, with_energy, true>(
+          constants, x, stiffness, evaluated, LoadLanes(given + W * h), weight, scales, batch_energies);
     else
-      ComputeBatchScales<cell_class, with_energy, false>(constants, x, stiffness, evaluated, Broadcast(0.0),
-                                                         scales, batch_energies);
+      ComputeBatchScales<cell_class, low_faces, with_energy, false>(constants, x, stiffness, evaluated,
+                                                                    Broadcast(0.0), weight, scales, batch_energies);
     if constexpr (with_energy)
-      for (int c = 0; c < W && W * h + c < count; ++c) {
-        energies[0] += batch_energies[0][c];
-        energies[1] += batch_energies[1][c];
-      }
+      for (int c = 0; c < W; ++c)
+        if (W * h + c >= first_lane && W * h + c < last_lane) {
+          energies[0] += batch_energies[0][c];
+          energies[1] += batch_energies[1][c];
+        }
     for (int d = 0; d < 3; ++d) {
       Lanes f[corner_count];
-      ComponentForces<cell_class>(x, d, scales, evaluated, constants.has_volume_correction, f);
+      ComponentForces<cell_class, low_faces>(x, d, scales, evaluated, constants.has_volume_correction, f);
       if constexpr (in_registers)
         RowSumLanes(f, d, row_sums);
       else

@@ -87,6 +87,22 @@ constexpr bool OwnedByInteriorCell(const ElementSpring &spring) {
   return true;
 }
 
+/// The axes (bit 0 = i, 1 = j, 2 = k) along which spring s is shared with a neighbour on the low
+/// side. A cell owns such a spring only where that neighbour is missing: the springs a cell can
+/// own are those whose low axes are among the axes on which it lacks a low neighbour (its low
+/// faces). None for the springs an interior cell owns.
+constexpr unsigned LowAxes(const ElementSpring &spring) {
+  unsigned axes = 0;
+  for (int axis = 0; axis < 3; ++axis)
+    if (SharingDirection(spring, axis) < 0) axes |= 1u << axis;
+  return axes;
+}
+
+/// Whether a cell whose low faces (as LowAxes) are `low_faces` can own spring s.
+constexpr bool OwnableWithLowFaces(const ElementSpring &spring, unsigned low_faces) {
+  return (LowAxes(spring) & ~low_faces) == 0;
+}
+
 /// Springs owned by an interior cell: 3 edges, 6 face diagonals, 4 inner diagonals. Together they
 /// cover every spring of the bulk lattice exactly once (13 per particle).
 constexpr int interior_spring_count = 13;

@@ -26,6 +26,7 @@ struct CellBatches {
   std::vector<PetscInt> cells;                ///< the other cells, in batches of up to 8
   std::vector<size_t> batch_starts;           ///< first entry of cells of each batch
   std::vector<std::uint16_t> batch_materials; ///< material of each batch
+  std::vector<std::uint8_t> low_faces;        ///< boundary: the low faces of each batch's cells
   // Spring data per batch: 28 springs x 8 lanes (a lane per cell of the batch, zero past its cells).
   std::vector<unsigned char> row_multiplicity; ///< boundary: per row
   std::vector<unsigned char> multiplicity;     ///< boundary: per gathered batch
@@ -38,11 +39,35 @@ struct CellBatches {
   }
 };
 
+/// The row batches of the interior and boundary cells, in lattice order: runs of cells consecutive
+/// along i with contiguous corners, each split into batches of 8 (model/batched_forces.hpp,
+/// contiguous layout), the last one ending at the run's end and sharing lanes with the one before.
+/// A batch of 8 interior cells of its own is an interior batch; any other a boundary batch of the
+/// low faces of its cells, with 28 springs x 8 lanes of multiplicities (the bulk's for interior
+/// cells, 0 in the lanes of the batch before).
+struct RowBatches {
+  static constexpr std::uint8_t interior = 8; ///< kind of an interior batch; 0 .. 7: boundary, low faces
+  std::vector<PetscInt> first;                ///< local cell of lane 0
+  std::vector<std::uint8_t> count;            ///< the batch's own cells: its last `count` lanes
+  std::vector<std::uint8_t> kind;             ///< interior, or a boundary batch's low faces
+  std::vector<std::uint16_t> material;
+  std::vector<std::uint32_t> data;            ///< boundary batches: their block of multiplicity
+  std::vector<unsigned char> multiplicity;    ///< 28 springs x 8 lanes per boundary batch
+
+  size_t Count(bool interior_kind) const {
+    size_t n = 0;
+    for (std::uint8_t k : kind)
+      n += (k == interior) == interior_kind;
+    return n;
+  }
+};
+
 /// What one evaluation of the hot loop reads and writes (local arrays, ghosts included).
 struct BatchForceArguments {
   const ElementConstants *constants = nullptr; ///< per material
   const double *positions = nullptr;
   const PetscInt *corners = nullptr;
+  const RowBatches *rows = nullptr; ///< interior and boundary rows
   const CellBatches *interior = nullptr, *boundary = nullptr, *interface = nullptr;
   const double *pressure = nullptr; ///< per local cell, or null (see AddBatchForces)
   double *forces = nullptr;

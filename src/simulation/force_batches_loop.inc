@@ -10,11 +10,38 @@ namespace mss {
 
 namespace {
 
-// The batches of one cell class: rows, then gathered batches.
+constexpr int springs = element_spring_count;
+
+/// A boundary batch with its low faces known at compile time: arguments as AddBatchForces's.
+template <bool with_energy, BatchLayout layout, typename... Arguments>
+void BoundaryBatch(unsigned low_faces, const Arguments &...arguments) {
+  Unrolled(std::make_integer_sequence<int, 8>{}, [&](auto faces) {
+    if (low_faces == (unsigned)faces)
+      AddBatchForces<CellClass::boundary, with_energy, PetscInt, layout, (unsigned)faces>(arguments...);
+  });
+}
+
+// The row batches of interior and boundary cells, in lattice order.
+template <bool with_energy> void Rows(const BatchForceArguments &a, double *energies) {
+  constexpr BatchLayout row = BatchLayout::contiguous;
+  const RowBatches &rows = *a.rows;
+  for (size_t r = 0; r < rows.first.size(); ++r) {
+    const ElementConstants &constants = a.constants[rows.material[r]];
+    if (rows.kind[r] == RowBatches::interior)
+      AddBatchForces<CellClass::interior, with_energy, PetscInt, row>(
+          constants, a.positions, a.corners, &rows.first[r], cell_batch, nullptr, a.forces, energies, a.pressure);
+    else
+      BoundaryBatch<with_energy, row>(rows.kind[r], constants, a.positions, a.corners, &rows.first[r],
+                                      (int)rows.count[r],
+                                      rows.multiplicity.data() + (size_t)springs * cell_batch * rows.data[r],
+                                      a.forces, energies, a.pressure, (const double *)nullptr);
+  }
+}
+
+// The batches of one cell class: rows (interface cells), then gathered batches.
 template <CellClass cell_class, bool with_energy>
 void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, double *energies) {
   constexpr BatchLayout row = BatchLayout::contiguous;
-  constexpr int springs = element_spring_count;
   for (size_t r = 0; r < batches.rows.size(); ++r) {
     const size_t offset = (size_t)springs * cell_batch * r;
     AddBatchForces<cell_class, with_energy, PetscInt, row>(
@@ -24,17 +51,25 @@ void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, doub
   }
   for (size_t b = 0; b < batches.batch_starts.size(); ++b) {
     const size_t start = batches.batch_starts[b], offset = (size_t)springs * cell_batch * b;
-    AddBatchForces<cell_class, with_energy>(
-        a.constants[batches.batch_materials[b]], a.positions, a.corners, batches.cells.data() + start,
-        (int)batches.BatchSize(b), cell_class == CellClass::boundary ? batches.multiplicity.data() + offset : nullptr,
-        a.forces, energies, a.pressure,
-        cell_class == CellClass::interface ? batches.stiffness.data() + offset : nullptr);
+    const ElementConstants &constants = a.constants[batches.batch_materials[b]];
+    const PetscInt *cells = batches.cells.data() + start;
+    const int count = (int)batches.BatchSize(b);
+    if constexpr (cell_class == CellClass::boundary)
+      BoundaryBatch<with_energy, BatchLayout::gathered>(batches.low_faces[b], constants, a.positions, a.corners,
+                                                         cells, count, batches.multiplicity.data() + offset,
+                                                         a.forces, energies, a.pressure, (const double *)nullptr);
+    else
+      AddBatchForces<cell_class, with_energy>(constants, a.positions, a.corners, cells, count, nullptr, a.forces,
+                                              energies, a.pressure,
+                                              cell_class == CellClass::interface ? batches.stiffness.data() + offset
+                                                                                 : nullptr);
   }
 }
 
 template <bool with_energy> void AllBatches(const BatchForceArguments &a) {
   double local[2] = {0, 0};
   double *energies = with_energy ? a.energies : local;
+  Rows<with_energy>(a, energies);
   ClassBatches<CellClass::interior, with_energy>(a, *a.interior, energies);
   ClassBatches<CellClass::boundary, with_energy>(a, *a.boundary, energies);
   ClassBatches<CellClass::interface, with_energy>(a, *a.interface, energies);

@@ -152,10 +152,19 @@ std::vector<Value> SpringMajor(const std::vector<Value> &per_cell, const std::ve
   return lanes;
 }
 
+/// The low faces (as LowAxes) of a cell owning the springs of bit pattern `pattern`.
+unsigned PatternLowFaces(std::uint32_t pattern) {
+  unsigned faces = 0;
+  for (int s = 0; s < element_spring_count; ++s)
+    if (pattern >> s & 1) faces |= LowAxes(element_springs[s]);
+  return faces;
+}
+
 /// Splits a class list (in order) into row batches (8 consecutive entries with consecutive cells,
-/// one key, contiguous corners) and gathered batches of one material for the rest.
+/// one key, contiguous corners; only when with_rows) and gathered batches of one material for the
+/// rest.
 void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<OwnedSprings> &springs,
-                  const PetscInt *corners, CellClass cell_class, CellBatches &batches) {
+                  const PetscInt *corners, CellClass cell_class, bool with_rows, CellBatches &batches) {
   batches = CellBatches{};
   auto contiguous_row = [&](PetscInt first) {
     for (PetscInt c = 1; c < cell_batch; ++c) {
@@ -179,7 +188,7 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
   std::vector<ClassEntry> rest;
   for (size_t n = 0; n < entries.size();) {
     const PetscInt first = entries[n].cell;
-    bool row = n + cell_batch <= entries.size() &&
+    bool row = with_rows && n + cell_batch <= entries.size() &&
                entries[n + cell_batch - 1].cell == first + cell_batch - 1 && contiguous_row(first);
     for (size_t m = 1; row && m < (size_t)cell_batch; ++m)
       row = entries[n + m].key == entries[n].key;
@@ -201,7 +210,10 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
         batches.cells.size() - batches.batch_starts.back() == (size_t)cell_batch) {
       batches.batch_starts.push_back(batches.cells.size());
       batches.batch_materials.push_back(material);
+      if (cell_class == CellClass::boundary) batches.low_faces.push_back(0);
     }
+    if (cell_class == CellClass::boundary)
+      batches.low_faces.back() |= (std::uint8_t)PatternLowFaces((std::uint32_t)rest[n].key);
     batches.cells.push_back(rest[n].cell);
     append(rest[n], false);
   }
@@ -213,6 +225,83 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
   batches.multiplicity = SpringMajor(batches.multiplicity, starts);
   batches.row_stiffness = SpringMajor(batches.row_stiffness, row_starts);
   batches.stiffness = SpringMajor(batches.stiffness, starts);
+}
+
+/// Whether local cell c + 1 follows cell c in a row batch: the same material, and each corner the
+/// particle after c's (so that the 9 particles of each corner row are consecutive).
+bool ContinuesRow(const PetscInt *corners, const std::vector<std::uint16_t> &materials, PetscInt c) {
+  if (materials[c + 1] != materials[c]) return false;
+  for (int a = 0; a < corner_count; ++a)
+    if (corners[8 * (c + 1) + a] != corners[8 * c + a] + 1) return false;
+  return corners[8 * c + 1] == corners[8 * c] + 1;
+}
+
+/// Appends the row batches of the run of cells [start, end) (at least cell_batch of them) to rows.
+void AppendRun(PetscInt start, PetscInt end, const std::vector<CellClass> &cell_class,
+               const std::vector<std::uint64_t> &keys, const std::vector<std::int32_t> &entries,
+               const std::vector<OwnedSprings> &springs, const std::vector<std::uint16_t> &materials,
+               RowBatches &rows) {
+  for (PetscInt own = start; own < end; own += cell_batch) {
+    const PetscInt first = std::min<PetscInt>(own, end - cell_batch);
+    const int count = (int)std::min<PetscInt>(cell_batch, end - own);
+    bool interior = count == cell_batch;
+    unsigned low_faces = 0;
+    for (PetscInt c = first + cell_batch - count; c < first + cell_batch; ++c) {
+      interior &= cell_class[c] == CellClass::interior;
+      if (cell_class[c] != CellClass::interior) low_faces |= PatternLowFaces((std::uint32_t)keys[c]);
+    }
+    rows.first.push_back(first);
+    rows.count.push_back((std::uint8_t)count);
+    rows.material.push_back(materials[first]);
+    rows.kind.push_back(interior ? RowBatches::interior : (std::uint8_t)low_faces);
+    if (interior) {
+      rows.data.push_back(0);
+      continue;
+    }
+    rows.data.push_back((std::uint32_t)(rows.multiplicity.size() / (element_spring_count * cell_batch)));
+    const size_t block = rows.multiplicity.size();
+    rows.multiplicity.resize(block + element_spring_count * cell_batch, 0);
+    constexpr unsigned char sharing[3] = {4, 2, 1}; // an interior cell's multiplicity per spring kind
+    for (int lane = cell_batch - count; lane < cell_batch; ++lane) {
+      const PetscInt c = first + lane;
+      for (int s = 0; s < element_spring_count; ++s)
+        rows.multiplicity[block + cell_batch * s + lane] =
+            cell_class[c] == CellClass::interior
+                ? (OwnedByInteriorCell(element_springs[s]) ? sharing[(int)element_springs[s].kind] : 0)
+                : springs[entries[c]].multiplicity[s];
+    }
+  }
+}
+
+/// The row batches of the interior and boundary cells (RowBatches): runs of ContinuesRow cells
+/// in local order; in_row[c] tells which cells they hold. Interface cells stay out, and so do the
+/// cells without a neighbour at lower i (the first of a row): the springs they own on their low
+/// face would be evaluated in all 8 lanes of a batch for one of them.
+void BuildRowBatches(const std::vector<CellClass> &cell_class, const std::vector<std::uint64_t> &keys,
+                     const std::vector<std::int32_t> &entries, const std::vector<OwnedSprings> &springs,
+                     const std::vector<std::uint16_t> &materials, const PetscInt *corners, RowBatches &rows,
+                     std::vector<bool> &in_row) {
+  rows = RowBatches{};
+  const PetscInt count = (PetscInt)cell_class.size();
+  in_row.assign(count, false);
+  auto joins = [&](PetscInt c) {
+    return cell_class[c] == CellClass::interior ||
+           (cell_class[c] == CellClass::boundary && !(PatternLowFaces((std::uint32_t)keys[c]) & 1));
+  };
+  for (PetscInt start = 0; start < count;) {
+    if (!joins(start)) {
+      ++start;
+      continue;
+    }
+    PetscInt end = start + 1;
+    while (end < count && joins(end) && ContinuesRow(corners, materials, end - 1))
+      ++end;
+    if (end - start >= cell_batch) {
+      AppendRun(start, end, cell_class, keys, entries, springs, materials, rows);
+      std::fill(in_row.begin() + start, in_row.begin() + end, true);
+    }
+    start = end;
+  }
 }
 
 /// Calls visit(i, j, k) for the up to 4 cells that share `spring` of cell `index` (offsets 0 or
@@ -360,8 +449,15 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
   Classification &found = *classification;
   FindClassification(label_materials, reuse, found);
   const size_t count = found.cell_class.size();
+  const PetscInt *corners = lattice_->Corners().data();
+  std::vector<bool> in_row;
+  BuildRowBatches(found.cell_class, found.key, found.entry, found.springs, cell_materials_, corners, rows_,
+                  in_row);
   std::vector<ClassEntry> interior, boundary, interface;
+  non_interior_cells_.clear();
   for (size_t c = 0; c < count; ++c) {
+    if (found.cell_class[c] != CellClass::interior) non_interior_cells_.push_back((PetscInt)c);
+    if (in_row[c]) continue;
     const ClassEntry entry = {(PetscInt)c, found.key[c], (size_t)std::max(found.entry[c], 0)};
     switch (found.cell_class[c]) {
     case CellClass::interior:
@@ -380,25 +476,13 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
   for (auto *list : {&boundary, &interface})
     std::stable_sort(list->begin(), list->end(),
                      [](const ClassEntry &a, const ClassEntry &b) { return a.key < b.key; });
-  const PetscInt *corners = lattice_->Corners().data();
-  BuildBatches(interior, found.springs, corners, CellClass::interior, interior_);
-  BuildBatches(boundary, found.springs, corners, CellClass::boundary, boundary_);
-  BuildBatches(interface, found.springs, corners, CellClass::interface, interface_);
+  BuildBatches(interior, found.springs, corners, CellClass::interior, false, interior_);
+  BuildBatches(boundary, found.springs, corners, CellClass::boundary, false, boundary_);
+  BuildBatches(interface, found.springs, corners, CellClass::interface, true, interface_);
   if (keep_classification_)
     classification_ = std::move(classification);
   else
     classification_.reset();
-}
-
-std::vector<PetscInt> ForceModel::NonInteriorCells() const {
-  std::vector<PetscInt> cells;
-  for (const CellBatches *batches : {&boundary_, &interface_}) {
-    for (PetscInt first : batches->rows)
-      for (PetscInt c = first; c < first + cell_batch; ++c)
-        cells.push_back(c);
-    cells.insert(cells.end(), batches->cells.begin(), batches->cells.end());
-  }
-  return cells;
 }
 
 std::vector<std::string> ForceModel::ActiveTerms() const {
@@ -415,6 +499,7 @@ void ForceModel::AddCellForces(const PetscScalar *x, PetscScalar *f, double *ene
   arguments.constants = constants_.data();
   arguments.positions = x;
   arguments.corners = lattice_->Corners().data();
+  arguments.rows = &rows_;
   arguments.interior = &interior_;
   arguments.boundary = &boundary_;
   arguments.interface = &interface_;

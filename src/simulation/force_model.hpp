@@ -99,11 +99,11 @@ public:
                                const double *cell_pressure = nullptr) const;
   /// Number of contiguous row batches (interior, boundary, interface) of this rank's hot loop.
   std::array<size_t, 3> RowBatchCounts() const {
-    return {interior_.rows.size(), boundary_.rows.size(), interface_.rows.size()};
+    return {rows_.Count(true), rows_.Count(false), interface_.rows.size()};
   }
   /// The local cells outside the interior class (a cell of that class has all 26 neighbours, of
-  /// its material, and no corner split by a separated face), in the order of the hot loop's batches.
-  std::vector<PetscInt> NonInteriorCells() const;
+  /// its material, and no corner split by a separated face), in local order.
+  const std::vector<PetscInt> &NonInteriorCells() const { return non_interior_cells_; }
   /// Energies only: the hot loop's (its forces are not kept).
   PetscErrorCode ComputeEnergy(Vec positions, ModelEnergy &energy) const;
   /// A new stiffness matrix, preallocated for the lattice, bs = 3, with the rigid-body near-null
@@ -159,7 +159,9 @@ private:
   bool positive_semidefinite_ = false; ///< see SetPositiveSemidefiniteHessian
   Vec reference_ = nullptr, mass_ = nullptr;
   // Spring ownership for the explicit hot loop (force_batches.hpp).
+  RowBatches rows_;
   CellBatches interior_, boundary_, interface_;
+  std::vector<PetscInt> non_interior_cells_;
   bool keep_classification_ = false;
   std::unique_ptr<Classification> classification_;           ///< kept by KeepClassification
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix
