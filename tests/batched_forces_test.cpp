@@ -70,12 +70,12 @@ double RelativeDifference(const std::vector<double> &a, const std::vector<double
   return difference / scale;
 }
 
-// Multiplicity 1 for every spring of the first `count` lanes, in the kernel's layout (spring-major,
-// cell_batch lanes per spring).
-std::vector<unsigned char> AllSprings(int count) {
+// Multiplicity 1 for every spring of lanes first .. first + count - 1, in the kernel's layout
+// (spring-major, cell_batch lanes per spring).
+std::vector<unsigned char> AllSprings(int count, int first = 0) {
   std::vector<unsigned char> multiplicity(element_spring_count * cell_batch, 0);
   for (int s = 0; s < element_spring_count; ++s)
-    for (int c = 0; c < count; ++c)
+    for (int c = first; c < first + count; ++c)
       multiplicity[cell_batch * s + c] = 1;
   return multiplicity;
 }
@@ -123,32 +123,75 @@ TEST(BatchedForces, GatheredBatchEqualsElementKernels) {
 }
 
 // A row of 8 neighbouring cells along x whose corner rows are runs of 9 consecutive particles
-// (the contiguous layout's vector loads and stores).
+// (the contiguous layout's vector loads and stores): all 8 cells the batch's own, or only the last
+// `count` (the last batch of a run, whose first lanes belong to the batch before: their forces and
+// energies must not count).
 TEST(BatchedForces, ContiguousRowEqualsElementKernels) {
-  const ElementConstants constants = Constants(0.45);
-  const int count = cell_batch, row = count + 1;
+  for (int count : {cell_batch, 5, 1}) {
+    const ElementConstants constants = Constants(0.45);
+    const int row = cell_batch + 1, masked = cell_batch - count;
+    std::vector<double> rest(3 * 4 * row);
+    for (int r = 0; r < 4; ++r)
+      for (int i = 0; i < row; ++i) {
+        rest[3 * (r * row + i) + 0] = 0.01 * i;
+        rest[3 * (r * row + i) + 1] = 0.01 * (r & 1);
+        rest[3 * (r * row + i) + 2] = 0.01 * (r >> 1);
+      }
+    std::vector<int> corners(8 * cell_batch);
+    for (int c = 0; c < cell_batch; ++c)
+      for (int a = 0; a < corner_count; ++a)
+        corners[8 * c + a] = (a >> 1) * row + (a & 1) + c;
+    const std::vector<double> positions = Jiggle(rest, 0.002, 11);
+    double expected_energy[2] = {0, 0}, energy[2] = {0, 0};
+    const std::vector<double> expected =
+        ReferenceForces(constants, positions, std::vector<int>(corners.begin() + 8 * masked, corners.end()),
+                        count, expected_energy);
+    std::vector<double> forces(positions.size(), 0.0);
+    const std::vector<unsigned char> multiplicity = AllSprings(count, masked);
+    const int first = 0;
+    AddBatchForces<CellClass::boundary, true, int, BatchLayout::contiguous>(
+        constants, positions.data(), corners.data(), &first, count, multiplicity.data(), forces.data(),
+        energy);
+    EXPECT_LT(RelativeDifference(forces, expected), 1e-12) << CompiledPath() << ", " << count << " cells";
+    EXPECT_NEAR(energy[0], expected_energy[0], 1e-12 * expected_energy[0]) << count << " cells";
+    EXPECT_NEAR(energy[1], expected_energy[1], 1e-12 * expected_energy[1] + 1e-30) << count << " cells";
+  }
+}
+
+// A boundary batch evaluates only the springs its cells can own with its low faces: with the
+// multiplicities of interior cells (4, 2, 1 on the springs an interior cell owns) and no low face
+// it gives what the interior class gives.
+TEST(BatchedForces, BoundaryBatchWithoutLowFacesEqualsInteriorBatch) {
+  const ElementConstants constants = Constants(0.4999);
+  const int row = cell_batch + 1;
   std::vector<double> rest(3 * 4 * row);
   for (int r = 0; r < 4; ++r)
-    for (int i = 0; i < row; ++i) {
-      rest[3 * (r * row + i) + 0] = 0.01 * i;
-      rest[3 * (r * row + i) + 1] = 0.01 * (r & 1);
-      rest[3 * (r * row + i) + 2] = 0.01 * (r >> 1);
-    }
-  std::vector<int> corners(8 * count);
-  for (int c = 0; c < count; ++c)
+    for (int i = 0; i < row; ++i)
+      rest[3 * (r * row + i) + 0] = 0.01 * i, rest[3 * (r * row + i) + 1] = 0.01 * (r & 1),
+                               rest[3 * (r * row + i) + 2] = 0.01 * (r >> 1);
+  std::vector<int> corners(8 * cell_batch);
+  for (int c = 0; c < cell_batch; ++c)
     for (int a = 0; a < corner_count; ++a)
       corners[8 * c + a] = (a >> 1) * row + (a & 1) + c;
-  const std::vector<double> positions = Jiggle(rest, 0.002, 11);
-  double expected_energy[2] = {0, 0}, energy[2] = {0, 0};
-  const std::vector<double> expected = ReferenceForces(constants, positions, corners, count, expected_energy);
-  std::vector<double> forces(positions.size(), 0.0);
-  const std::vector<unsigned char> multiplicity = AllSprings(count);
+  std::vector<unsigned char> multiplicity(element_spring_count * cell_batch, 0);
+  constexpr unsigned char sharing[3] = {4, 2, 1};
+  for (int s = 0; s < element_spring_count; ++s)
+    for (int c = 0; c < cell_batch; ++c)
+      if (OwnedByInteriorCell(element_springs[s]))
+        multiplicity[cell_batch * s + c] = sharing[(int)element_springs[s].kind];
+  const std::vector<double> positions = Jiggle(rest, 0.002, 13);
+  std::vector<double> interior(positions.size(), 0.0), boundary(positions.size(), 0.0);
+  double interior_energy[2] = {0, 0}, boundary_energy[2] = {0, 0};
   const int first = 0;
-  AddBatchForces<CellClass::boundary, true, int, BatchLayout::contiguous>(
-      constants, positions.data(), corners.data(), &first, count, multiplicity.data(), forces.data(), energy);
-  EXPECT_LT(RelativeDifference(forces, expected), 1e-12) << CompiledPath();
-  EXPECT_NEAR(energy[0] + energy[1], expected_energy[0] + expected_energy[1],
-              1e-12 * (expected_energy[0] + expected_energy[1]));
+  AddBatchForces<CellClass::interior, true, int, BatchLayout::contiguous>(
+      constants, positions.data(), corners.data(), &first, cell_batch, nullptr, interior.data(),
+      interior_energy);
+  AddBatchForces<CellClass::boundary, true, int, BatchLayout::contiguous, 0>(
+      constants, positions.data(), corners.data(), &first, cell_batch, multiplicity.data(), boundary.data(),
+      boundary_energy);
+  EXPECT_LT(RelativeDifference(boundary, interior), 1e-14) << CompiledPath();
+  EXPECT_NEAR(boundary_energy[0], interior_energy[0], 1e-14 * interior_energy[0]);
+  EXPECT_NEAR(boundary_energy[1], interior_energy[1], 1e-14 * interior_energy[1] + 1e-30);
 }
 
 } // namespace

@@ -125,7 +125,8 @@ MSS_KERNEL_INLINE bool Evaluated(const bool *evaluated) {
 template <CellClass cell_class, unsigned low_faces, bool with_energy, bool from_given>
 MSS_KERNEL_INLINE void ComputeBatchScales(const ElementConstants &constants, const BatchCorners &x,
                                           const Lanes *stiffness, const bool *evaluated, Lanes given,
-                                          const Lanes *volume_weight, BatchScales &scales, Lanes energies[2]) {
+                                          const Lanes *volume_weight, BatchScales &scales,
+                                          Lanes energies[2]) {
   const std::array<double, 3> shares = SpringShares(constants), rests = RestLengths(constants);
   if constexpr (cell_class == CellClass::interior) {
     constexpr double sharing[3] = {4, 2, 1}; // cells sharing an edge, a face diagonal, an inner diagonal
@@ -364,8 +365,8 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
       ComputeBatchScales<cell_class, low_faces, with_energy, true>(
           constants, x, stiffness, evaluated, LoadLanes(given + W * h), weight, scales, batch_energies);
     else
-      ComputeBatchScales<cell_class, low_faces, with_energy, false>(constants, x, stiffness, evaluated,
-                                                                    Broadcast(0.0), weight, scales, batch_energies);
+      ComputeBatchScales<cell_class, low_faces, with_energy, false>(
+          constants, x, stiffness, evaluated, Broadcast(0.0), weight, scales, batch_energies);
     if constexpr (with_energy)
       for (int c = 0; c < W; ++c)
         if (W * h + c >= first_lane && W * h + c < last_lane) {

@@ -79,18 +79,18 @@ PetscErrorCode ReadSimdOption(MPI_Comm comm) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-void AddAllBatchForces(SimdPath path, const BatchForceArguments &arguments) {
+void AllBatchForces(SimdPath path, const BatchForceArguments &arguments) {
   switch (path) {
 #if defined(MSS_SIMD_DISPATCH)
   case SimdPath::avx512:
-    AddAllBatchForcesAvx512(arguments);
+    AllBatchForcesAvx512(arguments);
     return;
   case SimdPath::avx2:
-    AddAllBatchForcesAvx2(arguments);
+    AllBatchForcesAvx2(arguments);
     return;
 #endif
   default:
-    AddAllBatchForcesBaseline(arguments);
+    AllBatchForcesBaseline(arguments);
     return;
   }
 }

@@ -10,6 +10,7 @@
 
 #include <petscsys.h>
 
+#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -51,8 +52,14 @@ struct RowBatches {
   std::vector<std::uint8_t> count;            ///< the batch's own cells: its last `count` lanes
   std::vector<std::uint8_t> kind;             ///< interior, or a boundary batch's low faces
   std::vector<std::uint16_t> material;
-  std::vector<std::uint32_t> data;            ///< boundary batches: their block of multiplicity
-  std::vector<unsigned char> multiplicity;    ///< 28 springs x 8 lanes per boundary batch
+  std::vector<std::uint32_t> data;         ///< boundary batches: their block of multiplicity
+  std::vector<unsigned char> multiplicity; ///< 28 springs x 8 lanes per boundary batch
+  // The forces are set to zero inside the loop: each local particle's just before the first row
+  // batch that adds to it (its cache lines are coming in then anyway), those of the particles no
+  // row batch touches before the loop. Ranges of particles (first, count).
+  std::vector<std::uint32_t> zero_begin;            ///< per batch and one past: its zero_ranges
+  std::vector<std::array<PetscInt, 2>> zero_ranges; ///< zeroed before a batch
+  std::vector<std::array<PetscInt, 2>> zero_first;  ///< zeroed before the loop
 
   size_t Count(bool interior_kind) const {
     size_t n = 0;
@@ -62,7 +69,7 @@ struct RowBatches {
   }
 };
 
-/// What one evaluation of the hot loop reads and writes (local arrays, ghosts included).
+/// What one evaluation of the hot loop sets (local arrays, ghosts included).
 struct BatchForceArguments {
   const ElementConstants *constants = nullptr; ///< per material
   const double *positions = nullptr;
@@ -77,8 +84,9 @@ struct BatchForceArguments {
 enum class SimdPath { baseline, avx2, avx512 };
 const char *SimdPathName(SimdPath path);
 
-/// Adds the forces of all batches with the given instruction set (which the processor must have).
-void AddAllBatchForces(SimdPath path, const BatchForceArguments &arguments);
+/// forces = the sum of the forces of all batches (every local particle, ghosts included; zeroed by
+/// the loop itself, RowBatches), with the given instruction set (which the processor must have).
+void AllBatchForces(SimdPath path, const BatchForceArguments &arguments);
 
 /// The best path this processor and build support.
 SimdPath BestSimdPath();
@@ -88,8 +96,8 @@ SimdPath ActiveSimdPath();
 PetscErrorCode ReadSimdOption(MPI_Comm comm);
 
 // One per compiled path (force_batches_<path>.cpp).
-void AddAllBatchForcesBaseline(const BatchForceArguments &arguments);
-void AddAllBatchForcesAvx2(const BatchForceArguments &arguments);
-void AddAllBatchForcesAvx512(const BatchForceArguments &arguments);
+void AllBatchForcesBaseline(const BatchForceArguments &arguments);
+void AllBatchForcesAvx2(const BatchForceArguments &arguments);
+void AllBatchForcesAvx512(const BatchForceArguments &arguments);
 
 } // namespace mss

@@ -1,3 +1,3 @@
 // The hot loop compiled for the avx512 instruction set (flags in CMakeLists.txt).
-#define MSS_BATCH_FUNCTION AddAllBatchForcesAvx512
+#define MSS_BATCH_FUNCTION AllBatchForcesAvx512
 #include "simulation/force_batches_loop.inc"

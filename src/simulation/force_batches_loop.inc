@@ -26,6 +26,8 @@ template <bool with_energy> void Rows(const BatchForceArguments &a, double *ener
   constexpr BatchLayout row = BatchLayout::contiguous;
   const RowBatches &rows = *a.rows;
   for (size_t r = 0; r < rows.first.size(); ++r) {
+    for (std::uint32_t z = rows.zero_begin[r]; z < rows.zero_begin[r + 1]; ++z)
+      std::fill_n(a.forces + 3 * rows.zero_ranges[z][0], 3 * rows.zero_ranges[z][1], 0.0);
     const ElementConstants &constants = a.constants[rows.material[r]];
     if (rows.kind[r] == RowBatches::interior)
       AddBatchForces<CellClass::interior, with_energy, PetscInt, row>(
@@ -69,6 +71,8 @@ void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, doub
 template <bool with_energy> void AllBatches(const BatchForceArguments &a) {
   double local[2] = {0, 0};
   double *energies = with_energy ? a.energies : local;
+  for (const std::array<PetscInt, 2> &range : a.rows->zero_first)
+    std::fill_n(a.forces + 3 * range[0], 3 * range[1], 0.0);
   Rows<with_energy>(a, energies);
   ClassBatches<CellClass::interior, with_energy>(a, *a.interior, energies);
   ClassBatches<CellClass::boundary, with_energy>(a, *a.boundary, energies);

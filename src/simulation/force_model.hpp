@@ -127,10 +127,9 @@ public:
                                    std::vector<double> &spring_strain) const;
 
 private:
-  /// The hot loop on local arrays (ghosts included): every local cell's forces added to f, and
+  /// The hot loop on local arrays (ghosts included): f = the sum of every local cell's forces, and
   /// its spring and volume energies to energies[0..1] when not null.
-  void AddCellForces(const PetscScalar *x, PetscScalar *f, double *energies,
-                     const double *cell_pressure) const;
+  void CellForces(const PetscScalar *x, PetscScalar *f, double *energies, const double *cell_pressure) const;
   /// -sum m g . x over the owned particles (mass: the lumped masses, x: owned positions).
   double GravityEnergy(const PetscScalar *mass, const PetscScalar *owned_positions) const;
   /// ComputeCellFields, the spring strains 0 unless with_strain.
