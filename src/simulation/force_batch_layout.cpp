@@ -66,6 +66,8 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
     }
     batches.rows.push_back(first);
     batches.row_materials.push_back((std::uint16_t)(entries[n].key >> 32));
+    if (cell_class == CellClass::boundary)
+      batches.row_low_faces.push_back((std::uint8_t)PatternLowFaces((std::uint32_t)entries[n].key));
     for (size_t m = n; m < n + cell_batch; ++m)
       append(entries[m], true);
     n += cell_batch;

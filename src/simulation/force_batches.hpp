@@ -28,6 +28,7 @@ struct CellBatches {
   std::vector<size_t> batch_starts;           ///< first entry of cells of each batch
   std::vector<std::uint16_t> batch_materials; ///< material of each batch
   std::vector<std::uint8_t> low_faces;        ///< boundary: the low faces of each batch's cells
+  std::vector<std::uint8_t> row_low_faces;    ///< boundary: the low faces of each row's cells
   // Spring data per batch: 28 springs x 8 lanes (a lane per cell of the batch, zero past its cells).
   std::vector<unsigned char> row_multiplicity; ///< boundary: per row
   std::vector<unsigned char> multiplicity;     ///< boundary: per gathered batch

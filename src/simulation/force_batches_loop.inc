@@ -12,6 +12,19 @@ namespace {
 
 constexpr int springs = element_spring_count;
 
+/// values[0 .. count - 1] = 0 by vector stores, the last one masked (GCC turns a loop of scalar
+/// stores into a call of memset, which costs more than the stores of a batch).
+MSS_KERNEL_INLINE void ZeroForces(double *values, PetscInt count) {
+  PetscInt n = 0;
+  for (; n + lane_width <= count; n += lane_width)
+    StoreLanes(values + n, Broadcast(0.0));
+#if defined(__AVX512F__)
+  if (n < count) _mm512_mask_storeu_pd(values + n, (__mmask8)((1u << (count - n)) - 1), _mm512_setzero_pd());
+#else
+  std::fill(values + n, values + count, 0.0);
+#endif
+}
+
 /// A boundary batch with its low faces known at compile time: arguments as AddBatchForces's.
 template <bool with_energy, BatchLayout layout, typename... Arguments>
 void BoundaryBatch(unsigned low_faces, const Arguments &...arguments) {
@@ -27,11 +40,12 @@ template <bool with_energy> void Rows(const BatchForceArguments &a, double *ener
   const RowBatches &rows = *a.rows;
   for (size_t r = 0; r < rows.first.size(); ++r) {
     for (std::uint32_t z = rows.zero_begin[r]; z < rows.zero_begin[r + 1]; ++z)
-      std::fill_n(a.forces + 3 * rows.zero_ranges[z][0], 3 * rows.zero_ranges[z][1], 0.0);
+      ZeroForces(a.forces + 3 * rows.zero_ranges[z][0], 3 * rows.zero_ranges[z][1]);
     const ElementConstants &constants = a.constants[rows.material[r]];
     if (rows.kind[r] == RowBatches::interior)
-      AddBatchForces<CellClass::interior, with_energy, PetscInt, row>(
-          constants, a.positions, a.corners, &rows.first[r], cell_batch, nullptr, a.forces, energies, a.pressure);
+      AddBatchForces<CellClass::interior, with_energy, PetscInt, row>(constants, a.positions, a.corners,
+                                                                      &rows.first[r], cell_batch, nullptr,
+                                                                      a.forces, energies, a.pressure);
     else
       BoundaryBatch<with_energy, row>(rows.kind[r], constants, a.positions, a.corners, &rows.first[r],
                                       (int)rows.count[r],
@@ -46,10 +60,15 @@ void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, doub
   constexpr BatchLayout row = BatchLayout::contiguous;
   for (size_t r = 0; r < batches.rows.size(); ++r) {
     const size_t offset = (size_t)springs * cell_batch * r;
-    AddBatchForces<cell_class, with_energy, PetscInt, row>(
-        a.constants[batches.row_materials[r]], a.positions, a.corners, &batches.rows[r], cell_batch,
-        cell_class == CellClass::boundary ? batches.row_multiplicity.data() + offset : nullptr, a.forces, energies,
-        a.pressure, cell_class == CellClass::interface ? batches.row_stiffness.data() + offset : nullptr);
+    const ElementConstants &constants = a.constants[batches.row_materials[r]];
+    if constexpr (cell_class == CellClass::boundary)
+      BoundaryBatch<with_energy, row>(batches.row_low_faces[r], constants, a.positions, a.corners,
+                                      &batches.rows[r], cell_batch, batches.row_multiplicity.data() + offset,
+                                      a.forces, energies, a.pressure, (const double *)nullptr);
+    else
+      AddBatchForces<cell_class, with_energy, PetscInt, row>(
+          constants, a.positions, a.corners, &batches.rows[r], cell_batch, nullptr, a.forces, energies,
+          a.pressure, cell_class == CellClass::interface ? batches.row_stiffness.data() + offset : nullptr);
   }
   for (size_t b = 0; b < batches.batch_starts.size(); ++b) {
     const size_t start = batches.batch_starts[b], offset = (size_t)springs * cell_batch * b;
@@ -57,14 +76,13 @@ void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, doub
     const PetscInt *cells = batches.cells.data() + start;
     const int count = (int)batches.BatchSize(b);
     if constexpr (cell_class == CellClass::boundary)
-      BoundaryBatch<with_energy, BatchLayout::gathered>(batches.low_faces[b], constants, a.positions, a.corners,
-                                                         cells, count, batches.multiplicity.data() + offset,
-                                                         a.forces, energies, a.pressure, (const double *)nullptr);
+      BoundaryBatch<with_energy, BatchLayout::gathered>(
+          batches.low_faces[b], constants, a.positions, a.corners, cells, count,
+          batches.multiplicity.data() + offset, a.forces, energies, a.pressure, (const double *)nullptr);
     else
-      AddBatchForces<cell_class, with_energy>(constants, a.positions, a.corners, cells, count, nullptr, a.forces,
-                                              energies, a.pressure,
-                                              cell_class == CellClass::interface ? batches.stiffness.data() + offset
-                                                                                 : nullptr);
+      AddBatchForces<cell_class, with_energy>(
+          constants, a.positions, a.corners, cells, count, nullptr, a.forces, energies, a.pressure,
+          cell_class == CellClass::interface ? batches.stiffness.data() + offset : nullptr);
   }
 }
 

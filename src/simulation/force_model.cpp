@@ -271,9 +271,17 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
   FindClassification(label_materials, reuse, found);
   const size_t count = found.cell_class.size();
   const PetscInt *corners = lattice_->Corners().data();
-  std::vector<bool> in_row;
-  BuildRowBatches(found.cell_class, found.key, found.entry, found.springs, cell_materials_, corners, rows_,
-                  in_row);
+  // With AVX-512 a row batch stays in registers from load to store and costs half a gathered one:
+  // every run of cells along i is cut into row batches. Where the corners pass through memory
+  // anyway (AVX2, SSE2) a gathered batch costs little more than a row, and a row's last batch,
+  // shifted back over lanes of the batch before, wastes them: there rows are 8 cells of one class
+  // and spring pattern (BuildBatches), the rest gathered.
+  const bool runs_in_rows = ActiveSimdPath() == SimdPath::avx512;
+  std::vector<bool> in_row(count, false);
+  rows_ = RowBatches{};
+  if (runs_in_rows)
+    BuildRowBatches(found.cell_class, found.key, found.entry, found.springs, cell_materials_, corners, rows_,
+                    in_row);
   ScheduleForceZeroing(corners, lattice_->LocalCount(), rows_);
   std::vector<ClassEntry> interior, boundary, interface;
   non_interior_cells_.clear();
@@ -298,8 +306,8 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
   for (auto *list : {&boundary, &interface})
     std::stable_sort(list->begin(), list->end(),
                      [](const ClassEntry &a, const ClassEntry &b) { return a.key < b.key; });
-  BuildBatches(interior, found.springs, corners, CellClass::interior, false, interior_);
-  BuildBatches(boundary, found.springs, corners, CellClass::boundary, false, boundary_);
+  BuildBatches(interior, found.springs, corners, CellClass::interior, !runs_in_rows, interior_);
+  BuildBatches(boundary, found.springs, corners, CellClass::boundary, !runs_in_rows, boundary_);
   BuildBatches(interface, found.springs, corners, CellClass::interface, true, interface_);
   if (keep_classification_)
     classification_ = std::move(classification);

@@ -99,7 +99,8 @@ public:
                                const double *cell_pressure = nullptr) const;
   /// Number of contiguous row batches (interior, boundary, interface) of this rank's hot loop.
   std::array<size_t, 3> RowBatchCounts() const {
-    return {rows_.Count(true), rows_.Count(false), interface_.rows.size()};
+    return {rows_.Count(true) + interior_.rows.size(), rows_.Count(false) + boundary_.rows.size(),
+            interface_.rows.size()};
   }
   /// The local cells outside the interior class (a cell of that class has all 26 neighbours, of
   /// its material, and no corner split by a separated face), in local order.
