@@ -69,14 +69,17 @@ set(MSS_SIMD_SOURCES)
 set_source_files_properties(src/simulation/force_batches_baseline.cpp PROPERTIES COMPILE_OPTIONS
                             "-march=x86-64;-mtune=generic")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
-  set(MSS_SIMD_SOURCES force_batches_avx2.cpp force_batches_avx512.cpp)
+  set(MSS_SIMD_SOURCES force_batches_avx2.cpp force_batches_avx512.cpp force_batches_avx512_zen.cpp)
   set_source_files_properties(src/simulation/force_batches.cpp PROPERTIES COMPILE_DEFINITIONS MSS_SIMD_DISPATCH)
   set_source_files_properties(src/simulation/force_batches_avx2.cpp PROPERTIES COMPILE_OPTIONS
                               "-march=x86-64;-mavx2;-mfma")
   # -fschedule-insns -fsched-pressure: instructions scheduled before register allocation, which
   # interleaves the independent spring chains of a batch (GCC does not by default on x86).
-  set_source_files_properties(src/simulation/force_batches_avx512.cpp PROPERTIES COMPILE_OPTIONS
-                              "-march=x86-64;-mavx512f;-mavx512dq;-mavx512vl;-mavx2;-mfma;-fschedule-insns;-fsched-pressure")
+  set(MSS_AVX512_OPTIONS -march=x86-64 -mavx512f -mavx512dq -mavx512vl -mavx2 -mfma -fschedule-insns -fsched-pressure)
+  set_source_files_properties(src/simulation/force_batches_avx512.cpp PROPERTIES COMPILE_OPTIONS "${MSS_AVX512_OPTIONS}")
+  # the same scheduled for AMD Zen (taken on AMD processors: force_batches.cpp)
+  set_source_files_properties(src/simulation/force_batches_avx512_zen.cpp PROPERTIES COMPILE_OPTIONS
+                              "${MSS_AVX512_OPTIONS};-mtune=znver3")
 else()
   set_source_files_properties(src/simulation/force_batches_baseline.cpp PROPERTIES COMPILE_OPTIONS "")
 endif()

@@ -5,7 +5,9 @@
 // all of them, and a baseline processor could run an AVX-512 copy.
 #pragma once
 
-#if defined(__AVX512F__)
+#if defined(MSS_SIMD_NAMESPACE)
+// set by the translation unit: another tuning of an instruction set (force_batches_avx512_zen.cpp)
+#elif defined(__AVX512F__)
 #define MSS_SIMD_NAMESPACE simd_avx512
 #elif defined(__AVX2__)
 #define MSS_SIMD_NAMESPACE simd_avx2

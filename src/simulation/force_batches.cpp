@@ -83,7 +83,11 @@ void AllBatchForces(SimdPath path, const BatchForceArguments &arguments) {
   switch (path) {
 #if defined(MSS_SIMD_DISPATCH)
   case SimdPath::avx512:
-    AllBatchForcesAvx512(arguments);
+    // the same code scheduled for AMD's Zen cores: 2 to 3 % faster there (docs/performance.md)
+    if (__builtin_cpu_is("amd"))
+      AllBatchForcesAvx512Zen(arguments);
+    else
+      AllBatchForcesAvx512(arguments);
     return;
   case SimdPath::avx2:
     AllBatchForcesAvx2(arguments);

@@ -100,5 +100,6 @@ PetscErrorCode ReadSimdOption(MPI_Comm comm);
 void AllBatchForcesBaseline(const BatchForceArguments &arguments);
 void AllBatchForcesAvx2(const BatchForceArguments &arguments);
 void AllBatchForcesAvx512(const BatchForceArguments &arguments);
+void AllBatchForcesAvx512Zen(const BatchForceArguments &arguments);
 
 } // namespace mss
