@@ -66,13 +66,13 @@ static PetscErrorCode Run() {
   }
   std::sort(seconds.begin(), seconds.end());
   const std::array<size_t, 3> rows = model.RowBatchCounts();
-  unsigned long counts[4] = {rows[0], rows[1], rows[2], (unsigned long)distributed.LocalCellCount()};
-  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, counts, 4, MPI_UNSIGNED_LONG, MPI_SUM, PETSC_COMM_WORLD));
+  unsigned long counts[5] = {rows[0], rows[1], rows[2], (unsigned long)distributed.LocalCellCount(),
+                             (unsigned long)model.CellsInRowBatches()};
+  PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, counts, 5, MPI_UNSIGNED_LONG, MPI_SUM, PETSC_COMM_WORLD));
   PetscCall(PetscPrintf(PETSC_COMM_WORLD,
                         "materials %s: cells in contiguous row batches: %.1f %% (interior %lu, boundary %lu, "
                         "interface %lu rows)\n",
-                        labels_kind, 100.0 * 8 * (counts[0] + counts[1] + counts[2]) / counts[3], counts[0],
-                        counts[1], counts[2]));
+                        labels_kind, 100.0 * counts[4] / counts[3], counts[0], counts[1], counts[2]));
   PetscCall(PetscSynchronizedPrintf(
       PETSC_COMM_WORLD,
       "  rank: %" PetscInt_FMT " cells, %" PetscInt_FMT " owned and %" PetscInt_FMT

@@ -315,6 +315,14 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
     classification_.reset();
 }
 
+size_t ForceModel::CellsInRowBatches() const {
+  size_t cells =
+      (size_t)cell_batch * (interior_.rows.size() + boundary_.rows.size() + interface_.rows.size());
+  for (std::uint8_t count : rows_.count)
+    cells += count;
+  return cells;
+}
+
 std::vector<std::string> ForceModel::ActiveTerms() const {
   std::vector<std::string> terms = {"springs"};
   if (!materials_.front().face_diagonals) terms.back() = "springs_without_face_diagonals";

@@ -102,6 +102,8 @@ public:
     return {rows_.Count(true) + interior_.rows.size(), rows_.Count(false) + boundary_.rows.size(),
             interface_.rows.size()};
   }
+  /// Number of local cells evaluated in row batches (the rest are gathered).
+  size_t CellsInRowBatches() const;
   /// The local cells outside the interior class (a cell of that class has all 26 neighbours, of
   /// its material, and no corner split by a separated face), in local order.
   const std::vector<PetscInt> &NonInteriorCells() const { return non_interior_cells_; }
