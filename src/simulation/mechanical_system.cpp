@@ -7,6 +7,7 @@ namespace mss {
 
 MechanicalSystem::~MechanicalSystem() {
   MatDestroy(&reference_stiffness_);
+  VecDestroy(&damping_work_);
 }
 
 PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const Scene &scene,
@@ -49,14 +50,20 @@ PetscErrorCode MechanicalSystem::ComputeForces(Vec positions, Vec velocity, Vec 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode MechanicalSystem::DampingWork(Vec *work) const {
+  PetscFunctionBeginUser;
+  if (!damping_work_) PetscCall(VecDuplicate(model_.LumpedMass(), &damping_work_));
+  *work = damping_work_;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode MechanicalSystem::AddDampingForces(Vec velocity, Vec forces) const {
   PetscFunctionBeginUser;
   if (damping_mass_ > 0) {
-    Vec momentum;
-    PetscCall(VecDuplicate(velocity, &momentum));
+    Vec momentum = nullptr;
+    PetscCall(DampingWork(&momentum));
     PetscCall(VecPointwiseMult(momentum, model_.LumpedMass(), velocity));
     PetscCall(VecAXPY(forces, -damping_mass_, momentum));
-    PetscCall(VecDestroy(&momentum));
   }
   PetscCall(AddStiffnessDampingForces(velocity, forces));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -65,11 +72,10 @@ PetscErrorCode MechanicalSystem::AddDampingForces(Vec velocity, Vec forces) cons
 PetscErrorCode MechanicalSystem::AddStiffnessDampingForces(Vec velocity, Vec forces) const {
   PetscFunctionBeginUser;
   if (reference_stiffness_) {
-    Vec product;
-    PetscCall(VecDuplicate(velocity, &product));
+    Vec product = nullptr;
+    PetscCall(DampingWork(&product));
     PetscCall(MatMult(reference_stiffness_, velocity, product));
     PetscCall(VecAXPY(forces, -damping_stiffness_, product));
-    PetscCall(VecDestroy(&product));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

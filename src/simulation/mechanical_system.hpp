@@ -107,7 +107,10 @@ private:
   BoundaryConditions conditions_;
   ToolContact tools_;
   double damping_mass_ = 0, damping_stiffness_ = 0;
-  Mat reference_stiffness_ = nullptr; ///< K0, only with stiffness damping
+  Mat reference_stiffness_ = nullptr;  ///< K0, only with stiffness damping
+  mutable Vec damping_work_ = nullptr; ///< M v or K0 v of the damping forces (made at first use)
+  /// damping_work_, created with the lumped mass's layout when first needed.
+  PetscErrorCode DampingWork(Vec *work) const;
   double constraint_scale_ = 1;
   bool symmetric_matrix_ = true;
 };
