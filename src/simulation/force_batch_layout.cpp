@@ -22,6 +22,21 @@ std::vector<Value> SpringMajor(const std::vector<Value> &per_cell, const std::ve
   return lanes;
 }
 
+/// Whether each corner row of local cell c (corners a and a + 1 along i) is two consecutive particles.
+bool RowShaped(const PetscInt *corners, PetscInt c) {
+  for (int a = 0; a < corner_count; a += 2)
+    if (corners[8 * c + a + 1] != corners[8 * c + a] + 1) return false;
+  return true;
+}
+
+/// Whether local cell c + 1 follows cell c in a row batch: both row-shaped and each corner of c + 1
+/// the particle after c's, so that the 9 particles of each corner row of a batch are consecutive.
+bool ContinuesRow(const PetscInt *corners, PetscInt c) {
+  for (int a = 0; a < corner_count; ++a)
+    if (corners[8 * (c + 1) + a] != corners[8 * c + a] + 1) return false;
+  return RowShaped(corners, c) && RowShaped(corners, c + 1);
+}
+
 } // namespace
 
 unsigned PatternLowFaces(std::uint32_t pattern) {
@@ -35,11 +50,8 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
                   const PetscInt *corners, CellClass cell_class, bool with_rows, CellBatches &batches) {
   batches = CellBatches{};
   auto contiguous_row = [&](PetscInt first) {
-    for (PetscInt c = 1; c < cell_batch; ++c) {
-      if (corners[8 * (first + c)] != corners[8 * (first + c - 1) + 1]) return false;
-      for (int a = 0; a < corner_count; ++a)
-        if (corners[8 * (first + c) + a] != corners[8 * first + a] + c) return false;
-    }
+    for (PetscInt c = first; c + 1 < first + cell_batch; ++c)
+      if (!ContinuesRow(corners, c)) return false;
     return true;
   };
   auto append = [&](const ClassEntry &entry, bool row) {
@@ -99,15 +111,6 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
 
 namespace {
 
-/// Whether local cell c + 1 follows cell c in a row batch: the same material, and each corner the
-/// particle after c's (so that the 9 particles of each corner row are consecutive).
-bool ContinuesRow(const PetscInt *corners, const std::vector<std::uint16_t> &materials, PetscInt c) {
-  if (materials[c + 1] != materials[c]) return false;
-  for (int a = 0; a < corner_count; ++a)
-    if (corners[8 * (c + 1) + a] != corners[8 * c + a] + 1) return false;
-  return corners[8 * c + 1] == corners[8 * c] + 1;
-}
-
 /// Appends the row batches of the run of cells [start, end) (at least cell_batch of them) to rows.
 void AppendRun(PetscInt start, PetscInt end, const std::vector<CellClass> &cell_class,
                const std::vector<std::uint64_t> &keys, const std::vector<std::int32_t> &entries,
@@ -164,7 +167,8 @@ void BuildRowBatches(const std::vector<CellClass> &cell_class, const std::vector
       continue;
     }
     PetscInt end = start + 1;
-    while (end < count && joins(end) && ContinuesRow(corners, materials, end - 1))
+    while (end < count && joins(end) && materials[end] == materials[end - 1] &&
+           ContinuesRow(corners, end - 1))
       ++end;
     if (end - start >= cell_batch) {
       AppendRun(start, end, cell_class, keys, entries, springs, materials, rows);

@@ -84,7 +84,8 @@ void AllBatchForces(SimdPath path, const BatchForceArguments &arguments) {
 #if defined(MSS_SIMD_DISPATCH)
   case SimdPath::avx512:
     // the same code scheduled for AMD's Zen cores: 2 to 3 % faster there (docs/performance.md)
-    if (__builtin_cpu_is("amd"))
+    static const bool amd = __builtin_cpu_is("amd"); // asked once
+    if (amd)
       AllBatchForcesAvx512Zen(arguments);
     else
       AllBatchForcesAvx512(arguments);
