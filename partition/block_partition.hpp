@@ -38,6 +38,7 @@ public:
     return &block_rank_[block_counts_[0] * ((j / block_edge_) + block_counts_[1] * (k / block_edge_))];
   }
   int BlockEdge() const { return block_edge_; }
+  const std::array<GlobalId, 3> &BlockCounts() const { return block_counts_; }
   GlobalId BlockCount() const { return block_counts_[0] * block_counts_[1] * block_counts_[2]; }
   double PartitionSeconds() const { return seconds_; }
 

@@ -9,7 +9,6 @@
 namespace mss {
 
 DistributedLattice::~DistributedLattice() {
-  VecDestroy(&particle_template_);
   VecDestroy(&natural_template_);
   VecScatterDestroy(&to_natural_);
   VecScatterDestroy(&cell_to_natural_);
@@ -33,15 +32,12 @@ PetscErrorCode DistributedLattice::Setup(MPI_Comm comm, const Lattice &lattice, 
   const BlockPartition &partition = partition_;
   PetscCall(BuildLocalCells(partition));
   PetscCall(BuildGhostIndices());
-  PetscCall(VecCreateGhostBlock(comm, 3, 3 * owned_count_, PETSC_DECIDE, GhostCount(), ghost_blocks_.data(),
-                                &particle_template_));
+  if (reserve_spare_slots_) PetscCall(BuildSpareRegions());
+  natural_stale_ = false;
   PetscCall(BuildNaturalOrder());
-  // the templates only served to build the scatters: vectors are created on demand
-  PetscCall(VecDestroy(&particle_template_));
-  PetscCall(VecDestroy(&natural_template_));
 
-  GlobalId local[3] = {(GlobalId)cell_ids_.size(), (GlobalId)GhostCount(), (GlobalId)owned_count_},
-           maximum[3], sum[3];
+  GlobalId local[3] = {(GlobalId)cell_ids_.size(), (GlobalId)GhostCount(), (GlobalId)owned_live_}, maximum[3],
+           sum[3];
   PetscCallMPI(MPI_Allreduce(local, maximum, 3, MPI_INT64_T, MPI_MAX, comm));
   PetscCallMPI(MPI_Allreduce(local, sum, 3, MPI_INT64_T, MPI_SUM, comm));
   quality_.ranks = size_;
@@ -91,7 +87,9 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
   particle_ids_.clear();
   ghost_owner_.clear();
   cell_corners_.assign(8 * cell_ids_.size(), -1);
-  owned_count_ = 0;
+  base_corners_.clear();
+  split_slot_.clear();
+  owned_count_ = owned_points_ = ghost_points_ = owned_live_ = 0;
   if (cell_ids_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
   // Dense map over the bounding box of this rank's particles: -2 unused, else local index.
   const GlobalId extent[3] = {high[0] - low[0] + 2, high[1] - low[1] + 2, high[2] - low[2] + 2};
@@ -115,11 +113,12 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
     const auto c = cell_index(id);
     const std::array<GlobalId, 8> particles = lattice_.CornerParticles(c[0], c[1], c[2]);
     const GlobalId first = box_index(c[0], c[1], c[2]);
-    for (int a = 0; a < 8; ++a)
-      if (particles[a] >= grid_points)
-        split.push_back(particles[a]);
-      else
-        local_index[first + corner_offset[a]] = -1;
+    for (int a = 0; a < 8; ++a) {
+      if (particles[a] >= grid_points) split.push_back(particles[a]);
+      // with spare slots every lattice point of a local cell is a local particle (the layout of
+      // the lattice before any separation, BaseCorners)
+      if (particles[a] < grid_points || reserve_spare_slots_) local_index[first + corner_offset[a]] = -1;
+    }
   }
   std::sort(split.begin(), split.end());
   split.erase(std::unique(split.begin(), split.end()), split.end());
@@ -146,6 +145,8 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
         }
       }
   const size_t grid_ghosts = ghosts.size();
+  owned_points_ = owned_count_;
+  ghost_points_ = (PetscInt)grid_ghosts;
   std::vector<PetscInt> split_index(split.size());
   for (size_t n = 0; n < split.size(); ++n) {
     const int owner = owner_rank(split[n]);
@@ -162,20 +163,33 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
     const auto &p = ghost_positions[g];
     local_index[box_index(p[0], p[1], p[2])] = owned_count_ + (PetscInt)g;
   }
+  owned_live_ = owned_count_;
+  if (reserve_spare_slots_) { // free slots after the owned split particles
+    const PetscInt capacity = SpareCapacity(owned_points_, owned_count_ - owned_points_);
+    particle_ids_.resize(owned_points_ + capacity, -1);
+    owned_count_ = owned_points_ + capacity;
+  }
   for (PetscInt &index : split_index)
     if (index < 0) index = owned_count_ + (-1 - index);
   particle_ids_.insert(particle_ids_.end(), ghosts.begin(), ghosts.end());
   indexed = -2;
+  const bool base_layout = reserve_spare_slots_ && !split.empty();
+  base_corners_.assign(base_layout ? cell_corners_.size() : 0, -1);
   for (size_t c = 0; c < cell_ids_.size(); ++c) {
     const auto cell = cell_index(cell_ids_[c]);
     const std::array<GlobalId, 8> particles = lattice_.CornerParticles(cell[0], cell[1], cell[2]);
     const GlobalId first = box_index(cell[0], cell[1], cell[2]);
-    for (int a = 0; a < 8; ++a)
+    for (int a = 0; a < 8; ++a) {
       cell_corners_[8 * c + a] =
           particles[a] >= grid_points
               ? split_index[std::lower_bound(split.begin(), split.end(), particles[a]) - split.begin()]
               : local_index[first + corner_offset[a]];
+      if (base_layout) base_corners_[8 * c + a] = local_index[first + corner_offset[a]];
+    }
   }
+  split_slot_.clear();
+  for (size_t n = 0; n < split.size(); ++n)
+    split_slot_[split[n]] = split_index[n];
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -230,7 +244,7 @@ PetscErrorCode DistributedLattice::BuildGhostIndices() {
       comm_, MPI_INT64_T, MPIU_INT, request, answer,
       [&](const std::vector<GlobalId> &ids, const std::vector<int> &, std::vector<PetscInt> &indices) {
         PetscFunctionBeginUser;
-        const auto owned_begin = particle_ids_.begin(), owned_end = particle_ids_.begin() + owned_count_;
+        const auto owned_begin = particle_ids_.begin(), owned_end = particle_ids_.begin() + owned_live_;
         for (size_t n = 0; n < ids.size(); ++n) {
           const auto found = std::lower_bound(owned_begin, owned_end, ids[n]);
           PetscCheck(found != owned_end && *found == ids[n], PETSC_COMM_SELF, PETSC_ERR_PLIB,
@@ -336,36 +350,46 @@ static PetscErrorCode BuildNaturalLayout(MPI_Comm comm, const std::vector<Global
 static PetscErrorCode CreateNaturalScatter(MPI_Comm comm, Vec source, Vec target, PetscInt bs, PetscInt first,
                                            const std::vector<PetscInt> &destination, VecScatter *scatter) {
   PetscFunctionBeginUser;
-  std::vector<PetscInt> from(destination.size());
-  for (size_t n = 0; n < from.size(); ++n)
-    from[n] = first + (PetscInt)n;
+  std::vector<PetscInt> from, to; // items without a destination (free slots) stay out
+  for (size_t n = 0; n < destination.size(); ++n)
+    if (destination[n] >= 0) from.push_back(first + (PetscInt)n), to.push_back(destination[n]);
   IS from_set, to_set;
   PetscCall(ISCreateBlock(comm, bs, (PetscInt)from.size(), from.data(), PETSC_COPY_VALUES, &from_set));
-  PetscCall(
-      ISCreateBlock(comm, bs, (PetscInt)destination.size(), destination.data(), PETSC_COPY_VALUES, &to_set));
+  PetscCall(ISCreateBlock(comm, bs, (PetscInt)to.size(), to.data(), PETSC_COPY_VALUES, &to_set));
   PetscCall(VecScatterCreate(source, from_set, target, to_set, scatter));
   PetscCall(ISDestroy(&from_set));
   PetscCall(ISDestroy(&to_set));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-PetscErrorCode DistributedLattice::BuildNaturalOrder() {
+PetscErrorCode DistributedLattice::BuildNaturalOrder() const {
   PetscFunctionBeginUser;
   natural_offset_ = 0;
   natural_ids_.clear();
-  natural_is_local_ = size_ == 1; // one rank: its owned particles, sorted by id, are the natural order
+  PetscCall(VecScatterDestroy(&to_natural_));
+  PetscCall(VecDestroy(&natural_template_));
+  // one rank: its owned particles, sorted by id, are the natural order (spare slots: not so)
+  natural_is_local_ = size_ == 1 && !reserve_spare_slots_;
   if (natural_is_local_) PetscFunctionReturn(PETSC_SUCCESS);
-  // particles
-  std::vector<GlobalId> owned(particle_ids_.begin(), particle_ids_.begin() + owned_count_),
-      planes(owned_count_);
+  // the owned particles by id (with spare slots: the used slots, in any order)
+  std::vector<std::pair<GlobalId, PetscInt>> owned;
+  owned.reserve(owned_count_);
+  for (PetscInt p = 0; p < owned_count_; ++p)
+    if (particle_ids_[p] >= 0) owned.push_back({particle_ids_[p], p});
+  if (!std::is_sorted(owned.begin(), owned.end())) std::sort(owned.begin(), owned.end());
+  std::vector<GlobalId> ids(owned.size()), planes(owned.size());
   // particles split off lattice points have the largest ids: they come after the last plane
   const GlobalId point_planes = lattice_.Cells()[2] + 1,
                  plane_points = (lattice_.Cells()[0] + 1) * (lattice_.Cells()[1] + 1);
-  for (PetscInt p = 0; p < owned_count_; ++p)
-    planes[p] = owned[p] >= lattice_.GridPointCount() ? point_planes : owned[p] / plane_points;
-  std::vector<PetscInt> destination;
-  PetscCall(
-      BuildNaturalLayout(comm_, owned, planes, point_planes + 1, natural_ids_, natural_offset_, destination));
+  for (size_t n = 0; n < owned.size(); ++n) {
+    ids[n] = owned[n].first;
+    planes[n] = ids[n] >= lattice_.GridPointCount() ? point_planes : ids[n] / plane_points;
+  }
+  std::vector<PetscInt> sorted_destination, destination(owned_count_, -1);
+  PetscCall(BuildNaturalLayout(comm_, ids, planes, point_planes + 1, natural_ids_, natural_offset_,
+                               sorted_destination));
+  for (size_t n = 0; n < owned.size(); ++n)
+    destination[owned[n].second] = sorted_destination[n];
   // Without repartitioning the natural order is the local one (one rank, or ranks owning
   // consecutive ranges of particle ids): then no scatter and no copy of the ids are kept.
   PetscBool identity = (PetscBool)(natural_ids_.size() == (size_t)owned_count_);
@@ -377,10 +401,13 @@ PetscErrorCode DistributedLattice::BuildNaturalOrder() {
     std::vector<GlobalId>().swap(natural_ids_);
     PetscFunctionReturn(PETSC_SUCCESS);
   }
+  Vec particles;
+  PetscCall(CreateParticleVector(&particles));
   PetscCall(VecCreateMPI(comm_, 3 * (PetscInt)natural_ids_.size(), PETSC_DETERMINE, &natural_template_));
   PetscCall(VecSetBlockSize(natural_template_, 3));
-  PetscCall(CreateNaturalScatter(comm_, particle_template_, natural_template_, 3, owned_offset_, destination,
-                                 &to_natural_));
+  PetscCall(
+      CreateNaturalScatter(comm_, particles, natural_template_, 3, owned_offset_, destination, &to_natural_));
+  PetscCall(VecDestroy(&particles));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

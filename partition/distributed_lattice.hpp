@@ -10,6 +10,8 @@
 #include "common/petsc_compat.hpp"
 #include <petscvec.h>
 
+#include <array>
+#include <unordered_map>
 #include <vector>
 
 namespace mss {
@@ -27,6 +29,10 @@ struct PartitionQuality {
   double setup_seconds = 0;
 };
 
+/// The split-particle slots a rank keeps with spare slots: for its owned lattice points and
+/// split particles at Setup, room for twice those split particles and at least 1/32 of the points.
+PetscInt SpareCapacity(PetscInt lattice_points, PetscInt split_particles);
+
 class DistributedLattice {
 public:
   DistributedLattice() = default;
@@ -38,6 +44,49 @@ public:
   /// With `keep` (not empty, for this rank count), its partition of the cells is used instead.
   PetscErrorCode Setup(MPI_Comm comm, const Lattice &lattice, PetscInt max_blocks,
                        const BlockPartition *keep = nullptr);
+  /// Before Setup: keep spare particle slots so that separations can be applied in place
+  /// (ApplySeparation). Each rank's owned particles are then its lattice points, its split
+  /// particles and free slots for more; its ghosts the lattice points its cells touch (all of
+  /// them, also where a cell uses a split particle instead) and every slot of the split
+  /// particles of the ranks whose blocks touch its own, used or not.
+  void ReserveSpareSlots(bool reserve) { reserve_spare_slots_ = reserve; }
+  bool HasSpareSlots() const { return reserve_spare_slots_; }
+
+  /// What an in-place separation did on this rank: the local cells whose corners it may have
+  /// changed (increasing), and for each new owned particle its slot and its parent's slot (the
+  /// particle its owner cell held at that corner before; local, owned or ghost).
+  struct SeparationUpdate {
+    std::vector<PetscInt> cells;
+    std::vector<std::array<PetscInt, 2>> copies; ///< (new owned slot, parent's local slot)
+    std::vector<PetscInt> particles;             ///< local slots (owned, ghost) of every particle at a
+                                                 ///< lattice point the separation touched
+  };
+  /// Whether `separation` (of the lattice, already applied to it) fits the spare slots of every
+  /// rank. The same answer on every rank, without communication.
+  bool SeparationFits(const Lattice::Separation &separation) const;
+  /// Applies a separation in place (SeparationFits must hold): this lattice's copy separates the
+  /// same faces, new particles take spare slots (their owner's in slot order, known to every rank
+  /// that ghosts them), the corners of the cells it reached change. Vectors keep their layout; the
+  /// natural order is rebuilt on its next use. Not collective.
+  PetscErrorCode ApplySeparation(const std::vector<GlobalId> &faces, Lattice::Separation &separation,
+                                 SeparationUpdate &update);
+  /// Corner particles of the local cells at Setup as they would be without any separation (each
+  /// lattice point's particle): the layout of the batches that separations then edit. Corners()
+  /// where Setup found no separation (with spare slots) or without spare slots; not kept up to
+  /// date by ApplySeparation (the batches are edited instead).
+  const std::vector<PetscInt> &BaseCorners() const {
+    return base_corners_.empty() ? cell_corners_ : base_corners_;
+  }
+  /// Whether local slot p holds a particle (spare slots may be free).
+  bool SlotUsed(PetscInt p) const { return particle_ids_[p] >= 0; }
+  /// The local slot of particle `id`, or -1 when it is not a particle of this rank.
+  PetscInt LocalSlot(GlobalId id) const;
+  /// Local index of the local cell `id`, or -1.
+  PetscInt LocalCell(GlobalId id) const;
+  /// After ApplySeparation, before the natural order's next use (outputs): builds it anew.
+  /// Collective.
+  PetscErrorCode UpdateNaturalOrder();
+  bool NaturalOrderStale() const { return natural_stale_; }
   /// The partition of the cells over the ranks.
   const BlockPartition &Partition() const { return partition_; }
 
@@ -51,6 +100,9 @@ public:
   const std::vector<PetscInt> &Corners() const { return cell_corners_; }
 
   /// Local particles: the owned ones first (sorted by natural id), then the ghosts (sorted).
+  /// With spare slots: owned lattice points, owned split particles and free slots, then the
+  /// ghost lattice points and the neighbours' split-particle slots; ParticleIds() is -1 at a free
+  /// slot. Counts and the natural order are over particles, not slots.
   PetscInt OwnedCount() const { return owned_count_; }
   PetscInt GhostCount() const { return (PetscInt)particle_ids_.size() - owned_count_; }
   PetscInt LocalCount() const { return (PetscInt)particle_ids_.size(); }
@@ -81,11 +133,15 @@ public:
     GlobalId operator[](size_t n) const { return begin_[n]; }
   };
   IdRange NaturalIds() const {
+    EnsureNaturalOrder();
     return natural_is_local_ ? IdRange{particle_ids_.data(), (size_t)owned_count_}
                              : IdRange{natural_ids_.data(), natural_ids_.size()};
   }
   /// Global offset (in particles) of this rank's part of the natural vector.
-  GlobalId NaturalOffset() const { return natural_offset_; }
+  GlobalId NaturalOffset() const {
+    EnsureNaturalOrder();
+    return natural_offset_;
+  }
 
   /// Builds the natural cell order (for frames; collective, once). The cell functions below need it.
   PetscErrorCode PrepareCellOutput() const;
@@ -108,7 +164,18 @@ public:
 private:
   PetscErrorCode BuildLocalCells(const BlockPartition &partition);
   PetscErrorCode BuildGhostIndices();
-  PetscErrorCode BuildNaturalOrder();
+  PetscErrorCode BuildNaturalOrder() const;
+  /// Stops with an internal error where the natural order is used stale.
+  void EnsureNaturalOrder() const;
+  /// Spare slots: this rank's split region and the neighbours' regions in its ghosts.
+  PetscErrorCode BuildSpareRegions();
+  /// The neighbour ranks: those with a block next to (or at) one of this rank's blocks.
+  std::vector<int> NeighbourRanks() const;
+  /// Places particle `id` (owned by `owner`) in the next slot of its owner's region; returns its
+  /// local slot here, or -1 where this rank does not hold the region.
+  PetscInt PlaceSplitParticle(GlobalId id, int owner);
+  /// The rank owning split particle `id` (that of its owner cell).
+  int SplitParticleOwner(GlobalId id) const;
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   PetscMPIInt rank_ = 0, size_ = 1;
@@ -120,12 +187,28 @@ private:
   std::vector<PetscInt> ghost_blocks_;
   PetscInt owned_count_ = 0, owned_offset_ = 0;
   GlobalId global_particle_count_ = 0;
-  std::vector<GlobalId> natural_ids_;
-  GlobalId natural_offset_ = 0;
-  Vec particle_template_ = nullptr, natural_template_ = nullptr;
-  VecScatter to_natural_ = nullptr;
-  bool natural_is_local_ = false; ///< every rank's owned particles are its natural chunk, in order
-  mutable std::vector<GlobalId> natural_cell_ids_; ///< built by PrepareCellOutput
+  mutable std::vector<GlobalId> natural_ids_;
+  mutable GlobalId natural_offset_ = 0;
+  mutable Vec natural_template_ = nullptr;
+  mutable VecScatter to_natural_ = nullptr;
+  mutable bool natural_is_local_ = false; ///< every rank's owned particles are its natural chunk, in order
+  mutable bool natural_stale_ = false;    ///< a separation changed the particles since it was built
+  // Spare slots (ReserveSpareSlots). Every rank's split region: its first owned slot after its
+  // lattice points, its capacity and how many slots are used (known for every rank, kept up to
+  // date by every rank from the separations it applies); where the neighbours' regions lie in
+  // this rank's ghosts.
+  bool reserve_spare_slots_ = false;
+  std::vector<PetscInt> base_corners_;           ///< empty unless separations existed at Setup
+  PetscInt owned_points_ = 0, ghost_points_ = 0; ///< owned and ghost lattice points (sorted runs)
+  PetscInt owned_live_ = 0; ///< owned particles at Setup (sorted: the lattice points, then split)
+  struct SplitRegion {
+    PetscInt global_first = 0; ///< PETSc block index of its first slot
+    PetscInt capacity = 0, used = 0;
+    PetscInt local_first = -1; ///< here: the local slot of its first slot (owned or ghost), -1 if not held
+  };
+  std::vector<SplitRegion> regions_;                  ///< per rank
+  std::unordered_map<GlobalId, PetscInt> split_slot_; ///< local slot of each split particle here
+  mutable std::vector<GlobalId> natural_cell_ids_;    ///< built by PrepareCellOutput
   mutable GlobalId natural_cell_offset_ = 0;
   mutable VecScatter cell_to_natural_ = nullptr, cell_block_to_natural_ = nullptr;
   PartitionQuality quality_;

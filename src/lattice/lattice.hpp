@@ -101,6 +101,16 @@ public:
   /// Separates the given faces between two existing cells (others are ignored); returns how many
   /// were new.
   GlobalId SeparateFaces(const std::vector<GlobalId> &faces);
+  /// What a separation changed: the faces it separated (increasing), the existing cells with a
+  /// corner at a corner of one of them (increasing: the only cells whose corner particles, class or
+  /// owned springs can have changed) and the particles it made, each with the particle it was
+  /// split from (increasing ids; a separation never changes the id of a particle that exists).
+  struct Separation {
+    std::vector<GlobalId> faces, cells;
+    std::vector<std::array<GlobalId, 2>> particles; ///< (new id, parent id)
+  };
+  /// SeparateFaces, telling what changed.
+  Separation SeparateFacesReporting(const std::vector<GlobalId> &faces);
   /// Particle id of corner a of existing cell (i, j, k).
   GlobalId CornerParticle(GlobalId i, GlobalId j, GlobalId k, int corner) const;
   /// The particle ids of the 8 corners of existing cell (i, j, k), corner a = di + 2 dj + 4 dk.
@@ -141,6 +151,8 @@ private:
   /// di + 2 dj + 4 dk for cell (i - 1 + di, j - 1 + dj, k - 1 + dk)), -1 where no cell exists.
   std::unordered_map<GlobalId, std::array<GlobalId, 8>> split_points_;
   std::vector<bool> split_flags_; ///< per lattice point: whether split_points_ holds it (a fast test)
+  /// The faces of `faces` between two existing cells not yet separated, increasing.
+  std::vector<GlobalId> NewSeparations(const std::vector<GlobalId> &faces) const;
   /// Recomputes split_points_ for the lattice points in `points`.
   void UpdateSplitPoints(const std::vector<GlobalId> &points);
 };

@@ -80,8 +80,8 @@ GlobalId Lattice::RemoveCells(const std::vector<GlobalId> &cells) {
   return (GlobalId)removed.size();
 }
 
-GlobalId Lattice::SeparateFaces(const std::vector<GlobalId> &faces) {
-  std::vector<GlobalId> added, points;
+std::vector<GlobalId> Lattice::NewSeparations(const std::vector<GlobalId> &faces) const {
+  std::vector<GlobalId> added;
   for (GlobalId face : faces) {
     if (face < 0 || face >= 3 * BoxCellCount()) continue;
     const auto low = CellIndex(face / 3);
@@ -93,14 +93,52 @@ GlobalId Lattice::SeparateFaces(const std::vector<GlobalId> &faces) {
   }
   std::sort(added.begin(), added.end());
   added.erase(std::unique(added.begin(), added.end()), added.end());
-  std::vector<GlobalId> merged;
-  std::merge(separated_faces_.begin(), separated_faces_.end(), added.begin(), added.end(),
-             std::back_inserter(merged));
+  return added;
+}
+
+GlobalId Lattice::SeparateFaces(const std::vector<GlobalId> &faces) {
+  return (GlobalId)SeparateFacesReporting(faces).faces.size();
+}
+
+Lattice::Separation Lattice::SeparateFacesReporting(const std::vector<GlobalId> &faces) {
+  Separation separation;
+  separation.faces = NewSeparations(faces);
+  std::vector<GlobalId> merged, points;
+  std::merge(separated_faces_.begin(), separated_faces_.end(), separation.faces.begin(),
+             separation.faces.end(), std::back_inserter(merged));
   separated_faces_.swap(merged);
-  for (GlobalId face : added)
+  for (GlobalId face : separation.faces)
     AddFacePoints(*this, face, points);
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  // the particle of each cell around each point, before and after
+  std::vector<std::array<GlobalId, 8>> before(points.size());
+  for (size_t n = 0; n < points.size(); ++n) {
+    const auto found = split_points_.find(points[n]);
+    if (found != split_points_.end())
+      before[n] = found->second;
+    else
+      before[n].fill(points[n]);
+  }
   UpdateSplitPoints(points);
-  return (GlobalId)added.size();
+  for (size_t n = 0; n < points.size(); ++n) {
+    const std::array<GlobalId, 3> p = ParticleIndex(points[n]);
+    const auto found = split_points_.find(points[n]);
+    for (int slot = 0; slot < 8; ++slot) {
+      const GlobalId i = p[0] - 1 + (slot & 1), j = p[1] - 1 + ((slot >> 1) & 1), k = p[2] - 1 + (slot >> 2);
+      if (!CellExists(i, j, k)) continue;
+      separation.cells.push_back(CellId(i, j, k));
+      const GlobalId after = found != split_points_.end() ? found->second[slot] : points[n];
+      if (after != before[n][slot]) separation.particles.push_back({after, before[n][slot]});
+    }
+  }
+  std::vector<GlobalId> &cells = separation.cells;
+  std::sort(cells.begin(), cells.end());
+  cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+  std::sort(separation.particles.begin(), separation.particles.end());
+  separation.particles.erase(std::unique(separation.particles.begin(), separation.particles.end()),
+                             separation.particles.end());
+  return separation;
 }
 
 // Groups the cells around each point by the faces through it that are not separated (a point
