@@ -49,7 +49,8 @@ struct Scene {
     Eigen::Vector3d center = Eigen::Vector3d::Zero();
   };
   std::vector<Removal> removals;
-  double tear_strain = 0; ///< material_tear_strain: 0 for no tearing
+  double tear_strain = 0;        ///< material_tear_strain: 0 for no tearing
+  bool topology_in_place = true; ///< topology_in_place: separations applied in place where possible
   bool ChangesTopology() const;
   // initial state: x = X0 + diag(initial_stretch) X0, v = initial_velocity (dynamic)
   Eigen::Vector3d initial_stretch = Eigen::Vector3d::Zero();

@@ -131,7 +131,8 @@ std::string SummaryJson(const RunSummary &s) {
         << ", \"removed_cells_total\": " << t.removed_cells_total
         << ", \"rebuild_seconds\": " << Number(t.rebuild_seconds)
         << ", \"detect_seconds\": " << Number(t.detect_seconds) << ", \"rebalances\": " << t.rebalances
-        << ", \"rebalance_seconds\": " << Number(t.rebalance_seconds) << "},\n";
+        << ", \"rebalance_seconds\": " << Number(t.rebalance_seconds) << ", \"in_place\": " << t.in_place
+        << ", \"in_place_seconds\": " << Number(t.in_place_seconds) << "},\n";
   }
   if (s.realtime.enabled)
     out << "  \"realtime\": {\"lag_maximum\": " << Number(s.realtime.lag_maximum)

@@ -66,6 +66,8 @@ struct TopologySummary {
   double rebuild_seconds = 0, detect_seconds = 0;
   long long rebalances = 0; ///< changes after which the cells were partitioned anew
   double rebalance_seconds = 0;
+  long long in_place = 0; ///< changes applied in place (separations, the system edited where reached)
+  double in_place_seconds = 0;
 };
 
 struct RunSummary {

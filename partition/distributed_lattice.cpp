@@ -159,15 +159,15 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
       ghost_owner_.push_back(owner);
     }
   }
-  for (size_t g = 0; g < grid_ghosts; ++g) {
-    const auto &p = ghost_positions[g];
-    local_index[box_index(p[0], p[1], p[2])] = owned_count_ + (PetscInt)g;
-  }
   owned_live_ = owned_count_;
   if (reserve_spare_slots_) { // free slots after the owned split particles
     const PetscInt capacity = SpareCapacity(owned_points_, owned_count_ - owned_points_);
     particle_ids_.resize(owned_points_ + capacity, -1);
     owned_count_ = owned_points_ + capacity;
+  }
+  for (size_t g = 0; g < grid_ghosts; ++g) {
+    const auto &p = ghost_positions[g];
+    local_index[box_index(p[0], p[1], p[2])] = owned_count_ + (PetscInt)g;
   }
   for (PetscInt &index : split_index)
     if (index < 0) index = owned_count_ + (-1 - index);

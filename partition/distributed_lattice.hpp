@@ -64,12 +64,14 @@ public:
   /// Whether `separation` (of the lattice, already applied to it) fits the spare slots of every
   /// rank. The same answer on every rank, without communication.
   bool SeparationFits(const Lattice::Separation &separation) const;
-  /// Applies a separation in place (SeparationFits must hold): this lattice's copy separates the
-  /// same faces, new particles take spare slots (their owner's in slot order, known to every rank
-  /// that ghosts them), the corners of the cells it reached change. Vectors keep their layout; the
-  /// natural order is rebuilt on its next use. Not collective.
-  PetscErrorCode ApplySeparation(const std::vector<GlobalId> &faces, Lattice::Separation &separation,
-                                 SeparationUpdate &update);
+  /// Applies a separation in place: this lattice's copy separates the faces; where the new
+  /// particles fit the spare slots of every rank (`applied`, the same on every rank), they take
+  /// them (each in its owner's next slot, known to every rank that holds the owner's region), and
+  /// the corners of the cells reached change. Vectors keep their layout; UpdateNaturalOrder must
+  /// follow before outputs. Where they do not fit, only the copy of the lattice changed: the
+  /// distributed lattice must be set up anew. Not collective.
+  PetscErrorCode ApplySeparation(const std::vector<GlobalId> &faces, bool &applied,
+                                 Lattice::Separation &separation, SeparationUpdate &update);
   /// Corner particles of the local cells at Setup as they would be without any separation (each
   /// lattice point's particle): the layout of the batches that separations then edit. Corners()
   /// where Setup found no separation (with spare slots) or without spare slots; not kept up to

@@ -119,14 +119,14 @@ PetscInt DistributedLattice::LocalCell(GlobalId id) const {
   return at != cell_ids_.end() && *at == id ? (PetscInt)(at - cell_ids_.begin()) : -1;
 }
 
-PetscErrorCode DistributedLattice::ApplySeparation(const std::vector<GlobalId> &faces,
+PetscErrorCode DistributedLattice::ApplySeparation(const std::vector<GlobalId> &faces, bool &applied,
                                                    Lattice::Separation &separation,
                                                    SeparationUpdate &update) {
   PetscFunctionBeginUser;
   separation = lattice_.SeparateFacesReporting(faces);
   update = SeparationUpdate{};
-  PetscCheck(SeparationFits(separation), PETSC_COMM_SELF, PETSC_ERR_PLIB,
-             "a separation applied in place needs more spare slots than there are");
+  applied = SeparationFits(separation);
+  if (!applied) PetscFunctionReturn(PETSC_SUCCESS);
   for (const auto &particle : separation.particles) {
     const int owner = SplitParticleOwner(particle[0]);
     const PetscInt slot = PlaceSplitParticle(particle[0], owner);

@@ -60,6 +60,9 @@ add_mpi_test(parallel_forces_labels parallel_force_test RANKS 1 2 3 4 ARGS -shap
 add_executable(topology_reuse_test topology_reuse_test.cpp)
 target_link_libraries(topology_reuse_test PRIVATE mss_simulation)
 add_mpi_test(topology_reuse topology_reuse_test RANKS 1 2 3 4)
+add_executable(separation_in_place_test separation_in_place_test.cpp)
+target_link_libraries(separation_in_place_test PRIVATE mss_simulation)
+add_mpi_test(separation_in_place separation_in_place_test RANKS 1 2 3 4)
 
 add_executable(homogenization_test homogenization_test.cpp)
 target_link_libraries(homogenization_test PRIVATE mss_simulation)

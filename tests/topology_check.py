@@ -135,6 +135,17 @@ def check_cut_bar(mpiexec, mss, work):
     if not bitwise:
         fail("two runs of the cut bar at 3 ranks differ")
     compare(directories[0], repeated[0], 0.003, "cut bar 1 vs 3 ranks")
+    # every cut applied in place (Verlet, a blade only), at every rank count; set up anew on
+    # request, the same state to round-off
+    for directory in directories + repeated:
+        t = summary(directory)["topology"]
+        if t["in_place"] != t["events"] or t["rebuild_seconds"] != 0:
+            fail("%s: %d of %d changes applied in place" % (directory, t["in_place"], t["events"]))
+    rebuilt = run_at(mpiexec, mss, os.path.join(work, "rebuilt"), "cut_bar", (2,),
+                     ["-ts_max_time", "0.8", "-output_interval", "0.01", "-topology_in_place", "false"])[0]
+    if summary(rebuilt)["topology"]["in_place"] != 0:
+        fail("topology_in_place false still applied a change in place")
+    compare(directories[0], rebuilt, 0.003, "cut bar in place vs set up anew (2 ranks)")
     check_paraview(directories[0])
 
 

@@ -5,8 +5,10 @@ h = 1 mm, E = 20 kPa, nu = 0.3, z0 fixed, Verlet at a fixed step):
   - plain: no topology options, the loop seconds per step;
   - cut: a blade (30 mm across y) enters the top face at x = 49.25 mm and moves down 0.6 h per step
     for the run's steps; the cost per step of finding the cut faces (detect_seconds / steps) and of
-    one change (rebuild_seconds / events: the lattice changed, partitioned anew with METIS, the
-    system rebuilt, the state moved through the natural order);
+    one change applied in place (in_place_seconds / in_place: spare slots take the new particles,
+    the batches, masses and conditions change where the cut reached), against the same run with
+    -topology_in_place false (rebuild_seconds / events: the system set up anew on the kept
+    partition, the state moved to it);
   - tearing: material_tear_strain 0.5, which no face reaches: the cost per step of checking;
   - resection: at the first step the octant x, y, z < 49.5 mm is removed: at 2 ranks one rank
     loses a quarter of its cells and the other none, so the rebuild partitions the cells left anew
@@ -75,31 +77,34 @@ def block(args):
                  "-remove_octant_half_extents", "%.6g,%.6g,%.6g" % (half, half, half),
                  "-remove_octant_position", "%.6g,%.6g,%.6g" % (half, half, half)]
     print("block of 99^3 cells (1,000,000 particles), Verlet, %d steps" % args.steps)
-    print("%5s  %12s  %14s  %14s  %12s  %16s  %10s  %10s" % ("ranks", "step (s)", "cut detect/step",
-                                                             "cut rebuild (s)", "cut events", "resection (s)",
-                                                             "rebalanced", "imbalance"))
     for ranks in [int(r) for r in args.ranks.split(",")]:
         plain = run(args, ranks, [], os.path.join(args.work, "plain-%d" % ranks))
         cut = run(args, ranks, blade, os.path.join(args.work, "cut-%d" % ranks))
+        rebuilt = run(args, ranks, blade + ["-topology_in_place", "false"], os.path.join(args.work, "cut-rebuilt-%d" % ranks))
         removed = run(args, ranks, resection, os.path.join(args.work, "resection-%d" % ranks))
         tearing = run(args, ranks, ["-material_tear_strain", "0.5"], os.path.join(args.work, "tearing-%d" % ranks))
         step = plain["loop_seconds"] / plain["steps"]
-        t = cut["topology"]
-        r = removed["topology"]
-        print("%5d  %12.4g  %14.4g  %14.4g  %12d  %16.4g  %10s  %10.3f" % (
-            ranks, step, t["detect_seconds"] / cut["steps"], t["rebuild_seconds"] / max(t["events"], 1), t["events"],
-            r["rebuild_seconds"] / max(r["events"], 1), "yes" if r["rebalances"] else "no",
-            removed["partition"]["cells_per_rank_max"] / removed["partition"]["cells_per_rank_mean"]))
+        t, b, r = cut["topology"], rebuilt["topology"], removed["topology"]
+        print("%d rank(s): time step %.4g s" % (ranks, step))
+        detect = t["detect_seconds"] / cut["steps"]
+        print("  finding the cut faces: %.4g s per step (%.3f steps)" % (detect, detect / step))
+        in_place = t["in_place_seconds"] / max(t["in_place"], 1)
         whole = (cut["loop_seconds"] - plain["loop_seconds"] - t["detect_seconds"]) / max(t["events"], 1)
-        print("       a cut's whole cost (the loop's time beyond the plain run's, less the finding, per change): "
-              "%.4g s (%.1f steps)" % (whole, whole / step))
+        print("  a cut applied in place (%d of %d changes, %d faces): %.4g s (%.4f steps); its whole cost (the "
+              "loop's time beyond the plain run's, less the finding, per change): %.4g s (%.3f steps)" % (
+                  t["in_place"], t["events"], t["cut_faces"], in_place, in_place / step, whole, whole / step))
+        rebuild = b["rebuild_seconds"] / max(b["events"], 1)
+        whole_rebuilt = (rebuilt["loop_seconds"] - plain["loop_seconds"] - b["detect_seconds"]) / max(b["events"], 1)
+        print("  the same cut set up anew (topology_in_place false, %d changes): %.4g s (%.2f steps); whole cost "
+              "%.4g s (%.2f steps)" % (b["events"], rebuild, rebuild / step, whole_rebuilt, whole_rebuilt / step))
+        resection_seconds = r["rebuild_seconds"] / max(r["events"], 1)
+        print("  a resection of %d cells (set up anew%s): %.4g s (%.1f steps); cells per rank max / mean after it "
+              "%.3f" % (r["removed_cells"], ", partitioned anew" if r["rebalances"] else "", resection_seconds,
+                        resection_seconds / step,
+                        removed["partition"]["cells_per_rank_max"] / removed["partition"]["cells_per_rank_mean"]))
         tear_check = tearing["topology"]["detect_seconds"] / tearing["steps"]
-        print("       checking for tears (material_tear_strain 0.5, none tears): %.4g s per step (%.2f steps)" %
+        print("  checking for tears (material_tear_strain 0.5, none tears): %.4g s per step (%.2f steps)" %
               (tear_check, tear_check / step))
-        print("       cut faces %d (rebalances %d); resection removed %d cells; ratios to a step: detect %.2f, "
-              "cut rebuild %.1f, resection %.1f" % (
-                  t["cut_faces"], t["rebalances"], r["removed_cells"], t["detect_seconds"] / cut["steps"] / step,
-                  t["rebuild_seconds"] / max(t["events"], 1) / step, r["rebuild_seconds"] / max(r["events"], 1) / step))
 
 
 def tissue_sample(args):

@@ -9,37 +9,72 @@ PetscErrorCode BoundaryConditions::Setup(const DistributedLattice &lattice, cons
                                          Vec reference) {
   PetscFunctionBeginUser;
   lattice_ = &lattice;
-  const auto &cells = lattice.GetLattice().Cells();
   reference_ = reference;
+  for (int face = 0; face < face_count; ++face) {
+    faces_[face] = scene.faces[face];
+    face_particles_[face].clear();
+  }
+  constraints_.clear();
   const PetscScalar *x0;
   PetscCall(VecGetArrayRead(reference, &x0));
-  std::map<PetscInt, Constraint> by_coordinate;
-  for (int face = 0; face < face_count; ++face)
-    face_particles_[face].clear();
-  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
-    const auto index = lattice.GetLattice().ParticleIndex(lattice.ParticleIds()[p]);
-    for (int face = 0; face < face_count; ++face) {
-      const int axis = FaceAxis(face);
-      if (index[axis] != (FaceIsHigh(face) ? cells[axis] : 0)) continue;
-      face_particles_[face].push_back(p);
-      const FaceCondition &condition = scene.faces[face];
-      if (condition.kind == FaceKind::free) continue;
-      for (int d = 0; d < 3; ++d) {
-        if (condition.kind == FaceKind::roller && d != axis) continue;
-        const PetscInt local = 3 * p + d;
-        by_coordinate[local] = {local, face, x0[local], condition.displacement[d], condition.ramp};
-      }
-    }
-  }
+  free_begin_ = free_end_ = lattice.OwnedCount();
+  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p)
+    if (lattice.SlotUsed(p))
+      AddParticle(p, lattice.GetLattice().ParticleIndex(lattice.ParticleIds()[p]), x0);
+    else
+      free_begin_ = std::min(free_begin_, p);
   PetscCall(VecRestoreArrayRead(reference, &x0));
-  constraints_.clear();
-  rows_.clear();
-  for (const auto &entry : by_coordinate) {
-    constraints_.push_back(entry.second);
-    rows_.push_back(3 * lattice.OwnedOffset() + entry.first);
-  }
+  ListRows();
   GlobalId local_count = constraints_.size();
   PetscCallMPI(MPI_Allreduce(&local_count, &global_count_, 1, MPI_INT64_T, MPI_SUM, lattice.Comm()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// Where two faces constrain the same coordinate (an edge), the later face wins.
+void BoundaryConditions::AddParticle(PetscInt p, const std::array<GlobalId, 3> &index,
+                                     const PetscScalar *reference) {
+  const auto &cells = lattice_->GetLattice().Cells();
+  std::map<PetscInt, Constraint> by_coordinate;
+  for (int face = 0; face < face_count; ++face) {
+    const int axis = FaceAxis(face);
+    if (index[axis] != (FaceIsHigh(face) ? cells[axis] : 0)) continue;
+    face_particles_[face].push_back(p);
+    const FaceCondition &condition = faces_[face];
+    if (condition.kind == FaceKind::free) continue;
+    for (int d = 0; d < 3; ++d) {
+      if (condition.kind == FaceKind::roller && d != axis) continue;
+      const PetscInt local = 3 * p + d;
+      by_coordinate[local] = {local, face, reference[local], condition.displacement[d], condition.ramp};
+    }
+  }
+  for (const auto &entry : by_coordinate)
+    constraints_.push_back(entry.second);
+}
+
+void BoundaryConditions::ListRows() const {
+  rows_stale_ = false;
+  rows_.clear();
+  const PetscInt first = 3 * lattice_->OwnedOffset();
+  for (const Constraint &c : constraints_)
+    rows_.push_back(first + c.local);
+  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
+    rows_.push_back(first + q);
+}
+
+PetscErrorCode BoundaryConditions::AddParticles(const std::vector<PetscInt> &slots) {
+  PetscFunctionBeginUser;
+  const PetscScalar *x0;
+  PetscCall(VecGetArrayRead(reference_, &x0));
+  for (PetscInt p : slots) {
+    PetscCheck(p == free_begin_, PETSC_COMM_SELF, PETSC_ERR_PLIB,
+               "a new particle must take the first free slot");
+    ++free_begin_;
+    AddParticle(p, lattice_->GetLattice().ParticleIndex(lattice_->ParticleIds()[p]), x0);
+  }
+  PetscCall(VecRestoreArrayRead(reference_, &x0));
+  rows_stale_ = true;
+  GlobalId local_count = constraints_.size();
+  PetscCallMPI(MPI_Allreduce(&local_count, &global_count_, 1, MPI_INT64_T, MPI_SUM, lattice_->Comm()));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -49,6 +84,8 @@ PetscErrorCode BoundaryConditions::SetPositions(Vec positions, double time, doub
   PetscCall(VecGetArray(positions, &x));
   for (const Constraint &c : constraints_)
     x[c.local] = c.reference + (statics ? load : RampFactor(c.ramp, time)) * c.displacement;
+  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
+    x[q] = 0;
   PetscCall(VecRestoreArray(positions, &x));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -63,6 +100,8 @@ PetscErrorCode BoundaryConditions::SetConstraintResidual(Vec positions, double t
   for (const Constraint &c : constraints_)
     r[c.local] =
         scale * (x[c.local] - (c.reference + (statics ? load : RampFactor(c.ramp, time)) * c.displacement));
+  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
+    r[q] = scale * x[q];
   PetscCall(VecRestoreArray(residual, &r));
   PetscCall(VecRestoreArrayRead(positions, &x));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -74,6 +113,8 @@ PetscErrorCode BoundaryConditions::SetVelocities(Vec velocity, double time) cons
   PetscCall(VecGetArray(velocity, &v));
   for (const Constraint &c : constraints_)
     v[c.local] = RampRate(c.ramp, time) * c.displacement;
+  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
+    v[q] = 0;
   PetscCall(VecRestoreArray(velocity, &v));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -84,6 +125,8 @@ PetscErrorCode BoundaryConditions::SetConstrained(Vec vector, double value) cons
   PetscCall(VecGetArray(vector, &v));
   for (const Constraint &c : constraints_)
     v[c.local] = value;
+  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
+    v[q] = value;
   PetscCall(VecRestoreArray(vector, &v));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -96,6 +139,8 @@ PetscErrorCode BoundaryConditions::CopyConstrained(Vec source, Vec vector) const
   PetscCall(VecGetArray(vector, &v));
   for (const Constraint &c : constraints_)
     v[c.local] = s[c.local];
+  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
+    v[q] = s[q];
   PetscCall(VecRestoreArray(vector, &v));
   PetscCall(VecRestoreArrayRead(source, &s));
   PetscFunctionReturn(PETSC_SUCCESS);

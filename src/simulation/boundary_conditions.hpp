@@ -27,9 +27,16 @@ public:
   /// positions) must outlive the conditions. Where two faces
   /// constrain the same coordinate (an edge), the later face in x0, x1, y0, y1, z0, z1 wins.
   PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene, Vec reference);
+  /// After an in-place separation: the new owned particles (slots, increasing, past every
+  /// particle the conditions hold) take the conditions of their lattice point; they were free slots,
+  /// which every method keeps at rest (constrained to 0) until a particle takes them.
+  PetscErrorCode AddParticles(const std::vector<PetscInt> &slots);
 
   /// Global (PETSc) row indices of the constrained owned coordinates, increasing.
-  const std::vector<PetscInt> &ConstrainedRows() const { return rows_; }
+  const std::vector<PetscInt> &ConstrainedRows() const {
+    if (rows_stale_) ListRows(); // after AddParticles: listed when an implicit method asks
+    return rows_;
+  }
   GlobalId GlobalConstrainedCount() const { return global_count_; }
 
   /// Load factor of a face at time t (dynamic: t / ramp, capped at 1) and its rate.
@@ -50,6 +57,8 @@ public:
       positions[c.local] = c.reference + RampFactor(c.ramp, time) * c.displacement;
       velocity[c.local] = RampRate(c.ramp, time) * c.displacement;
     }
+    for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
+      positions[q] = velocity[q] = 0;
   }
   /// Sets the constrained coordinates of velocity to the ramp rate times u (dynamic).
   PetscErrorCode SetVelocities(Vec velocity, double time) const;
@@ -63,6 +72,10 @@ public:
   PetscErrorCode Measure(Vec positions, Vec forces, std::array<FaceMeasure, face_count> &faces) const;
 
 private:
+  /// Adds the constraints of owned particle p (of lattice point `index`) and its faces.
+  void AddParticle(PetscInt p, const std::array<GlobalId, 3> &index, const PetscScalar *reference);
+  /// rows_ from constraints_ and the free slots.
+  void ListRows() const;
   struct Constraint {
     PetscInt local; ///< owned coordinate index 3 p + d
     int face;
@@ -70,9 +83,12 @@ private:
   };
   const DistributedLattice *lattice_ = nullptr;
   std::vector<Constraint> constraints_;
-  std::vector<PetscInt> rows_;
+  mutable std::vector<PetscInt> rows_;
+  mutable bool rows_stale_ = false;
   std::array<std::vector<PetscInt>, face_count> face_particles_; ///< owned particle indices per face
   Vec reference_ = nullptr; ///< reference positions (the model's; it outlives the conditions)
+  std::array<FaceCondition, face_count> faces_;
+  PetscInt free_begin_ = 0, free_end_ = 0; ///< owned free slots (spare slots): held at 0
   GlobalId global_count_ = 0;
 };
 

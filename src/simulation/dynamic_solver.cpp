@@ -89,7 +89,13 @@ PetscErrorCode PostStep(TS ts) {
     PetscCall(VecGhostUpdateEnd(positions, INSERT_VALUES, SCATTER_FORWARD));
     run.simulation->System().MoveTools(time);
     PetscCall(run.simulation->Topology().Detect(run.simulation->System(), positions, time, run.change));
-    if (!run.change.Empty()) PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
+    bool applied = false;
+    if (!run.change.Empty())
+      PetscCall(run.simulation->SeparateInPlace(run.change, ts, *run.formulation, applied));
+    if (applied)
+      run.change = TopologyChange{};
+    else if (!run.change.Empty()) // the segment ends: the change is applied by ApplyChange
+      PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
 }

@@ -34,6 +34,9 @@ struct CellBatches {
   std::vector<unsigned char> multiplicity;     ///< boundary: per gathered batch
   std::vector<double> row_stiffness;           ///< interface: per row
   std::vector<double> stiffness;               ///< interface: per gathered batch
+  // Batches taken out of the loop by separations (their cells moved elsewhere): empty, or one
+  // flag per row and per gathered batch.
+  std::vector<std::uint8_t> row_skipped, batch_skipped;
 
   size_t BatchCount() const { return rows.size() + batch_starts.size(); }
   size_t BatchSize(size_t batch) const {
@@ -49,6 +52,7 @@ struct CellBatches {
 /// cells, 0 in the lanes of the batch before).
 struct RowBatches {
   static constexpr std::uint8_t interior = 8; ///< kind of an interior batch; 0 .. 7: boundary, low faces
+  static constexpr std::uint8_t skipped = 9;  ///< a batch taken out by a separation (its zeroing stays)
   std::vector<PetscInt> first;                ///< local cell of lane 0
   std::vector<std::uint8_t> count;            ///< the batch's own cells: its last `count` lanes
   std::vector<std::uint8_t> kind;             ///< interior, or a boundary batch's low faces
@@ -65,7 +69,7 @@ struct RowBatches {
   size_t Count(bool interior_kind) const {
     size_t n = 0;
     for (std::uint8_t k : kind)
-      n += (k == interior) == interior_kind;
+      n += k != skipped && (k == interior) == interior_kind;
     return n;
   }
 };
@@ -77,6 +81,8 @@ struct BatchForceArguments {
   const PetscInt *corners = nullptr;
   const RowBatches *rows = nullptr; ///< interior and boundary rows
   const CellBatches *interior = nullptr, *boundary = nullptr, *interface = nullptr;
+  /// cells taken out of the batches above by separations: interior, boundary, interface
+  const CellBatches *reached[3] = {nullptr, nullptr, nullptr};
   const double *pressure = nullptr; ///< per local cell, or null (see AddBatchForces)
   double *forces = nullptr;
   double *energies = nullptr; ///< spring, volume; null: forces only

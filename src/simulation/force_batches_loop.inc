@@ -34,7 +34,8 @@ void BoundaryBatch(unsigned low_faces, const Arguments &...arguments) {
   });
 }
 
-// The row batches of interior and boundary cells, in lattice order.
+// The row batches of interior and boundary cells, in lattice order (a skipped batch matches no
+// kind: only its zeroing is done).
 template <bool with_energy> void Rows(const BatchForceArguments &a, double *energies) {
   constexpr BatchLayout row = BatchLayout::contiguous;
   const RowBatches &rows = *a.rows;
@@ -59,6 +60,7 @@ template <CellClass cell_class, bool with_energy>
 void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, double *energies) {
   constexpr BatchLayout row = BatchLayout::contiguous;
   for (size_t r = 0; r < batches.rows.size(); ++r) {
+    if (!batches.row_skipped.empty() && batches.row_skipped[r]) continue;
     const size_t offset = (size_t)springs * cell_batch * r;
     const ElementConstants &constants = a.constants[batches.row_materials[r]];
     if constexpr (cell_class == CellClass::boundary)
@@ -71,6 +73,7 @@ void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, doub
           a.pressure, cell_class == CellClass::interface ? batches.row_stiffness.data() + offset : nullptr);
   }
   for (size_t b = 0; b < batches.batch_starts.size(); ++b) {
+    if (!batches.batch_skipped.empty() && batches.batch_skipped[b]) continue;
     const size_t start = batches.batch_starts[b], offset = (size_t)springs * cell_batch * b;
     const ElementConstants &constants = a.constants[batches.batch_materials[b]];
     const PetscInt *cells = batches.cells.data() + start;
@@ -95,6 +98,11 @@ template <bool with_energy> void AllBatches(const BatchForceArguments &a) {
   ClassBatches<CellClass::interior, with_energy>(a, *a.interior, energies);
   ClassBatches<CellClass::boundary, with_energy>(a, *a.boundary, energies);
   ClassBatches<CellClass::interface, with_energy>(a, *a.interface, energies);
+  if (a.reached[0]) { // the cells separations took out of the batches above
+    ClassBatches<CellClass::interior, with_energy>(a, *a.reached[0], energies);
+    ClassBatches<CellClass::boundary, with_energy>(a, *a.reached[1], energies);
+    ClassBatches<CellClass::interface, with_energy>(a, *a.reached[2], energies);
+  }
 }
 
 } // namespace

@@ -4,6 +4,7 @@
 #include "simulation/force_model.hpp"
 
 #include "simulation/force_batch_layout.hpp"
+#include "simulation/force_model_classification.hpp"
 
 #include "simulation/cell_visitor.hpp"
 
@@ -36,15 +37,6 @@ const ModelEvents &GetModelEvents() {
   return events;
 }
 
-/// What ClassifyCells found for each local cell: its class, its sort key (material << 32 | the
-/// springs it owns) and its entry of `springs` (non-interior cells; -1 for interior ones).
-struct ForceModel::Classification {
-  std::vector<CellClass> cell_class;
-  std::vector<std::uint64_t> key;
-  std::vector<std::int32_t> entry;
-  std::vector<OwnedSprings> springs;
-};
-
 ForceModel::ForceModel() = default;
 
 ForceModel::~ForceModel() {
@@ -68,10 +60,10 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const std::v
   constants_.clear();
   for (const Material &material : materials)
     constants_.push_back(ComputeElementConstants(material, lattice.GetLattice().Spacing()));
-  const std::vector<std::uint16_t> label_materials = LabelMaterials();
+  label_materials_ = LabelMaterials();
   cell_materials_.resize(lattice.LocalCellCount());
   for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
-    cell_materials_[c] = label_materials[lattice.GetLattice().Label(lattice.CellIds()[c])];
+    cell_materials_[c] = label_materials_[lattice.GetLattice().Label(lattice.CellIds()[c])];
   gravity_ = gravity;
   scaled_gravity_ = gravity;
   has_gravity_ = gravity.squaredNorm() > 0;
@@ -84,6 +76,7 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const std::v
   PetscCall(VecGetArray(local, &values));
   const auto &ids = lattice.ParticleIds();
   for (PetscInt p = 0; p < lattice.LocalCount(); ++p) {
+    if (ids[p] < 0) continue; // a free slot
     const auto index = lattice.GetLattice().ParticleIndex(ids[p]);
     const auto position = lattice.GetLattice().ParticlePosition(index[0], index[1], index[2]);
     for (int d = 0; d < 3; ++d)
@@ -106,7 +99,15 @@ PetscErrorCode ForceModel::Setup(const DistributedLattice &lattice, const std::v
   PetscCall(VecGhostRestoreLocalForm(mass_, &local));
   PetscCall(VecGhostUpdateBegin(mass_, ADD_VALUES, SCATTER_REVERSE));
   PetscCall(VecGhostUpdateEnd(mass_, ADD_VALUES, SCATTER_REVERSE));
-  ClassifyCells(label_materials, reuse);
+  if (lattice.HasSpareSlots() && lattice.GetLattice().HasTopologyChanges()) {
+    std::vector<PetscInt> split; // the particles of split lattice points: as after a separation
+    for (PetscInt p = 0; p < lattice.LocalCount(); ++p)
+      if (ids[p] >= lattice.GetLattice().GridPointCount() ||
+          (ids[p] >= 0 && lattice.GetLattice().IsSplitPoint(ids[p])))
+        split.push_back(p);
+    PetscCall(SetSplitPointMasses(split));
+  }
+  ClassifyCells(reuse);
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -149,7 +150,8 @@ bool HasSplitCorner(const Lattice &grid, const std::array<GlobalId, 3> &index) {
 
 /// Interior: all 26 neighbours exist (so the cell owns just interior_springs) and the cells
 /// sharing those springs have the cell's label (so each spring has the bulk stiffness of its kind).
-bool IsInteriorCell(const Lattice &grid, const std::array<GlobalId, 3> &index, CellLabel label) {
+bool IsInteriorCell(const Lattice &grid, const std::array<GlobalId, 3> &index, CellLabel label,
+                    bool with_splits) {
   const std::array<GlobalId, 3> &n = grid.Cells();
   for (int axis = 0; axis < 3; ++axis)
     if (index[axis] == 0 || index[axis] + 1 == n[axis]) return false; // on the box's boundary
@@ -158,8 +160,8 @@ bool IsInteriorCell(const Lattice &grid, const std::array<GlobalId, 3> &index, C
       for (int dj = -1; dj <= 1; ++dj)
         for (int di = -1; di <= 1; ++di)
           if (!grid.CellExists(index[0] + di, index[1] + dj, index[2] + dk)) return false;
-  if (HasSplitCorner(grid, index)) return false; // its springs there are not the bulk's
-  if (grid.Labels().size() == 1) return true;    // one label: every existing cell has it
+  if (with_splits && HasSplitCorner(grid, index)) return false; // its springs there are not the bulk's
+  if (grid.Labels().size() == 1) return true;                   // one label: every existing cell has it
   bool same = true;
   for (const int s : interior_springs)
     ForEachSharingCell(index, element_springs[s],
@@ -187,13 +189,13 @@ bool SharesSpringParticles(const Lattice &grid, const std::array<GlobalId, 3> &i
 /// owned spring joins cells of different labels.
 OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3> &index, GlobalId id,
                               const std::vector<ElementConstants> &constants,
-                              const std::vector<std::uint16_t> &label_materials, std::uint32_t &pattern,
-                              bool &mixed) {
+                              const std::vector<std::uint16_t> &label_materials, bool with_splits,
+                              std::uint32_t &pattern, bool &mixed) {
   OwnedSprings owned;
   const CellLabel label = grid.Label(index[0], index[1], index[2]);
   pattern = 0, mixed = false;
   // without a split corner every cell sharing a spring joins the same two particles
-  const bool split = HasSplitCorner(grid, index);
+  const bool split = with_splits && HasSplitCorner(grid, index);
   for (int s = 0; s < element_spring_count; ++s) {
     const ElementSpring &spring = element_springs[s];
     int existing = 0;
@@ -219,12 +221,30 @@ OwnedSprings CellOwnedSprings(const Lattice &grid, const std::array<GlobalId, 3>
 
 } // namespace
 
-void ForceModel::FindClassification(const std::vector<std::uint16_t> &label_materials,
-                                    const ClassificationReuse &reuse, Classification &found) const {
+void ForceModel::ClassifyCell(const std::array<GlobalId, 3> &index, GlobalId id, PetscInt c, bool with_splits,
+                              Classification &found) const {
+  const mss::Lattice &grid = lattice_->GetLattice();
+  const std::uint64_t material = cell_materials_[c];
+  if (IsInteriorCell(grid, index, grid.Label(index[0], index[1], index[2]), with_splits)) {
+    found.cell_class.push_back(CellClass::interior), found.key.push_back(material << 32);
+    found.entry.push_back(-1);
+    return;
+  }
+  std::uint32_t pattern;
+  bool mixed;
+  found.springs.push_back(
+      CellOwnedSprings(grid, index, id, constants_, label_materials_, with_splits, pattern, mixed));
+  found.cell_class.push_back(mixed ? CellClass::interface : CellClass::boundary);
+  found.key.push_back(material << 32 | pattern);
+  found.entry.push_back((std::int32_t)found.springs.size() - 1);
+}
+
+void ForceModel::FindClassification(const ClassificationReuse &reuse, bool with_splits,
+                                    Classification &found) const {
   const mss::Lattice &grid = lattice_->GetLattice();
   const auto &ids = lattice_->CellIds();
   const size_t count = ids.size();
-  found.cell_class.resize(count), found.key.resize(count), found.entry.resize(count);
+  found.cell_class.reserve(count), found.key.reserve(count), found.entry.reserve(count);
   // the previous model's cells, sorted like ours: walked along to find the cells to copy
   const Classification *previous = reuse.previous ? reuse.previous->classification_.get() : nullptr;
   const std::vector<GlobalId> *previous_ids = previous ? &reuse.previous->lattice_->CellIds() : nullptr;
@@ -237,8 +257,8 @@ void ForceModel::FindClassification(const std::vector<std::uint16_t> &label_mate
         ++cursor;
       if (cursor < previous_ids->size() && (*previous_ids)[cursor] == ids[c]) {
         const std::int32_t entry = previous->entry[cursor];
-        found.cell_class[c] = previous->cell_class[cursor], found.key[c] = previous->key[cursor];
-        found.entry[c] = entry < 0 ? -1 : (std::int32_t)found.springs.size();
+        found.cell_class.push_back(previous->cell_class[cursor]), found.key.push_back(previous->key[cursor]);
+        found.entry.push_back(entry < 0 ? -1 : (std::int32_t)found.springs.size());
         if (entry >= 0) found.springs.push_back(previous->springs[entry]);
         continue;
       }
@@ -249,28 +269,20 @@ void ForceModel::FindClassification(const std::vector<std::uint16_t> &label_mate
     else
       index = grid.CellIndex(ids[c]);
     indexed = ids[c];
-    const std::uint64_t material = cell_materials_[c];
-    if (IsInteriorCell(grid, index, grid.Label(index[0], index[1], index[2]))) {
-      found.cell_class[c] = CellClass::interior, found.key[c] = material << 32, found.entry[c] = -1;
-      continue;
-    }
-    std::uint32_t pattern;
-    bool mixed;
-    found.springs.push_back(
-        CellOwnedSprings(grid, index, ids[c], constants_, label_materials, pattern, mixed));
-    found.cell_class[c] = mixed ? CellClass::interface : CellClass::boundary;
-    found.key[c] = material << 32 | pattern;
-    found.entry[c] = (std::int32_t)found.springs.size() - 1;
+    ClassifyCell(index, ids[c], (PetscInt)c, with_splits, found);
   }
 }
 
-void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials,
-                               const ClassificationReuse &reuse) {
+void ForceModel::ClassifyCells(const ClassificationReuse &reuse) {
   auto classification = std::make_unique<Classification>();
   Classification &found = *classification;
-  FindClassification(label_materials, reuse, found);
+  // With spare slots the batches are those of the lattice without its separations, which then
+  // take the cells they reach out into batches of their own (force_model_separation.cpp): the
+  // same batches whether the separations came before the set-up or after it.
+  const bool separations_apart = lattice_->HasSpareSlots();
+  FindClassification(reuse, !separations_apart, found);
   const size_t count = found.cell_class.size();
-  const PetscInt *corners = lattice_->Corners().data();
+  const PetscInt *corners = lattice_->BaseCorners().data();
   // With AVX-512 a row batch stays in registers from load to store and costs half a gathered one:
   // every run of cells along i is cut into row batches. Where the corners pass through memory
   // anyway (AVX2, SSE2) a gathered batch costs little more than a row, and a row's last batch,
@@ -285,6 +297,7 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
   ScheduleForceZeroing(corners, lattice_->LocalCount(), rows_);
   std::vector<ClassEntry> interior, boundary, interface;
   non_interior_cells_.clear();
+  non_interior_stale_ = false;
   for (size_t c = 0; c < count; ++c) {
     if (found.cell_class[c] != CellClass::interior) non_interior_cells_.push_back((PetscInt)c);
     if (in_row[c]) continue;
@@ -309,17 +322,32 @@ void ForceModel::ClassifyCells(const std::vector<std::uint16_t> &label_materials
   BuildBatches(interior, found.springs, corners, CellClass::interior, !runs_in_rows, interior_);
   BuildBatches(boundary, found.springs, corners, CellClass::boundary, !runs_in_rows, boundary_);
   BuildBatches(interface, found.springs, corners, CellClass::interface, true, interface_);
-  if (keep_classification_)
+  reached_cells_.clear();
+  reached_classification_ = std::make_unique<Classification>();
+  reached_interior_ = reached_boundary_ = reached_interface_ = CellBatches{};
+  if (separations_apart) {
+    IndexBatches();
+    base_non_interior_cells_ = non_interior_cells_;
+    const mss::Lattice &grid = lattice_->GetLattice();
+    std::vector<PetscInt> split; // the cells with a corner at a split lattice point
+    if (!grid.SeparatedFaces().empty())
+      for (size_t c = 0; c < count; ++c)
+        if (HasSplitCorner(grid, grid.CellIndex(lattice_->CellIds()[c]))) split.push_back((PetscInt)c);
+    if (!split.empty()) SeparateCells(split);
+  }
+  if (keep_classification_ || separations_apart)
     classification_ = std::move(classification);
   else
     classification_.reset();
 }
 
 size_t ForceModel::CellsInRowBatches() const {
-  size_t cells =
-      (size_t)cell_batch * (interior_.rows.size() + boundary_.rows.size() + interface_.rows.size());
-  for (std::uint8_t count : rows_.count)
-    cells += count;
+  size_t cells = 0;
+  for (const CellBatches *batches : {&interior_, &boundary_, &interface_})
+    for (size_t r = 0; r < batches->rows.size(); ++r)
+      cells += batches->row_skipped.empty() || !batches->row_skipped[r] ? cell_batch : 0;
+  for (size_t r = 0; r < rows_.count.size(); ++r)
+    cells += rows_.kind[r] != RowBatches::skipped ? rows_.count[r] : 0;
   return cells;
 }
 
@@ -341,6 +369,9 @@ void ForceModel::CellForces(const PetscScalar *x, PetscScalar *f, double *energi
   arguments.interior = &interior_;
   arguments.boundary = &boundary_;
   arguments.interface = &interface_;
+  arguments.reached[0] = &reached_interior_;
+  arguments.reached[1] = &reached_boundary_;
+  arguments.reached[2] = &reached_interface_;
   arguments.pressure = cell_pressure;
   arguments.forces = f;
   arguments.energies = energies;

@@ -102,11 +102,20 @@ public:
     return {rows_.Count(true) + interior_.rows.size(), rows_.Count(false) + boundary_.rows.size(),
             interface_.rows.size()};
   }
+  /// Applies an in-place separation of the distributed lattice (ApplySeparation, done): the
+  /// cells it reached leave their batches for batches of their own, classified anew; the masses
+  /// and reference positions of the particles at the points it split are set. No communication.
+  PetscErrorCode ApplySeparation(const DistributedLattice::SeparationUpdate &update);
+  /// Number of local cells that separations took out of the batches (evaluated in their own).
+  size_t SeparatedCellCount() const { return reached_cells_.size(); }
   /// Number of local cells evaluated in row batches (the rest are gathered).
   size_t CellsInRowBatches() const;
   /// The local cells outside the interior class (a cell of that class has all 26 neighbours, of
   /// its material, and no corner split by a separated face), in local order.
-  const std::vector<PetscInt> &NonInteriorCells() const { return non_interior_cells_; }
+  const std::vector<PetscInt> &NonInteriorCells() const {
+    if (non_interior_stale_) ListNonInteriorCells(); // after separations: listed when asked
+    return non_interior_cells_;
+  }
   /// Energies only: the hot loop's (its forces are not kept).
   PetscErrorCode ComputeEnergy(Vec positions, ModelEnergy &energy) const;
   /// A new stiffness matrix, preallocated for the lattice, bs = 3, with the rigid-body near-null
@@ -142,13 +151,28 @@ private:
   /// assembly round `round`.
   PetscErrorCode AddCellHessians(const PetscScalar *x, const std::vector<PetscInt> &cells, PetscInt round,
                                  Mat stiffness) const;
-  /// Fills interior_, boundary_ and interface_; label_materials from LabelMaterials().
-  void ClassifyCells(const std::vector<std::uint16_t> &label_materials, const ClassificationReuse &reuse);
-  struct Classification; ///< each local cell's class, key and owned springs (force_model.cpp)
+  /// Fills the batches of the hot loop from the classification of the cells.
+  void ClassifyCells(const ClassificationReuse &reuse);
+  struct Classification; ///< each local cell's class, key and owned springs (force_model_classification.hpp)
   /// The classification of every local cell: copied from reuse.previous for the cells out of the
-  /// change's reach, found for the others.
-  void FindClassification(const std::vector<std::uint16_t> &label_materials, const ClassificationReuse &reuse,
-                          Classification &found) const;
+  /// change's reach, found for the others; with_splits false: as if no face were separated.
+  void FindClassification(const ClassificationReuse &reuse, bool with_splits, Classification &found) const;
+  /// Appends the classification of local cell c (lattice index `index`, id `id`) to `found`.
+  void ClassifyCell(const std::array<GlobalId, 3> &index, GlobalId id, PetscInt c, bool with_splits,
+                    Classification &found) const;
+  // In-place separations (force_model_separation.cpp).
+  /// Which batch holds each local cell (batch_of_cell_), after the batches are built.
+  void IndexBatches();
+  /// Takes the batches holding any of `cells` (local, increasing) out of the loop, their cells
+  /// into the separated cells' batches, and classifies `cells` anew there.
+  void SeparateCells(const std::vector<PetscInt> &cells);
+  /// The separated cells' batches from their classification.
+  void BuildSeparatedBatches();
+  /// non_interior_cells_: the batches' own outside the interior class, and the separated cells'.
+  void ListNonInteriorCells() const;
+  /// The lumped mass of each of the local `particles` from the cells around its lattice point
+  /// that use it (owned and ghost entries alike, no communication).
+  PetscErrorCode SetSplitPointMasses(const std::vector<PetscInt> &particles);
   /// Material index of every label (0 for labels absent from the lattice).
   std::vector<std::uint16_t> LabelMaterials() const;
 
@@ -163,7 +187,17 @@ private:
   // Spring ownership for the explicit hot loop (force_batches.hpp).
   RowBatches rows_;
   CellBatches interior_, boundary_, interface_;
-  std::vector<PetscInt> non_interior_cells_;
+  mutable std::vector<PetscInt> non_interior_cells_;
+  mutable bool non_interior_stale_ = false;
+  // With spare slots: the cells taken out of the batches above by separations (increasing), their
+  // classification (in that order) and batches, evaluated after the others; where each local cell
+  // sits in the batches above.
+  std::vector<PetscInt> reached_cells_;
+  std::unique_ptr<Classification> reached_classification_;
+  CellBatches reached_interior_, reached_boundary_, reached_interface_;
+  std::vector<std::uint32_t> batch_of_cell_;
+  std::vector<PetscInt> base_non_interior_cells_; ///< of the batches above, at set-up
+  std::vector<std::uint16_t> label_materials_;    ///< LabelMaterials()
   bool keep_classification_ = false;
   std::unique_ptr<Classification> classification_;           ///< kept by KeepClassification
   mutable ISLocalToGlobalMapping local_to_global_ = nullptr; ///< created with the first matrix

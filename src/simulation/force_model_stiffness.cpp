@@ -36,6 +36,9 @@ PetscErrorCode ForceModel::CreateStiffnessMatrix(Mat *stiffness) const {
   for (PetscInt c = 0; c < lattice_->LocalCellCount(); ++c)
     PetscCall(MatSetValuesBlockedLocal(preallocator, 8, corners + 8 * c, 8, corners + 8 * c, zero.data(),
                                        ADD_VALUES));
+  for (PetscInt p = 0; p < lattice_->OwnedCount(); ++p) // free slots: the constraints' diagonal
+    if (!lattice_->SlotUsed(p))
+      PetscCall(MatSetValuesBlockedLocal(preallocator, 1, &p, 1, &p, zero.data(), ADD_VALUES));
   PetscCall(MatAssemblyBegin(preallocator, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(preallocator, MAT_FINAL_ASSEMBLY));
 

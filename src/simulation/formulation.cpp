@@ -26,6 +26,10 @@ Formulation::~Formulation() {
   VecDestroy(&forces_);
 }
 
+PetscErrorCode Formulation::ApplySeparation(TS, const DistributedLattice::SeparationUpdate &) {
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SUP, "this formulation does not carry its state through a separation");
+}
+
 PetscErrorCode Formulation::LoadState(TS ts) {
   Vec solution;
   PetscFunctionBeginUser;

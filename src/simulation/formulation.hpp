@@ -76,6 +76,15 @@ public:
   Vec Positions() const { return positions_; }
   Vec Velocity() const { return velocity_; }
 
+  /// Whether ApplySeparation carries this formulation's state through a separation applied in
+  /// place (Simulation::SeparateInPlace); else the run continues from the change as from a
+  /// checkpoint.
+  virtual bool SeparatesInPlace() const { return false; }
+  /// After an in-place separation of the system, with LoadState done since the last step
+  /// (Positions() holds the state, ghosts current): each new owned particle takes the position
+  /// and velocity of its parent, the particles at the split points their new masses.
+  virtual PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update);
+
 protected:
   /// U = [x; v] <-> (x, v), owned coordinates.
   PetscErrorCode Pack(Vec positions, Vec velocity, Vec state) const;

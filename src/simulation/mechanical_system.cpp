@@ -41,6 +41,16 @@ PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const 
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode MechanicalSystem::ApplySeparation(const DistributedLattice::SeparationUpdate &update) {
+  PetscFunctionBeginUser;
+  PetscCall(model_.ApplySeparation(update));
+  std::vector<PetscInt> slots;
+  for (const auto &copy : update.copies)
+    slots.push_back(copy[0]);
+  PetscCall(conditions_.AddParticles(slots));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode MechanicalSystem::ComputeForces(Vec positions, Vec velocity, Vec forces, ModelEnergy *energy,
                                                const double *cell_pressure) const {
   PetscFunctionBeginUser;

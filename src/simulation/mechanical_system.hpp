@@ -50,6 +50,11 @@ public:
   /// The diagonal value of constrained rows: 4 ke, a typical stiffness.
   double ConstraintScale() const { return constraint_scale_; }
   bool HasDamping() const { return damping_mass_ != 0 || damping_stiffness_ != 0; }
+  /// Whether Rayleigh damping's stiffness part is on (a matrix assembled at the rest positions).
+  bool HasStiffnessDamping() const { return damping_stiffness_ != 0; }
+  /// After an in-place separation of the lattice (DistributedLattice::ApplySeparation): the
+  /// model's batches, masses and reference positions and the boundary conditions where it reached.
+  PetscErrorCode ApplySeparation(const DistributedLattice::SeparationUpdate &update);
   /// The mass-proportional damping coefficient a of C = a M + b K0 (1/s).
   double MassDamping() const { return damping_mass_; }
 

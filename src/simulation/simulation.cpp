@@ -77,6 +77,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(BuildLattice());
   PetscCall(ApplySavedTopology());
   PetscCall(PrepareOutput());
+  distributed_->ReserveSpareSlots(SeparatesDuringRun());
   PetscCall(distributed_->Setup(comm, lattice_, scene.partition_max_blocks, SavedPartition()));
   PetscCall(system_->Setup(*distributed_, scene_, materials_));
   PetscCall(SetupState());
@@ -341,6 +342,7 @@ std::vector<std::string> Simulation::HistoryColumns() const {
 PetscErrorCode Simulation::WriteFrame(double time, Vec positions, Vec velocity) {
   PetscFunctionBeginUser;
   if (!frames_) PetscFunctionReturn(PETSC_SUCCESS);
+  PetscCall(distributed_->UpdateNaturalOrder()); // after separations in place
   PetscCall(PetscLogStagePush(stages_.output));
   std::vector<CellField> fields = {{"volume_ratio", {}}, {"spring_strain", {}}};
   PetscCall(system_->Model().ComputeCellFields(positions, fields[0].values, fields[1].values));
@@ -406,6 +408,7 @@ PetscErrorCode Simulation::CheckpointState(double time, PetscInt step, double dt
                                            CheckpointHeader &header,
                                            std::vector<std::pair<std::string, Vec>> &vectors) {
   PetscFunctionBeginUser;
+  PetscCall(distributed_->UpdateNaturalOrder()); // after separations in place
   header = CheckpointHeader{};
   header.time = time;
   header.step = step;
@@ -443,7 +446,8 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
                                            const std::vector<double> &integrator_scalars, std::string &path) {
   PetscFunctionBeginUser;
   PetscCall(PetscLogStagePush(stages_.output));
-  if (frames_) PetscCall(frames_->FlushMesh()); // the checkpoint names the mesh of its topology
+  PetscCall(distributed_->UpdateNaturalOrder()); // after separations in place
+  if (frames_) PetscCall(frames_->FlushMesh());  // the checkpoint names the mesh of its topology
   CheckpointHeader header;
   std::vector<std::pair<std::string, Vec>> all_vectors = vectors;
   PetscCall(CheckpointState(time, step, dt, previous_time, integrator_scalars, header, all_vectors));
@@ -506,6 +510,7 @@ PetscErrorCode Simulation::Finish() {
       summary_.faces[face].reaction = measure.faces[face].reaction;
     }
     // final.h5: positions and velocities in the natural particle order.
+    PetscCall(distributed_->UpdateNaturalOrder()); // after separations in place
     Vec natural_positions, natural_velocities = nullptr;
     PetscCall(distributed_->CreateNaturalVector(&natural_positions));
     PetscCall(distributed_->ToNatural(positions_, natural_positions));
@@ -536,7 +541,9 @@ PetscErrorCode Simulation::Finish() {
                          counts.rebuild_seconds,
                          counts.detect_seconds,
                          counts.rebalances,
-                         counts.rebalance_seconds};
+                         counts.rebalance_seconds,
+                         counts.in_place,
+                         counts.in_place_seconds};
   }
   summary_.wall_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(WriteSummary(comm_, scene_.output_dir, summary_));

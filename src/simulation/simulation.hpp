@@ -61,6 +61,17 @@ public:
   /// from; the run then continues from it as from a checkpoint. Collective.
   PetscErrorCode ChangeTopology(const TopologyChange &change, const CheckpointHeader &header,
                                 const std::vector<std::pair<std::string, Vec>> &state);
+  /// Applies a change that only separates faces in place when it can (topology_in_place.cpp):
+  /// the distributed lattice has spare slots for the new particles on every rank, the formulation
+  /// carries its state through (SeparatesInPlace) and no tool pushes (their contact surfaces would
+  /// change). The system and `formulation`'s state are edited where the change reached; the run
+  /// goes on with the same vectors and TS. `applied` false: nothing changed, ChangeTopology must
+  /// apply it. Collective.
+  PetscErrorCode SeparateInPlace(const TopologyChange &change, TS ts, Formulation &formulation,
+                                 bool &applied);
+  /// Whether faces may be separated during the run (a blade, or tearing): the distributed lattice
+  /// keeps spare slots then.
+  bool SeparatesDuringRun() const;
   /// The run's state as a checkpoint holds it (tools' vectors added to `vectors`: caller destroys
   /// those past `vectors`' first size). Collective.
   PetscErrorCode CheckpointState(double time, PetscInt step, double dt, double previous_time,
@@ -119,7 +130,7 @@ private:
   PetscErrorCode ReplaceSystem(std::unique_ptr<DistributedLattice> distributed,
                                const CheckpointHeader &header, const ClassificationReuse &reuse);
   /// The summary's and the stdout line's account of the lattice after a change.
-  PetscErrorCode RecordTopology(double time, double seconds, bool rebalanced);
+  PetscErrorCode RecordTopology(double time, double seconds, bool rebalanced, bool in_place);
   /// The columns of history.csv.
   std::vector<std::string> HistoryColumns() const;
   /// The tools' part of the summary.

@@ -105,32 +105,20 @@ PetscErrorCode Simulation::ApplySavedTopology() {
 namespace {
 
 /// For each owned particle of `distributed` (the lattice `after` on the partition of `old`, the
-/// distributed lattice of `before`), the local index in `old` of its parent. With the partition
-/// kept, a particle's owner cell was a cell of this rank before the change, so its parent is a
-/// particle (owned or ghost) of this rank in `old`. Parents that are the particle itself come in
-/// increasing order and are found by one walk through the owned ids; the others by bisection.
+/// distributed lattice of `before`), the local slot in `old` of its parent (-1 for a free slot).
+/// With the partition kept, a particle's owner cell was a cell of this rank before the change, so
+/// its parent is a particle (owned or ghost) of this rank in `old`.
 PetscErrorCode ParentSlots(const mss::Lattice &before, const mss::Lattice &after,
                            const DistributedLattice &old, const DistributedLattice &distributed,
                            std::vector<PetscInt> &slots) {
   PetscFunctionBeginUser;
-  const std::vector<GlobalId> &old_ids = old.ParticleIds(), &ids = distributed.ParticleIds();
-  const auto owned_begin = old_ids.begin(), owned_end = owned_begin + old.OwnedCount();
-  auto find = [&](GlobalId parent) -> PetscInt {
-    auto found = std::lower_bound(owned_begin, owned_end, parent);
-    if (found != owned_end && *found == parent) return (PetscInt)(found - owned_begin);
-    found = std::lower_bound(owned_end, old_ids.end(), parent);
-    return found != old_ids.end() && *found == parent ? (PetscInt)(found - owned_begin) : -1;
-  };
-  slots.resize(distributed.OwnedCount());
-  auto cursor = owned_begin;
+  const std::vector<GlobalId> &ids = distributed.ParticleIds();
+  slots.assign(distributed.OwnedCount(), -1);
   for (PetscInt p = 0; p < distributed.OwnedCount(); ++p) {
     const GlobalId id = ids[p];
-    if (id < before.GridPointCount() && !before.IsSplitPoint(id)) { // its own parent
-      while (cursor != owned_end && *cursor < id)
-        ++cursor;
-      slots[p] = cursor != owned_end && *cursor == id ? (PetscInt)(cursor - owned_begin) : find(id);
-    } else
-      slots[p] = find(before.ParentParticle(after, id));
+    if (id < 0) continue; // a free slot
+    const bool own_parent = id < before.GridPointCount() && !before.IsSplitPoint(id);
+    slots[p] = old.LocalSlot(own_parent ? id : before.ParentParticle(after, id));
     PetscCheck(slots[p] >= 0, PETSC_COMM_SELF, PETSC_ERR_PLIB,
                "the parent of particle %" PetscInt64_FMT " is not a particle of this rank", (PetscInt64)id);
   }
@@ -157,7 +145,7 @@ PetscErrorCode MoveStateLocally(const mss::Lattice &before, const mss::Lattice &
     PetscCall(VecGetArrayRead(local, &from));
     PetscCall(VecGetArray(vector, &to));
     for (size_t p = 0; p < slots.size(); ++p)
-      for (int d = 0; d < 3; ++d)
+      for (int d = 0; d < 3 && slots[p] >= 0; ++d)
         to[3 * p + d] = from[3 * slots[p] + d];
     PetscCall(VecRestoreArray(vector, &to));
     PetscCall(VecRestoreArrayRead(local, &from));
@@ -255,6 +243,7 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   PetscFunctionBeginUser;
   PetscCall(PetscLogStagePush(stages_.setup));
   const double start = MPI_Wtime();
+  PetscCall(distributed_->UpdateNaturalOrder()); // after separations in place
   const mss::Lattice before = lattice_;
   lattice_.RemoveCells(change.removed_cells);
   lattice_.SeparateFaces(change.separated_faces);
@@ -264,6 +253,7 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   bool rebalance = false;
   PetscCall(Unbalanced(*distributed_, lattice_, rebalance));
   auto distributed = std::make_unique<DistributedLattice>();
+  distributed->ReserveSpareSlots(SeparatesDuringRun());
   PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
                                rebalance ? nullptr : &distributed_->Partition()));
   PetscCall(MoveState(before, *distributed, state, rebalance));
@@ -281,7 +271,7 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   counts.torn_faces += change.torn_faces;
   counts.rebuild_seconds += MPI_Wtime() - start;
   if (rebalance) ++counts.rebalances, counts.rebalance_seconds += MPI_Wtime() - start;
-  PetscCall(RecordTopology(header.time, MPI_Wtime() - start, rebalance));
+  PetscCall(RecordTopology(header.time, MPI_Wtime() - start, rebalance, false));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -295,7 +285,7 @@ const BlockPartition *Simulation::SavedPartition() {
   return saved_partition_.Empty() ? nullptr : &saved_partition_;
 }
 
-PetscErrorCode Simulation::RecordTopology(double time, double seconds, bool rebalanced) {
+PetscErrorCode Simulation::RecordTopology(double time, double seconds, bool rebalanced, bool in_place) {
   PetscFunctionBeginUser;
   summary_.cells = distributed_->GlobalCellCount();
   summary_.particles = distributed_->GlobalParticleCount();
@@ -305,10 +295,11 @@ PetscErrorCode Simulation::RecordTopology(double time, double seconds, bool reba
   summary_.ghosts_per_rank_max = quality.ghosts_max;
   summary_.ghosts_per_rank_mean = quality.ghosts_mean;
   PetscCall(Print("mss: topology changed at t = %.6g: %lld cells, %lld particles, %lld separated faces "
-                  "(cells/rank max %lld mean %.1f%s; rebuilt in %.3f s)\n",
+                  "(cells/rank max %lld mean %.1f%s; %s in %.3f s)\n",
                   time, (long long)summary_.cells, (long long)summary_.particles,
                   (long long)lattice_.SeparatedFaces().size(), (long long)quality.cells_max,
-                  quality.cells_mean, rebalanced ? ", partitioned anew" : "", seconds));
+                  quality.cells_mean, rebalanced ? ", partitioned anew" : "",
+                  in_place ? "applied in place" : "rebuilt", seconds));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

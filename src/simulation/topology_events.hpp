@@ -39,6 +39,8 @@ struct TopologyCounts {
   double rebuild_seconds = 0;   ///< wall time spent rebuilding the distributed system
   double rebalance_seconds = 0; ///< of that, in the rebuilds that partitioned anew
   double detect_seconds = 0;    ///< wall time spent finding the changes
+  GlobalId in_place = 0;        ///< changes applied in place (Simulation::SeparateInPlace)
+  double in_place_seconds = 0;  ///< wall time spent applying them
 };
 
 class TopologyEvents {

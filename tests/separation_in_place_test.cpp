@@ -1,0 +1,187 @@
+// Separations applied in place (spare particle slots, batches edited where a separation reaches)
+// against the same lattice set up afresh: after each separation of a sequence (slits through
+// both material slabs, across the ranks' boundaries, one meeting another), the forces, energies
+// and lumped masses of the model edited in place equal, bit for bit, those of a model set up on
+// the separated lattice with spare slots (the layout a restart builds), and agree within
+// round-off with a model without spare slots (the plain layout). Compared in the natural
+// particle order, at positions perturbed from rest by a function of each particle's id. Run
+// under mpirun at 1, 2, 3 and 4 ranks.
+#include "simulation/force_model.hpp"
+
+#include "common/petsc_compat.hpp"
+
+#include <cstdint>
+#include <memory>
+
+using namespace mss;
+
+namespace {
+
+// Deterministic perturbation in [-1, 1] from the particle id (splitmix64).
+double Hash(GlobalId id, int component) {
+  std::uint64_t z = (std::uint64_t)id * 3 + component + 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  z ^= z >> 31;
+  return 2.0 * (double)(z >> 11) / 9007199254740992.0 - 1.0;
+}
+
+// The faces normal to `axis` between cells axis-index `at` - 1 and `at`, over the given ranges of
+// the other two indices (first inclusive, last exclusive).
+std::vector<GlobalId> Slit(const Lattice &lattice, int axis, GlobalId at, std::array<GlobalId, 2> u,
+                           std::array<GlobalId, 2> v) {
+  std::vector<GlobalId> faces;
+  const int a = (axis + 1) % 3, b = (axis + 2) % 3;
+  for (GlobalId p = u[0]; p < u[1]; ++p)
+    for (GlobalId q = v[0]; q < v[1]; ++q) {
+      std::array<GlobalId, 3> low;
+      low[axis] = at - 1, low[a] = p, low[b] = q;
+      faces.push_back(Lattice::FaceId(lattice.CellId(low[0], low[1], low[2]), axis));
+    }
+  return faces;
+}
+
+struct Evaluation {
+  Vec forces = nullptr, mass = nullptr; ///< natural order
+  ModelEnergy energy;
+};
+
+// Forces, energies and masses of `model` at rest positions perturbed by a tenth of h.
+PetscErrorCode Evaluate(DistributedLattice &lattice, const ForceModel &model, double h, Evaluation &result) {
+  PetscFunctionBeginUser;
+  PetscCall(lattice.UpdateNaturalOrder());
+  Vec positions, forces;
+  PetscCall(lattice.CreateParticleVector(&positions));
+  PetscCall(lattice.CreateParticleVector(&forces));
+  const PetscScalar *x0;
+  PetscScalar *x;
+  PetscCall(VecGetArrayRead(model.ReferencePositions(), &x0));
+  PetscCall(VecGetArray(positions, &x));
+  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p)
+    for (int d = 0; d < 3 && lattice.SlotUsed(p); ++d)
+      x[3 * p + d] = x0[3 * p + d] + 0.1 * h * Hash(lattice.ParticleIds()[p], d);
+  PetscCall(VecRestoreArray(positions, &x));
+  PetscCall(VecRestoreArrayRead(model.ReferencePositions(), &x0));
+  PetscCall(model.ComputeForces(positions, forces, &result.energy));
+  PetscCall(lattice.CreateNaturalVector(&result.forces));
+  PetscCall(lattice.CreateNaturalVector(&result.mass));
+  PetscCall(lattice.ToNatural(forces, result.forces));
+  PetscCall(lattice.ToNatural(model.LumpedMass(), result.mass));
+  PetscCall(VecDestroy(&positions));
+  PetscCall(VecDestroy(&forces));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The largest difference of a's and b's entries, relative to a's largest.
+PetscErrorCode Difference(Vec a, Vec b, double &relative) {
+  PetscFunctionBeginUser;
+  Vec difference;
+  PetscReal size, largest;
+  PetscCall(VecDuplicate(a, &difference));
+  PetscCall(VecWAXPY(difference, -1.0, b, a));
+  PetscCall(VecNorm(difference, NORM_INFINITY, &largest));
+  PetscCall(VecNorm(a, NORM_INFINITY, &size));
+  relative = size > 0 ? largest / size : (largest > 0 ? 1 : 0);
+  PetscCall(VecDestroy(&difference));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+void Destroy(Evaluation &e) {
+  VecDestroy(&e.forces);
+  VecDestroy(&e.mass);
+}
+
+PetscErrorCode RunTest(int &failures) {
+  PetscFunctionBeginUser;
+  const std::array<GlobalId, 3> n = {20, 10, 8}; // rows of 20 cells: the last batch of a row shifted back
+  const double h = 0.005;
+  std::vector<CellLabel> labels(n[0] * n[1] * n[2]);
+  for (size_t c = 0; c < labels.size(); ++c) // two slabs along z
+    labels[c] = (CellLabel)(2 * (GlobalId)c / (n[0] * n[1]) < n[2] ? 1 : 2);
+  Lattice lattice = Lattice::Labeled(n, h, labels);
+  Material soft, stiff;
+  soft.poisson_ratio = 0.45;
+  stiff.young_modulus = 5 * soft.young_modulus, stiff.poisson_ratio = 0.3, stiff.density = 2000;
+  const std::vector<Material> materials = {soft, stiff};
+  const Eigen::Vector3d gravity(0, 0, -9.81);
+
+  auto distributed = std::make_unique<DistributedLattice>();
+  distributed->ReserveSpareSlots(true);
+  PetscCall(distributed->Setup(PETSC_COMM_WORLD, lattice, 100000));
+  auto model = std::make_unique<ForceModel>();
+  PetscCall(model->Setup(*distributed, materials, gravity));
+
+  // the x = 14 slit reaches cells that the x = 11 slit moved out of their row batch already, and
+  // whose row's last batch (shifted back over them) must then leave as well
+  const std::vector<std::pair<const char *, std::vector<GlobalId>>> separations = {
+      {"slit x = 11 through both slabs", Slit(lattice, 0, 11, {2, 8}, {1, 7})},
+      {"slit x = 14 beside it", Slit(lattice, 0, 14, {3, 7}, {2, 6})},
+      {"slit y = 5 meeting both", Slit(lattice, 1, 5, {3, 18}, {1, 6})},
+      {"slit z = 4 between the slabs", Slit(lattice, 2, 4, {1, 19}, {2, 9})},
+      {"slit x = 17 to the box's faces", Slit(lattice, 0, 17, {0, 10}, {0, 8})},
+  };
+  failures = 0;
+  for (const auto &separation : separations) {
+    Lattice::Separation found;
+    DistributedLattice::SeparationUpdate update;
+    bool applied;
+    lattice.SeparateFaces(separation.second);
+    PetscCall(distributed->ApplySeparation(separation.second, applied, found, update));
+    if (applied)
+      PetscCall(model->ApplySeparation(update));
+    else { // a rank's spare slots are used up: set up anew (with room for twice its split particles)
+      auto next = std::make_unique<DistributedLattice>();
+      next->ReserveSpareSlots(true);
+      PetscCall(next->Setup(PETSC_COMM_WORLD, lattice, 100000, &distributed->Partition()));
+      distributed = std::move(next);
+      model = std::make_unique<ForceModel>();
+      PetscCall(model->Setup(*distributed, materials, gravity));
+    }
+    DistributedLattice fresh_lattice, plain_lattice;
+    fresh_lattice.ReserveSpareSlots(true);
+    PetscCall(fresh_lattice.Setup(PETSC_COMM_WORLD, lattice, 100000, &distributed->Partition()));
+    PetscCall(plain_lattice.Setup(PETSC_COMM_WORLD, lattice, 100000, &distributed->Partition()));
+    ForceModel fresh, plain;
+    PetscCall(fresh.Setup(fresh_lattice, materials, gravity));
+    PetscCall(plain.Setup(plain_lattice, materials, gravity));
+    Evaluation edited, rebuilt, reference;
+    PetscCall(Evaluate(*distributed, *model, h, edited));
+    PetscCall(Evaluate(fresh_lattice, fresh, h, rebuilt));
+    PetscCall(Evaluate(plain_lattice, plain, h, reference));
+    double force_fresh, mass_fresh, force_plain, mass_plain;
+    PetscCall(Difference(rebuilt.forces, edited.forces, force_fresh));
+    PetscCall(Difference(rebuilt.mass, edited.mass, mass_fresh));
+    PetscCall(Difference(reference.forces, edited.forces, force_plain));
+    PetscCall(Difference(reference.mass, edited.mass, mass_plain));
+    const bool same_energy =
+        edited.energy.spring == rebuilt.energy.spring && edited.energy.volume == rebuilt.energy.volume;
+    const double energy_plain = std::abs(edited.energy.spring + edited.energy.volume -
+                                         reference.energy.spring - reference.energy.volume) /
+                                (reference.energy.spring + reference.energy.volume);
+    const bool ok = !found.particles.empty() && force_fresh == 0 && mass_fresh == 0 && same_energy &&
+                    force_plain < 1e-12 && mass_plain < 1e-14 && energy_plain < 1e-12;
+    PetscCall(PetscPrintf(
+        PETSC_COMM_WORLD,
+        "%s: %zu faces, %zu new particles, %lld in all, %s; against a set-up with spare slots: "
+        "forces %g, masses %g, energies %s; without: forces %.2g, masses %.2g, energy %.2g: "
+        "%s\n",
+        separation.first, found.faces.size(), found.particles.size(),
+        (long long)distributed->GlobalParticleCount(),
+        applied ? "in place" : "no spare slot left: set up anew", force_fresh, mass_fresh,
+        same_energy ? "equal" : "differ", force_plain, mass_plain, energy_plain, ok ? "ok" : "FAILED"));
+    failures += !ok;
+    for (Evaluation *e : {&edited, &rebuilt, &reference})
+      Destroy(*e);
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+  int failures = 1;
+  PetscCall(PetscInitialize(&argc, &argv, nullptr, "separations applied in place"));
+  PetscCall(RunTest(failures));
+  PetscCall(PetscFinalize());
+  return failures ? 1 : 0;
+}
