@@ -7,6 +7,7 @@
 #include "simulation/force_model.hpp"
 
 #include "common/petsc_compat.hpp"
+#include "topology_test_support.hpp"
 
 #include <cstdint>
 #include <memory>
@@ -15,34 +16,10 @@ using namespace mss;
 
 namespace {
 
-// Deterministic perturbation in [-1, 1] from the particle id (splitmix64).
-double Hash(GlobalId id, int component) {
-  std::uint64_t z = (std::uint64_t)id * 3 + component + 0x9E3779B97F4A7C15ull;
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  z ^= z >> 31;
-  return 2.0 * (double)(z >> 11) / 9007199254740992.0 - 1.0;
-}
-
 struct Change {
   const char *name;
   std::vector<GlobalId> removed_cells, separated_faces;
 };
-
-// The faces normal to `axis` between cells axis-index `at` - 1 and `at`, over the given ranges of
-// the other two indices (first inclusive, last exclusive).
-std::vector<GlobalId> Slit(const Lattice &lattice, int axis, GlobalId at, std::array<GlobalId, 2> u,
-                           std::array<GlobalId, 2> v) {
-  std::vector<GlobalId> faces;
-  const int a = (axis + 1) % 3, b = (axis + 2) % 3;
-  for (GlobalId p = u[0]; p < u[1]; ++p)
-    for (GlobalId q = v[0]; q < v[1]; ++q) {
-      std::array<GlobalId, 3> low;
-      low[axis] = at - 1, low[a] = p, low[b] = q;
-      faces.push_back(Lattice::FaceId(lattice.CellId(low[0], low[1], low[2]), axis));
-    }
-  return faces;
-}
 
 std::vector<GlobalId> Block(const Lattice &lattice, std::array<GlobalId, 3> first,
                             std::array<GlobalId, 3> last) {
@@ -67,7 +44,7 @@ PetscErrorCode Evaluate(const DistributedLattice &lattice, const ForceModel &mod
   PetscCall(VecGetArray(positions, &x));
   for (PetscInt p = 0; p < lattice.OwnedCount(); ++p)
     for (int d = 0; d < 3; ++d)
-      x[3 * p + d] = x0[3 * p + d] + 0.1 * h * Hash(lattice.ParticleIds()[p], d);
+      x[3 * p + d] = x0[3 * p + d] + 0.1 * h * IdHash(lattice.ParticleIds()[p], d);
   PetscCall(VecRestoreArray(positions, &x));
   PetscCall(VecRestoreArrayRead(model.ReferencePositions(), &x0));
   PetscCall(model.ComputeForces(positions, *forces, &energy));
@@ -79,14 +56,8 @@ PetscErrorCode RunTest(int &failures) {
   PetscFunctionBeginUser;
   const std::array<GlobalId, 3> n = {16, 10, 8};
   const double h = 0.005;
-  std::vector<CellLabel> labels(n[0] * n[1] * n[2]);
-  for (size_t c = 0; c < labels.size(); ++c) // two slabs along z
-    labels[c] = (CellLabel)(2 * (GlobalId)c / (n[0] * n[1]) < n[2] ? 1 : 2);
-  Lattice lattice = Lattice::Labeled(n, h, labels);
-  Material soft, stiff;
-  soft.poisson_ratio = 0.45;
-  stiff.young_modulus = 5 * soft.young_modulus, stiff.poisson_ratio = 0.3, stiff.density = 2000;
-  const std::vector<Material> materials = {soft, stiff};
+  Lattice lattice = TwoSlabLattice(n, h);
+  const std::vector<Material> materials = TwoSlabMaterials();
   const Eigen::Vector3d gravity(0, 0, -9.81);
 
   auto distributed = std::make_unique<DistributedLattice>();

@@ -9,6 +9,8 @@ h = 1 mm, E = 20 kPa, nu = 0.3, z0 fixed, Verlet at a fixed step):
     the batches, masses and conditions change where the cut reached), against the same run with
     -topology_in_place false (rebuild_seconds / events: the system set up anew on the kept
     partition, the state moved to it);
+  - idle blade: the same blade moving up from above the block, never cutting: what a change's
+    whole cost (the cut run's loop time beyond this run's, less the finding) is measured against;
   - tearing: material_tear_strain 0.5, which no face reaches: the cost per step of checking;
   - resection: at the first step the octant x, y, z < 49.5 mm is removed: at 2 ranks one rank
     loses a quarter of its cells and the other none, so the rebuild partitions the cells left anew
@@ -54,10 +56,13 @@ def main():
     parser.add_argument("--ranks", default="1,2")
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--work", default="output/benchmark-topology")
-    parser.add_argument("--parts", default="block,tissue", help="block (10^6 particles), tissue (the sample)")
+    parser.add_argument("--parts", default="block,sizes,tissue",
+                        help="block (10^6 particles), sizes (one cut on three lattices), tissue (the sample)")
     args = parser.parse_args()
     if "block" in args.parts.split(","):
         block(args)
+    if "sizes" in args.parts.split(","):
+        sizes(args)
     if "tissue" in args.parts.split(","):
         tissue_sample(args)
 
@@ -70,6 +75,8 @@ def block(args):
              "-tool_blade_length", "0.03", "-tool_blade_axis", "0,1,0",
              "-tool_blade_position", "%.6g,%.6g,%.6g" % (49.25 * H, 49.5 * H, top + 0.5 * H),
              "-tool_blade_velocity", "0,0,%.6g" % -speed, "-tool_blade_cuts", "true"]
+    # the same blade moving up from above the block: it never cuts, the run pays for the blade alone
+    idle_blade = blade[:-4] + ["-tool_blade_velocity", "0,0,%.6g" % speed, "-tool_blade_cuts", "true"]
     # the octant x, y, z < 49.5 h: whichever axis METIS cuts the cube across at 2 ranks, one rank
     # loses a quarter of its cells and the other none (14 % above the mean after it)
     half = 24.75 * H
@@ -80,6 +87,7 @@ def block(args):
     for ranks in [int(r) for r in args.ranks.split(",")]:
         plain = run(args, ranks, [], os.path.join(args.work, "plain-%d" % ranks))
         cut = run(args, ranks, blade, os.path.join(args.work, "cut-%d" % ranks))
+        idle = run(args, ranks, idle_blade, os.path.join(args.work, "idle-blade-%d" % ranks))
         rebuilt = run(args, ranks, blade + ["-topology_in_place", "false"], os.path.join(args.work, "cut-rebuilt-%d" % ranks))
         removed = run(args, ranks, resection, os.path.join(args.work, "resection-%d" % ranks))
         tearing = run(args, ranks, ["-material_tear_strain", "0.5"], os.path.join(args.work, "tearing-%d" % ranks))
@@ -89,12 +97,16 @@ def block(args):
         detect = t["detect_seconds"] / cut["steps"]
         print("  finding the cut faces: %.4g s per step (%.3f steps)" % (detect, detect / step))
         in_place = t["in_place_seconds"] / max(t["in_place"], 1)
-        whole = (cut["loop_seconds"] - plain["loop_seconds"] - t["detect_seconds"]) / max(t["events"], 1)
+        blade_step = idle["loop_seconds"] / idle["steps"]
+        whole = (cut["loop_seconds"] - idle["loop_seconds"] - t["detect_seconds"] + idle["topology"]["detect_seconds"]
+                 ) / max(t["events"], 1)
+        print("  a step with the blade in the scene, not cutting: %.4g s (%.3f steps)" % (blade_step, blade_step / step))
         print("  a cut applied in place (%d of %d changes, %d faces): %.4g s (%.4f steps); its whole cost (the "
-              "loop's time beyond the plain run's, less the finding, per change): %.4g s (%.3f steps)" % (
+              "cut run's loop time beyond the idle blade's, less the finding, per change): %.4g s (%.3f steps)" % (
                   t["in_place"], t["events"], t["cut_faces"], in_place, in_place / step, whole, whole / step))
         rebuild = b["rebuild_seconds"] / max(b["events"], 1)
-        whole_rebuilt = (rebuilt["loop_seconds"] - plain["loop_seconds"] - b["detect_seconds"]) / max(b["events"], 1)
+        whole_rebuilt = (rebuilt["loop_seconds"] - idle["loop_seconds"] - b["detect_seconds"] +
+                         idle["topology"]["detect_seconds"]) / max(b["events"], 1)
         print("  the same cut set up anew (topology_in_place false, %d changes): %.4g s (%.2f steps); whole cost "
               "%.4g s (%.2f steps)" % (b["events"], rebuild, rebuild / step, whole_rebuilt, whole_rebuilt / step))
         resection_seconds = r["rebuild_seconds"] / max(r["events"], 1)
@@ -105,6 +117,25 @@ def block(args):
         tear_check = tearing["topology"]["detect_seconds"] / tearing["steps"]
         print("  checking for tears (material_tear_strain 0.5, none tears): %.4g s per step (%.2f steps)" %
               (tear_check, tear_check / step))
+
+
+def sizes(args):
+    """The same cut (a 30 mm blade moving down 0.6 h per step through the top of the block's middle)
+    on blocks of 49^3, 99^3 and 149^3 cells at one rank: a change applied in place against a step."""
+    print("one rank, the blade cutting down through blocks of three sizes for %d steps, Verlet:" % args.steps)
+    print("%8s  %10s  %12s  %8s  %8s  %18s  %10s" % ("cells", "particles", "step (s)", "changes", "faces",
+                                                     "in place (ms)", "steps"))
+    for n in (49, 99, 149):
+        blade = ["-lattice_cells", "%d,%d,%d" % (n, n, n), "-tools", "blade", "-tool_blade_shape", "capsule",
+                 "-tool_blade_radius", "1e-4", "-tool_blade_length", "0.03", "-tool_blade_axis", "0,1,0",
+                 "-tool_blade_position", "%.6g,%.6g,%.6g" % ((n // 2 + 0.25) * H, 0.5 * n * H, (n + 0.5) * H),
+                 "-tool_blade_velocity", "0,0,%.6g" % (-0.6 * H / DT), "-tool_blade_cuts", "true"]
+        s = run(args, 1, blade, os.path.join(args.work, "size-%d" % n))
+        t = s["topology"]
+        step = s["loop_seconds"] / s["steps"]
+        change = t["in_place_seconds"] / max(t["in_place"], 1)
+        print("%8s  %10d  %12.4g  %8d  %8d  %18.3f  %10.4f" % ("%d^3" % n, s["particles"], step, t["in_place"],
+                                                             t["cut_faces"], 1e3 * change, change / step))
 
 
 def tissue_sample(args):
