@@ -146,6 +146,15 @@ def check_cut_bar(mpiexec, mss, work):
     if summary(rebuilt)["topology"]["in_place"] != 0:
         fail("topology_in_place false still applied a change in place")
     compare(directories[0], rebuilt, 0.003, "cut bar in place vs set up anew (2 ranks)")
+    # implicit_volume carries its state through as well: bitwise the run set up anew at each cut
+    pressure = [run_at(mpiexec, mss, os.path.join(work, "implicit-volume-%s" % in_place), "cut_bar", (2,),
+                       ["-ts_type", "implicit_volume", "-topology_in_place", in_place])[0]
+                for in_place in ("true", "false")]
+    if summary(pressure[0])["topology"]["in_place"] != summary(pressure[0])["topology"]["events"]:
+        fail("implicit_volume did not apply the cuts in place")
+    _, bitwise = compare(pressure[1], pressure[0], 0.003, "cut bar with implicit_volume, in place vs set up anew")
+    if not bitwise:
+        fail("implicit_volume in place differs from the run set up anew at each cut")
     check_paraview(directories[0])
 
 

@@ -149,19 +149,23 @@ def tissue_sample(args):
              "-tool_blade_velocity", "0,0,%.6g" % (-0.01 / (6 * dt)), "-tool_blade_cuts", "true"]
     print("tissue sample (10^3 cells of 1 cm, nu 0.4999, %s, dt %.4g s), 0.15 s simulated" %
           (probe["integrator"], dt))
-    print("%5s  %14s  %16s  %18s  %12s  %10s" % ("ranks", "step (ms)", "one cut (ms)", "whole cost (ms)",
-                                                  "cut events", "cut faces"))
+    print("%5s  %10s  %22s  %22s  %22s  %22s  %8s" % ("ranks", "step (ms)", "in place (ms, steps)",
+                                                     "whole cost (ms, steps)", "set up anew (ms, steps)",
+                                                     "whole cost (ms, steps)", "changes"))
     for ranks in [int(r) for r in args.ranks.split(",")]:
         plain = run(args, ranks, [], os.path.join(args.work, "tissue-plain-%d" % ranks), scene)
-        cut = run(args, ranks, blade, os.path.join(args.work, "tissue-cut-%d" % ranks), scene)
         step = plain["loop_seconds"] / plain["steps"]
-        t = cut["topology"]
-        change = t["rebuild_seconds"] / max(t["events"], 1)
-        # the cut run's loop beyond the plain run's, less the finding, per change: the set-up of the
-        # changed system and the new segment's (the pressure system of implicit_volume)
-        whole = (cut["loop_seconds"] - plain["loop_seconds"] - t["detect_seconds"]) / max(t["events"], 1)
-        print("%5d  %14.4g  %16.4g  %18.4g  %12d  %10d   (%.1f and %.1f steps)" % (
-            ranks, 1e3 * step, 1e3 * change, 1e3 * whole, t["events"], t["cut_faces"], change / step, whole / step))
+        columns = []
+        for in_place in ("true", "false"):
+            cut = run(args, ranks, blade + ["-topology_in_place", in_place],
+                      os.path.join(args.work, "tissue-cut-%s-%d" % (in_place, ranks)), scene)
+            t = cut["topology"]
+            change = (t["in_place_seconds"] if in_place == "true" else t["rebuild_seconds"]) / max(t["events"], 1)
+            # the cut run's loop beyond the plain run's, less the finding, per change: the change
+            # and the pressure system of implicit_volume factored anew
+            whole = (cut["loop_seconds"] - plain["loop_seconds"] - t["detect_seconds"]) / max(t["events"], 1)
+            columns += ["%.3g (%.1f)" % (1e3 * change, change / step), "%.3g (%.1f)" % (1e3 * whole, whole / step)]
+        print("%5d  %10.4g  %22s  %22s  %22s  %22s  %8d" % ((ranks, 1e3 * step) + tuple(columns) + (t["events"],)))
 
 
 if __name__ == "__main__":

@@ -30,6 +30,32 @@ PetscErrorCode Formulation::ApplySeparation(TS, const DistributedLattice::Separa
   SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SUP, "this formulation does not carry its state through a separation");
 }
 
+PetscErrorCode Formulation::CopyParentStates(TS ts, const DistributedLattice::SeparationUpdate &update) {
+  Vec state, x_local, v_local;
+  PetscScalar *u, *x, *v;
+  PetscFunctionBeginUser;
+  PetscCall(VecGhostUpdateBegin(velocity_, INSERT_VALUES, SCATTER_FORWARD)); // parents may be ghosts
+  PetscCall(VecGhostUpdateEnd(velocity_, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(TSGetSolution(ts, &state));
+  PetscCall(VecGetArray(state, &u));
+  PetscCall(VecGhostGetLocalForm(positions_, &x_local));
+  PetscCall(VecGhostGetLocalForm(velocity_, &v_local));
+  PetscCall(VecGetArray(x_local, &x));
+  PetscCall(VecGetArray(v_local, &v));
+  for (const auto &copy : update.copies)
+    for (int d = 0; d < 3; ++d) {
+      const PetscInt to = 3 * copy[0] + d, from = 3 * copy[1] + d;
+      u[to] = x[to] = x[from];
+      u[coordinates_ + to] = v[to] = v[from];
+    }
+  PetscCall(VecRestoreArray(v_local, &v));
+  PetscCall(VecRestoreArray(x_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(velocity_, &v_local));
+  PetscCall(VecGhostRestoreLocalForm(positions_, &x_local));
+  PetscCall(VecRestoreArray(state, &u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Formulation::LoadState(TS ts) {
   Vec solution;
   PetscFunctionBeginUser;

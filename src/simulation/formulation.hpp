@@ -86,6 +86,10 @@ public:
   virtual PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update);
 
 protected:
+  /// After an in-place separation, with LoadState done: each new owned particle takes its parent's
+  /// position and velocity in the packed state U = [x; v] of ts, Positions() and Velocity() (a
+  /// ghost parent's velocity after one ghost exchange).
+  PetscErrorCode CopyParentStates(TS ts, const DistributedLattice::SeparationUpdate &update);
   /// U = [x; v] <-> (x, v), owned coordinates.
   PetscErrorCode Pack(Vec positions, Vec velocity, Vec state) const;
   PetscErrorCode Unpack(Vec state, Vec positions, Vec velocity) const;

@@ -52,11 +52,7 @@ PetscErrorCode VolumePressure::Setup(const MechanicalSystem &system) {
   gradients_.assign(24 * (size_t)lattice.LocalCellCount(), 0.0);
 
   PetscCall(lattice.CreateParticleVector(&inverse_mass_));
-  PetscCall(VecCopy(system.LumpedMass(), inverse_mass_));
-  PetscCall(VecReciprocal(inverse_mass_));
-  PetscCall(system.Conditions().SetConstrained(inverse_mass_, 0.0));
-  PetscCall(VecGhostUpdateBegin(inverse_mass_, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(VecGhostUpdateEnd(inverse_mass_, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(SetInverseMass());
   PetscCall(BuildPattern());
 
   PetscCall(KSPCreate(lattice.Comm(), &solver_));
@@ -171,6 +167,25 @@ PetscErrorCode VolumePressure::AssemblePreconditioner() {
   }
   PetscCall(MatAssemblyBegin(preconditioner_, MAT_FINAL_ASSEMBLY));
   PetscCall(MatAssemblyEnd(preconditioner_, MAT_FINAL_ASSEMBLY));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode VolumePressure::Rebuild() {
+  PetscFunctionBeginUser;
+  PetscCall(SetInverseMass());
+  PetscCall(MatDestroy(&preconditioner_));
+  PetscCall(BuildPattern());
+  step_ = 0;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode VolumePressure::SetInverseMass() {
+  PetscFunctionBeginUser;
+  PetscCall(VecCopy(system_->LumpedMass(), inverse_mass_));
+  PetscCall(VecReciprocal(inverse_mass_));
+  PetscCall(system_->Conditions().SetConstrained(inverse_mass_, 0.0));
+  PetscCall(VecGhostUpdateBegin(inverse_mass_, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGhostUpdateEnd(inverse_mass_, INSERT_VALUES, SCATTER_FORWARD));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

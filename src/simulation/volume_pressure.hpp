@@ -43,6 +43,9 @@ public:
   PetscErrorCode Setup(const MechanicalSystem &system);
   /// Assembles and factors P for the step size dt (again only when dt changes). Collective.
   PetscErrorCode SetStep(double step);
+  /// After a separation of the system in place: the inverse masses and the pattern of P anew, P
+  /// assembled and factored at the next SetStep; the pressures stay. Collective.
+  PetscErrorCode Rebuild();
 
   /// The pressure of every local cell (cell vector, local cell order).
   Vec Pressure() const { return pressure_; }
@@ -68,6 +71,8 @@ public:
 
 private:
   PetscErrorCode BuildPattern();
+  /// W from the system's lumped masses and constraints.
+  PetscErrorCode SetInverseMass();
   PetscErrorCode AssemblePreconditioner();
 
   const MechanicalSystem *system_ = nullptr;

@@ -81,6 +81,19 @@ public:
 
   PetscErrorCode AfterStep(TS ts, double time) override { return SetPrescribedMotion(system_, ts, time); }
 
+  // A separation in place: the new particles take their parents' state, the cells keep their
+  // pressures; the pressure system is built and factored anew (the cells it reached no longer
+  // share the particles they did), and the next step evaluates its start forces afresh, as after
+  // a restart.
+  bool SeparatesInPlace() const override { return true; }
+  PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) override {
+    PetscFunctionBeginUser;
+    PetscCall(CopyParentStates(ts, update));
+    PetscCall(pressure_.Rebuild());
+    start_valid_ = false;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
   PetscErrorCode SaveState(TS, IntegratorCheckpoint &checkpoint) override {
     PetscFunctionBeginUser;
     PetscCall(pressure_.ToParticleVector(saved_pressure_));

@@ -47,29 +47,10 @@ public:
   bool SeparatesInPlace() const override { return true; }
 
   PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) override {
-    Vec state, x_local, v_local;
-    PetscScalar *u, *x, *v, *inverse_mass;
     const PetscScalar *mass;
+    PetscScalar *inverse_mass;
     PetscFunctionBeginUser;
-    PetscCall(VecGhostUpdateBegin(velocity_, INSERT_VALUES, SCATTER_FORWARD)); // parents may be ghosts
-    PetscCall(VecGhostUpdateEnd(velocity_, INSERT_VALUES, SCATTER_FORWARD));
-    PetscCall(TSGetSolution(ts, &state));
-    PetscCall(VecGetArray(state, &u));
-    PetscCall(VecGhostGetLocalForm(positions_, &x_local));
-    PetscCall(VecGhostGetLocalForm(velocity_, &v_local));
-    PetscCall(VecGetArray(x_local, &x));
-    PetscCall(VecGetArray(v_local, &v));
-    for (const auto &copy : update.copies)
-      for (int d = 0; d < 3; ++d) {
-        const PetscInt to = 3 * copy[0] + d, from = 3 * copy[1] + d;
-        u[to] = x[to] = x[from];
-        u[coordinates_ + to] = v[to] = v[from];
-      }
-    PetscCall(VecRestoreArray(v_local, &v));
-    PetscCall(VecRestoreArray(x_local, &x));
-    PetscCall(VecGhostRestoreLocalForm(velocity_, &v_local));
-    PetscCall(VecGhostRestoreLocalForm(positions_, &x_local));
-    PetscCall(VecRestoreArray(state, &u));
+    PetscCall(CopyParentStates(ts, update));
     PetscCall(VecGetArrayRead(system_.LumpedMass(), &mass));
     PetscCall(VecGetArray(inverse_mass_, &inverse_mass));
     for (PetscInt p : update.particles) // as VecReciprocal: 0 stays 0
