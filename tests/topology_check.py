@@ -145,7 +145,9 @@ def check_cut_bar(mpiexec, mss, work):
                      ["-ts_max_time", "0.8", "-output_interval", "0.01", "-topology_in_place", "false"])[0]
     if summary(rebuilt)["topology"]["in_place"] != 0:
         fail("topology_in_place false still applied a change in place")
-    compare(directories[0], rebuilt, 0.003, "cut bar in place vs set up anew (2 ranks)")
+    _, bitwise = compare(directories[1], rebuilt, 0.003, "cut bar in place vs set up anew (2 ranks)")
+    if not bitwise:
+        fail("the cut bar in place differs from the run set up anew at each cut")
     # implicit_volume carries its state through as well: bitwise the run set up anew at each cut
     pressure = [run_at(mpiexec, mss, os.path.join(work, "implicit-volume-%s" % in_place), "cut_bar", (2,),
                        ["-ts_type", "implicit_volume", "-topology_in_place", in_place])[0]
