@@ -86,12 +86,10 @@ PetscErrorCode ReadTopologyOptions(PetscOptionItems *PetscOptionsObject, MPI_Com
   PetscCheck(!given || (std::isfinite(scene.tear_strain) && scene.tear_strain > 0), comm,
              PETSC_ERR_USER_INPUT, "material_tear_strain = %s is invalid: it must be a strain > 0 (e.g. 0.3)",
              ValueText(scene.tear_strain).c_str());
-  PetscBool in_place = (PetscBool)scene.topology_in_place;
-  PetscCall(PetscOptionsBool("-topology_in_place",
+  PetscCall(ReadSwitchOption(PetscOptionsObject, "-topology_in_place",
                              "apply separations (cuts, tears) in place where the run allows it, instead of "
                              "setting the system up anew",
-                             nullptr, in_place, &in_place, nullptr));
-  scene.topology_in_place = in_place;
+                             scene.topology_in_place));
   // the cell multigrid's coarse lattice has one particle per lattice point
   PetscCheck(!scene.ChangesTopology() || scene.linear_solver != LinearSolverKind::cell_multigrid, comm,
              PETSC_ERR_USER_INPUT,

@@ -409,6 +409,7 @@ def check_bad_input(mpiexec, mss, work):
         (["-remove_pocket_shape", "cone"], "remove_pocket_shape"),
         (["-material_tear_strain", "0"], "material_tear_strain"),
         (["-material_tear_strain", "-0.1"], "material_tear_strain"),
+        (["-topology_in_place", "maybe"], "topology_in_place"),
         (["-linear_solver", "cell_multigrid"], "linear_solver"),
         (["-tools", "knife", "-tool_knife_shape", "sphere", "-tool_knife_radius", "0.001",
           "-tool_knife_position", "0.1,0.1,0.1", "-tool_knife_cuts", "true"], "tool_knife_cuts"),
