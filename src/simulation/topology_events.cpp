@@ -150,7 +150,7 @@ PetscErrorCode TopologyEvents::Detect(const MechanicalSystem &system, Vec positi
   PetscCall(VecGetArrayRead(local, &x));
   std::vector<GlobalId> cells, cut, torn;
   PetscCall(DetectRemovals(system, x, time, cells));
-  DetectCuts(system, x, cut);
+  PetscCall(DetectCuts(system, x, cut));
   if (tear_strain_ > 0) PetscCall(DetectTears(system, x, torn));
   PetscCall(VecRestoreArrayRead(local, &x));
   PetscCall(VecGhostRestoreLocalForm(positions, &local));
@@ -191,14 +191,37 @@ PetscErrorCode TopologyEvents::DetectRemovals(const MechanicalSystem &system, co
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode TopologyEvents::LargestDisplacement(const MechanicalSystem &system, const PetscScalar *x,
+                                                   double &largest) {
+  const DistributedLattice &lattice = system.Lattice();
+  Vec local;
+  const PetscScalar *x0;
+  PetscFunctionBeginUser;
+  PetscCall(VecGhostGetLocalForm(system.Model().ReferencePositions(), &local));
+  PetscCall(VecGetArrayRead(local, &x0));
+  double squared = 0;
+  for (PetscInt q = 0; q < 3 * lattice.LocalCount(); q += 3) {
+    const double dx = x[q] - x0[q], dy = x[q + 1] - x0[q + 1], dz = x[q + 2] - x0[q + 2];
+    squared = std::max(squared, dx * dx + dy * dy + dz * dz);
+  }
+  PetscCall(VecRestoreArrayRead(local, &x0));
+  PetscCall(VecGhostRestoreLocalForm(system.Model().ReferencePositions(), &local));
+  largest = std::sqrt(squared);
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 // The blade swept the quadrilateral between its segments at the last and at this detection; its
-// trail keeps the sweeps of the last h of travel.
-void TopologyEvents::DetectCuts(const MechanicalSystem &system, const PetscScalar *x,
-                                std::vector<GlobalId> &faces) {
+// trail keeps the sweeps of the last h of travel. A cell's centre is within the largest particle
+// displacement of its rest centre, so only the local cells whose rest centre lies in the trail's
+// box widened by it are tested (by lattice index, in increasing id as the local cells are).
+PetscErrorCode TopologyEvents::DetectCuts(const MechanicalSystem &system, const PetscScalar *x,
+                                          std::vector<GlobalId> &faces) {
+  PetscFunctionBeginUser;
   const DistributedLattice &lattice = system.Lattice();
   const Lattice &grid = lattice.GetLattice();
   const PetscInt *corners = lattice.Corners().data();
   const double h = grid.Spacing();
+  double largest = -1; // computed once, for the first blade that moved
   for (Blade &blade : blades_) {
     const ToolShape &shape = system.Tools().Description(blade.tool).shape;
     const Eigen::Vector3d now = system.Tools().Center(blade.tool);
@@ -220,24 +243,35 @@ void TopologyEvents::DetectCuts(const MechanicalSystem &system, const PetscScala
       for (const Eigen::Vector3d *point : {&sweep.a0, &sweep.b0, &sweep.a1, &sweep.b1})
         low = low.cwiseMin(*point), high = high.cwiseMax(*point);
     low.array() -= h, high.array() += h;
-    for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c) {
-      const Eigen::Vector3d centre = CellCentre(x, corners, c);
-      if ((centre.array() < low.array()).any() || (centre.array() > high.array()).any()) continue;
-      const std::array<GlobalId, 3> index = grid.CellIndex(lattice.CellIds()[c]);
-      for (int axis = 0; axis < 3; ++axis)
-        for (int side : {-1, 1}) {
-          GlobalId face;
-          if (!Neighbour(grid, index, axis, side, face)) continue;
-          const Eigen::Vector3d middle = FaceCentre(x, corners, c, axis, side > 0);
-          for (const Sweep &w : blade.trail)
-            if (SegmentMeetsTriangle(centre, middle, w.a0, w.b0, w.b1) ||
-                SegmentMeetsTriangle(centre, middle, w.a0, w.b1, w.a1)) {
-              faces.push_back(face);
-              break;
+    if (largest < 0) PetscCall(LargestDisplacement(system, x, largest));
+    std::array<GlobalId, 3> first, last; // the cells whose rest centre (i + 1/2) h can be in the box
+    for (int d = 0; d < 3; ++d) {
+      first[d] = std::max<GlobalId>(0, (GlobalId)std::ceil((low[d] - largest) / h - 0.5));
+      last[d] = std::min<GlobalId>(grid.Cells()[d] - 1, (GlobalId)std::floor((high[d] + largest) / h - 0.5));
+    }
+    for (GlobalId k = first[2]; k <= last[2]; ++k)
+      for (GlobalId j = first[1]; j <= last[1]; ++j)
+        for (GlobalId i = first[0]; i <= last[0]; ++i) {
+          const PetscInt c = grid.CellExists(i, j, k) ? lattice.LocalCell(grid.CellId(i, j, k)) : -1;
+          if (c < 0) continue;
+          const Eigen::Vector3d centre = CellCentre(x, corners, c);
+          if ((centre.array() < low.array()).any() || (centre.array() > high.array()).any()) continue;
+          const std::array<GlobalId, 3> index = {i, j, k};
+          for (int axis = 0; axis < 3; ++axis)
+            for (int side : {-1, 1}) {
+              GlobalId face;
+              if (!Neighbour(grid, index, axis, side, face)) continue;
+              const Eigen::Vector3d middle = FaceCentre(x, corners, c, axis, side > 0);
+              for (const Sweep &w : blade.trail)
+                if (SegmentMeetsTriangle(centre, middle, w.a0, w.b0, w.b1) ||
+                    SegmentMeetsTriangle(centre, middle, w.a0, w.b1, w.a1)) {
+                  faces.push_back(face);
+                  break;
+                }
             }
         }
-    }
   }
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 namespace {

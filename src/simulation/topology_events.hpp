@@ -70,7 +70,10 @@ private:
   };
   PetscErrorCode DetectRemovals(const MechanicalSystem &system, const PetscScalar *x, double time,
                                 std::vector<GlobalId> &cells);
-  void DetectCuts(const MechanicalSystem &system, const PetscScalar *x, std::vector<GlobalId> &faces);
+  PetscErrorCode DetectCuts(const MechanicalSystem &system, const PetscScalar *x,
+                            std::vector<GlobalId> &faces);
+  /// The largest distance of a local particle (positions x, ghosts included) from its rest place.
+  PetscErrorCode LargestDisplacement(const MechanicalSystem &system, const PetscScalar *x, double &largest);
   PetscErrorCode DetectTears(const MechanicalSystem &system, const PetscScalar *x,
                              std::vector<GlobalId> &faces);
 
