@@ -187,7 +187,6 @@ PetscErrorCode DistributedLattice::BuildLocalCells(const BlockPartition &partiti
       if (base_layout) base_corners_[8 * c + a] = local_index[first + corner_offset[a]];
     }
   }
-  split_slot_.clear();
   for (size_t n = 0; n < split.size(); ++n)
     split_slot_[split[n]] = split_index[n];
   PetscFunctionReturn(PETSC_SUCCESS);

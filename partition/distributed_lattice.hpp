@@ -88,7 +88,6 @@ public:
   /// After ApplySeparation, before the natural order's next use (outputs): builds it anew.
   /// Collective.
   PetscErrorCode UpdateNaturalOrder();
-  bool NaturalOrderStale() const { return natural_stale_; }
   /// The partition of the cells over the ranks.
   const BlockPartition &Partition() const { return partition_; }
 

@@ -335,7 +335,7 @@ void ForceModel::ClassifyCells(const ClassificationReuse &reuse) {
         if (HasSplitCorner(grid, grid.CellIndex(lattice_->CellIds()[c]))) split.push_back((PetscInt)c);
     if (!split.empty()) SeparateCells(split);
   }
-  if (keep_classification_ || separations_apart)
+  if (keep_classification_)
     classification_ = std::move(classification);
   else
     classification_.reset();
