@@ -54,7 +54,7 @@ mss_layer(model src/model SOURCES material.cpp LINKS Eigen3::Eigen)
 mss_layer(common src/common SOURCES errors.cpp signals.cpp options.cpp problem_kinds.cpp
           LINKS Eigen3::Eigen MPI::MPI_CXX PkgConfig::PETSC)
 mss_layer(lattice src/lattice SOURCES lattice.cpp topology.cpp faces.cpp components.cpp LINKS mss_model mss_common)
-mss_layer(partition partition SOURCES block_partition.cpp distributed_lattice.cpp spare_slots.cpp assembly_rounds.cpp LINKS mss_lattice ${METIS_LIBRARY})
+mss_layer(partition partition SOURCES block_partition.cpp distributed_lattice.cpp spare_slots.cpp removal_in_place.cpp assembly_rounds.cpp LINKS mss_lattice ${METIS_LIBRARY})
 target_include_directories(mss_partition PRIVATE ${METIS_INCLUDE_DIR})
 mss_layer(io io SOURCES scene.cpp scene_file.cpp mask_file.cpp output_directory.cpp state_file.cpp summary.cpp frames.cpp
           history_file.cpp checkpoint.cpp tool_options.cpp topology_options.cpp label_image.cpp label_options.cpp
@@ -84,7 +84,7 @@ else()
   set_source_files_properties(src/simulation/force_batches_baseline.cpp PROPERTIES COMPILE_OPTIONS "")
 endif()
 mss_layer(simulation src/simulation
-          SOURCES force_model.cpp force_model_separation.cpp force_model_stiffness.cpp force_model_measures.cpp cell_visitor.hpp
+          SOURCES force_model.cpp force_model_separation.cpp force_model_removal.cpp force_model_stiffness.cpp force_model_measures.cpp cell_visitor.hpp
                   boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp volume_pressure.cpp integrator_choice.cpp
                   force_batches.cpp force_batch_layout.cpp force_batches_baseline.cpp ${MSS_SIMD_SOURCES}
                   linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp topology_events.cpp topology_change.cpp topology_in_place.cpp

@@ -132,7 +132,9 @@ std::string SummaryJson(const RunSummary &s) {
         << ", \"rebuild_seconds\": " << Number(t.rebuild_seconds)
         << ", \"detect_seconds\": " << Number(t.detect_seconds) << ", \"rebalances\": " << t.rebalances
         << ", \"rebalance_seconds\": " << Number(t.rebalance_seconds) << ", \"in_place\": " << t.in_place
-        << ", \"in_place_seconds\": " << Number(t.in_place_seconds) << "},\n";
+        << ", \"in_place_seconds\": " << Number(t.in_place_seconds)
+        << ", \"checkpoint_setups\": " << t.checkpoint_setups
+        << ", \"checkpoint_setup_seconds\": " << Number(t.checkpoint_setup_seconds) << "},\n";
   }
   if (s.realtime.enabled)
     out << "  \"realtime\": {\"lag_maximum\": " << Number(s.realtime.lag_maximum)

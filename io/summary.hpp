@@ -66,8 +66,11 @@ struct TopologySummary {
   double rebuild_seconds = 0, detect_seconds = 0;
   long long rebalances = 0; ///< changes after which the cells were partitioned anew
   double rebalance_seconds = 0;
-  long long in_place = 0; ///< changes applied in place (separations, the system edited where reached)
+  long long in_place = 0; ///< changes applied in place (the system edited where reached)
   double in_place_seconds = 0;
+  /// set-ups at a checkpoint after removals in place (so that a restart continues bit for bit)
+  long long checkpoint_setups = 0;
+  double checkpoint_setup_seconds = 0;
 };
 
 struct RunSummary {

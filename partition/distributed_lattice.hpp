@@ -72,6 +72,26 @@ public:
   /// distributed lattice must be set up anew. Not collective.
   PetscErrorCode ApplySeparation(const std::vector<GlobalId> &faces, bool &applied,
                                  Lattice::Separation &separation, SeparationUpdate &update);
+  /// What an in-place removal did on this rank: local cells by their index before the removal.
+  struct RemovalUpdate {
+    std::vector<PetscInt> removed;  ///< the local cells removed (increasing)
+    std::vector<PetscInt> reached;  ///< the local cells left within one cell of a removed one (increasing)
+    std::vector<PetscInt> cell_map; ///< each local cell's index after, -1 where removed
+    std::vector<PetscInt>
+        particles; ///< local slots of the particles some removed cell used and others still do
+    std::vector<PetscInt> dropped; ///< local slots of the particles no cell uses any more
+  };
+  /// Applies a removal in place (partition/removal_in_place.cpp): this lattice's copy removes the
+  /// cells; where the removal makes no particle (`applied`, the same on every rank: no split
+  /// lattice point's groups change), the local cells' arrays close up over the removed cells and
+  /// the particles no cell uses any more are dropped (their slots stay, as free slots: ParticleIds()
+  /// negative, out of the natural order). Vectors keep their layout; UpdateNaturalOrder must follow
+  /// before outputs. Where it makes particles, only the copy of the lattice changed: the
+  /// distributed lattice must be set up anew. Not collective.
+  PetscErrorCode ApplyRemoval(const std::vector<GlobalId> &cells, bool &applied, Lattice::Removal &removal,
+                              RemovalUpdate &update);
+  /// After ApplyRemoval: the cells per rank of Quality() counted anew. Collective.
+  PetscErrorCode CountCells();
   /// Corner particles of the local cells at Setup as they would be without any separation (each
   /// lattice point's particle): the layout of the batches that separations then edit. Corners()
   /// where Setup found no separation (with spare slots) or without spare slots; not kept up to
@@ -79,8 +99,12 @@ public:
   const std::vector<PetscInt> &BaseCorners() const {
     return base_corners_.empty() ? cell_corners_ : base_corners_;
   }
-  /// Whether local slot p holds a particle (spare slots may be free).
+  /// Whether local slot p holds a particle (spare slots may be free, particles dropped).
   bool SlotUsed(PetscInt p) const { return particle_ids_[p] >= 0; }
+  /// A dropped lattice point's entry of ParticleIds() (negative, and sorted as the ids, so that
+  /// the lattice points' runs stay sorted); the id from it.
+  static GlobalId DroppedEntry(GlobalId id) { return -2 - id; }
+  static GlobalId EntryId(GlobalId entry) { return entry >= 0 ? entry : -2 - entry; }
   /// The local slot of particle `id`, or -1 when it is not a particle of this rank.
   PetscInt LocalSlot(GlobalId id) const;
   /// Local index of the local cell `id`, or -1.

@@ -106,10 +106,12 @@ PetscInt DistributedLattice::LocalSlot(GlobalId id) const {
     const auto found = split_slot_.find(id);
     return found == split_slot_.end() ? -1 : found->second;
   }
+  // the lattice points' runs are sorted by id (a dropped one's entry keeps its place)
   const auto owned = particle_ids_.begin(), ghosts = particle_ids_.begin() + owned_count_;
-  auto at = std::lower_bound(owned, owned + owned_points_, id);
+  auto below = [](GlobalId entry, GlobalId id) { return EntryId(entry) < id; };
+  auto at = std::lower_bound(owned, owned + owned_points_, id, below);
   if (at != owned + owned_points_ && *at == id) return (PetscInt)(at - owned);
-  at = std::lower_bound(ghosts, ghosts + ghost_points_, id);
+  at = std::lower_bound(ghosts, ghosts + ghost_points_, id, below);
   if (at != ghosts + ghost_points_ && *at == id) return (PetscInt)(at - owned);
   return -1;
 }

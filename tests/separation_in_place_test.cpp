@@ -18,56 +18,6 @@ using namespace mss;
 
 namespace {
 
-struct Evaluation {
-  Vec forces = nullptr, mass = nullptr; ///< natural order
-  ModelEnergy energy;
-};
-
-// Forces, energies and masses of `model` at rest positions perturbed by a tenth of h.
-PetscErrorCode Evaluate(DistributedLattice &lattice, const ForceModel &model, double h, Evaluation &result) {
-  PetscFunctionBeginUser;
-  PetscCall(lattice.UpdateNaturalOrder());
-  Vec positions, forces;
-  PetscCall(lattice.CreateParticleVector(&positions));
-  PetscCall(lattice.CreateParticleVector(&forces));
-  const PetscScalar *x0;
-  PetscScalar *x;
-  PetscCall(VecGetArrayRead(model.ReferencePositions(), &x0));
-  PetscCall(VecGetArray(positions, &x));
-  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p)
-    for (int d = 0; d < 3 && lattice.SlotUsed(p); ++d)
-      x[3 * p + d] = x0[3 * p + d] + 0.1 * h * IdHash(lattice.ParticleIds()[p], d);
-  PetscCall(VecRestoreArray(positions, &x));
-  PetscCall(VecRestoreArrayRead(model.ReferencePositions(), &x0));
-  PetscCall(model.ComputeForces(positions, forces, &result.energy));
-  PetscCall(lattice.CreateNaturalVector(&result.forces));
-  PetscCall(lattice.CreateNaturalVector(&result.mass));
-  PetscCall(lattice.ToNatural(forces, result.forces));
-  PetscCall(lattice.ToNatural(model.LumpedMass(), result.mass));
-  PetscCall(VecDestroy(&positions));
-  PetscCall(VecDestroy(&forces));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-// The largest difference of a's and b's entries, relative to a's largest.
-PetscErrorCode Difference(Vec a, Vec b, double &relative) {
-  PetscFunctionBeginUser;
-  Vec difference;
-  PetscReal size, largest;
-  PetscCall(VecDuplicate(a, &difference));
-  PetscCall(VecWAXPY(difference, -1.0, b, a));
-  PetscCall(VecNorm(difference, NORM_INFINITY, &largest));
-  PetscCall(VecNorm(a, NORM_INFINITY, &size));
-  relative = size > 0 ? largest / size : (largest > 0 ? 1 : 0);
-  PetscCall(VecDestroy(&difference));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-void Destroy(Evaluation &e) {
-  VecDestroy(&e.forces);
-  VecDestroy(&e.mass);
-}
-
 PetscErrorCode RunTest(int &failures) {
   PetscFunctionBeginUser;
   const std::array<GlobalId, 3> n = {20, 10, 8}; // rows of 20 cells: the last batch of a row shifted back
@@ -119,7 +69,7 @@ PetscErrorCode RunTest(int &failures) {
     PetscCall(Evaluate(*distributed, *model, h, edited));
     PetscCall(Evaluate(fresh_lattice, fresh, h, rebuilt));
     PetscCall(Evaluate(plain_lattice, plain, h, reference));
-    double force_fresh, mass_fresh, force_plain, mass_plain;
+    double force_fresh = 1, mass_fresh = 1, force_plain = 1, mass_plain = 1;
     PetscCall(Difference(rebuilt.forces, edited.forces, force_fresh));
     PetscCall(Difference(rebuilt.mass, edited.mass, mass_fresh));
     PetscCall(Difference(reference.forces, edited.forces, force_plain));

@@ -17,7 +17,9 @@
    weight and after it the weight of the cells left (each within 0.5 %); the summary counts the
    removed cells; 1 and 2 ranks agree within 1e-10; a restart from the checkpoint of the removal's
    step (written before the removal) removes the same cells and ends bitwise where the continuous
-   run ends. The static version (runs/topology/resection_static.yaml, removal after the load step
+   run ends. The removal is applied in place (implicit_volume and verlet) and agrees within 1e-10
+   with the same run setting the system up anew; restarts from checkpoints before and after an
+   in-place removal end bitwise. The static version (runs/topology/resection_static.yaml, removal after the load step
    at half the load): base reactions of half and all the weight of the cells left.
 4. Rebalancing: a resection that leaves one of 2 ranks with half its cells partitions the cells
    anew; a cut keeps the partition; a restart after the rebalance is bitwise.
@@ -252,8 +254,10 @@ def check_resection(mpiexec, mss, work):
     if abs(before / (800 * cell_weight) - 1) > 5e-3 or abs(after / ((800 - removed) * cell_weight) - 1) > 5e-3:
         fail("the base reaction is not the weight of the cells present")
     compare(directories[0], directories[1], 1e-3, "resection 1 vs 2 ranks")
+    check_resection_in_place(mpiexec, mss, work, scene, directories[1], removed)
     # restart (implicit_volume, the default here) from the checkpoint of the removal's step: the
     # checkpoint is written before the step's change, the restart applies it before its first step
+    # (and the run sets the system up anew there, as the restart does)
     continuous = os.path.join(work, "resection-checkpoints")
     run(mpiexec, mss, 2, scene, continuous, ["-checkpoint_interval", "0.1", "-checkpoint_keep", "10"])
     checkpoints = sorted(name for name in os.listdir(continuous) if name.startswith("checkpoint-"))
@@ -262,6 +266,41 @@ def check_resection(mpiexec, mss, work):
     _, bitwise = compare(continuous, directory, 1e-3, "resection restart at the removal's step")
     if not bitwise or summary(directory)["topology"]["removed_cells"] != removed:
         fail("the resection restart differs from the continuous run")
+
+
+def check_resection_in_place(mpiexec, mss, work, scene, in_place, removed):
+    """The resection applied in place (the run's default, here at 2 ranks with implicit_volume, and
+    with verlet) against the same run setting the system up anew at the removal
+    (topology_in_place false): within 1e-10. A run with checkpoints before and after the removal
+    sets up anew at the checkpoint after it (a restart would not build the batches the edits
+    made); restarts from either checkpoint end bit for bit where it ends."""
+    t = summary(in_place)["topology"]
+    if t["in_place"] != 1 or t["removed_cells"] != removed:
+        fail("the resection was not applied in place")
+    for integrator in ("implicit_volume", "verlet"):
+        options = ["-ts_type", integrator]
+        edited = os.path.join(work, "resection-in-place-" + integrator)
+        rebuilt = os.path.join(work, "resection-set-up-anew-" + integrator)
+        run(mpiexec, mss, 2, scene, edited, options)
+        run(mpiexec, mss, 2, scene, rebuilt, options + ["-topology_in_place", "false"])
+        if summary(edited)["topology"]["in_place"] != 1 or summary(rebuilt)["topology"]["in_place"] != 0:
+            fail("-topology_in_place false should set the system up anew at the removal")
+        compare(edited, rebuilt, 1e-3, "resection with %s in place vs set up anew" % integrator)
+    across = os.path.join(work, "resection-across")
+    run(mpiexec, mss, 2, scene, across, ["-checkpoint_interval", "0.25", "-checkpoint_keep", "10"])
+    t = summary(across)["topology"]
+    print("resection across checkpoints: %d in place, %d set-up(s) at a checkpoint in %.4f s" %
+          (t["in_place"], t["checkpoint_setups"], t["checkpoint_setup_seconds"]))
+    if t["in_place"] != 1 or t["checkpoint_setups"] != 1:
+        fail("the run should remove in place and set up anew at the next checkpoint")
+    compare(in_place, across, 1e-3, "resection with and without checkpoints")
+    checkpoints = sorted(name for name in os.listdir(across) if name.startswith("checkpoint-"))
+    for checkpoint in checkpoints[:2]:  # t = 0.25 (before the removal) and 0.5 (after it)
+        directory = os.path.join(work, "resection-restart-" + checkpoint)
+        restart_copy(mpiexec, mss, 2, across, checkpoint, directory)
+        _, bitwise = compare(across, directory, 1e-3, "resection restart from " + checkpoint)
+        if not bitwise:
+            fail("the restart from %s differs from the continuous run" % checkpoint)
 
 
 def check_static_resection(mpiexec, mss, work):

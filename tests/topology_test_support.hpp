@@ -1,10 +1,12 @@
 // Helpers shared by the tests of topology changes on the force model (topology_reuse_test.cpp,
-// separation_in_place_test.cpp): a two-slab lattice, its materials, slits of faces, and a
-// deterministic perturbation by particle id.
+// separation_in_place_test.cpp, removal_in_place_test.cpp): a two-slab lattice, its materials,
+// slits of faces, a deterministic perturbation by particle id, and a model's forces, energies and
+// masses in the natural particle order.
 #pragma once
 
 #include "lattice/lattice.hpp"
 #include "model/material.hpp"
+#include "simulation/force_model.hpp"
 
 #include <array>
 #include <cstdint>
@@ -50,6 +52,57 @@ inline std::vector<Material> TwoSlabMaterials() {
   soft.poisson_ratio = 0.45;
   stiff.young_modulus = 5 * soft.young_modulus, stiff.poisson_ratio = 0.3, stiff.density = 2000;
   return {soft, stiff};
+}
+
+struct Evaluation {
+  Vec forces = nullptr, mass = nullptr; ///< natural order
+  ModelEnergy energy;
+};
+
+// Forces, energies and masses of `model` at rest positions perturbed by a tenth of h.
+inline PetscErrorCode Evaluate(DistributedLattice &lattice, const ForceModel &model, double h,
+                               Evaluation &result) {
+  PetscFunctionBeginUser;
+  PetscCall(lattice.UpdateNaturalOrder());
+  Vec positions, forces;
+  PetscCall(lattice.CreateParticleVector(&positions));
+  PetscCall(lattice.CreateParticleVector(&forces));
+  const PetscScalar *x0;
+  PetscScalar *x;
+  PetscCall(VecGetArrayRead(model.ReferencePositions(), &x0));
+  PetscCall(VecGetArray(positions, &x));
+  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p)
+    for (int d = 0; d < 3 && lattice.SlotUsed(p); ++d)
+      x[3 * p + d] = x0[3 * p + d] + 0.1 * h * IdHash(lattice.ParticleIds()[p], d);
+  PetscCall(VecRestoreArray(positions, &x));
+  PetscCall(VecRestoreArrayRead(model.ReferencePositions(), &x0));
+  PetscCall(model.ComputeForces(positions, forces, &result.energy));
+  PetscCall(lattice.CreateNaturalVector(&result.forces));
+  PetscCall(lattice.CreateNaturalVector(&result.mass));
+  PetscCall(lattice.ToNatural(forces, result.forces));
+  PetscCall(lattice.ToNatural(model.LumpedMass(), result.mass));
+  PetscCall(VecDestroy(&positions));
+  PetscCall(VecDestroy(&forces));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+// The largest difference of a's and b's entries, relative to a's largest.
+inline PetscErrorCode Difference(Vec a, Vec b, double &relative) {
+  PetscFunctionBeginUser;
+  Vec difference;
+  PetscReal size, largest;
+  PetscCall(VecDuplicate(a, &difference));
+  PetscCall(VecWAXPY(difference, -1.0, b, a));
+  PetscCall(VecNorm(difference, NORM_INFINITY, &largest));
+  PetscCall(VecNorm(a, NORM_INFINITY, &size));
+  relative = size > 0 ? largest / size : (largest > 0 ? 1 : 0);
+  PetscCall(VecDestroy(&difference));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+inline void Destroy(Evaluation &e) {
+  VecDestroy(&e.forces);
+  VecDestroy(&e.mass);
 }
 
 } // namespace mss

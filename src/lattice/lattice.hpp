@@ -111,6 +111,18 @@ public:
   };
   /// SeparateFaces, telling what changed.
   Separation SeparateFacesReporting(const std::vector<GlobalId> &faces);
+  /// What a removal changed: the cells it removed (increasing), the existing cells within one cell
+  /// of one of them (increasing: the only cells whose class or owned springs can have changed),
+  /// the particles at a corner of a removed cell that some cell still uses (their masses change)
+  /// and those no cell uses any more (dropped), increasing. `renamed`: some existing cell's corner
+  /// particle changed (a split lattice point whose groups of cells changed): then the removal made
+  /// particles, which an in-place removal does not.
+  struct Removal {
+    std::vector<GlobalId> cells, reached, particles, dropped;
+    bool renamed = false;
+  };
+  /// RemoveCells, telling what changed.
+  Removal RemoveCellsReporting(const std::vector<GlobalId> &cells);
   /// Particle id of corner a of existing cell (i, j, k).
   GlobalId CornerParticle(GlobalId i, GlobalId j, GlobalId k, int corner) const;
   /// The particle ids of the 8 corners of existing cell (i, j, k), corner a = di + 2 dj + 4 dk.

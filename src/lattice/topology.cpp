@@ -80,6 +80,61 @@ GlobalId Lattice::RemoveCells(const std::vector<GlobalId> &cells) {
   return (GlobalId)removed.size();
 }
 
+Lattice::Removal Lattice::RemoveCellsReporting(const std::vector<GlobalId> &cells) {
+  Removal removal;
+  for (GlobalId cell : cells)
+    if (cell >= 0 && cell < BoxCellCount() && CellExists(cell)) removal.cells.push_back(cell);
+  std::sort(removal.cells.begin(), removal.cells.end());
+  removal.cells.erase(std::unique(removal.cells.begin(), removal.cells.end()), removal.cells.end());
+  std::vector<GlobalId> points;
+  for (GlobalId cell : removal.cells) {
+    const std::array<GlobalId, 3> c = CellIndex(cell);
+    for (int corner = 0; corner < 8; ++corner)
+      points.push_back(ParticleId(c[0] + (corner & 1), c[1] + ((corner >> 1) & 1), c[2] + (corner >> 2)));
+  }
+  std::sort(points.begin(), points.end());
+  points.erase(std::unique(points.begin(), points.end()), points.end());
+  // the particle of each cell around each point (-1: no cell), before and after
+  auto around = [&](GlobalId point) {
+    const std::array<GlobalId, 3> p = ParticleIndex(point);
+    std::array<GlobalId, 8> particle;
+    for (int slot = 0; slot < 8; ++slot) {
+      const GlobalId i = p[0] - 1 + (slot & 1), j = p[1] - 1 + ((slot >> 1) & 1), k = p[2] - 1 + (slot >> 2);
+      particle[slot] = CellExists(i, j, k) ? CornerParticle(i, j, k, 7 - slot) : -1;
+    }
+    return particle;
+  };
+  std::vector<std::array<GlobalId, 8>> before(points.size());
+  for (size_t n = 0; n < points.size(); ++n)
+    before[n] = around(points[n]);
+  RemoveCells(removal.cells);
+  for (size_t n = 0; n < points.size(); ++n) {
+    const std::array<GlobalId, 8> after = around(points[n]);
+    for (int slot = 0; slot < 8; ++slot) {
+      if (after[slot] < 0) continue;
+      removal.renamed = removal.renamed || after[slot] != before[n][slot];
+      removal.particles.push_back(after[slot]);
+    }
+    for (int slot = 0; slot < 8; ++slot)
+      if (before[n][slot] >= 0 && std::find(after.begin(), after.end(), before[n][slot]) == after.end())
+        removal.dropped.push_back(before[n][slot]);
+  }
+  for (std::vector<GlobalId> *list : {&removal.particles, &removal.dropped}) {
+    std::sort(list->begin(), list->end());
+    list->erase(std::unique(list->begin(), list->end()), list->end());
+  }
+  for (GlobalId cell : removal.cells) {
+    const std::array<GlobalId, 3> c = CellIndex(cell);
+    for (GlobalId k = c[2] - 1; k <= c[2] + 1; ++k)
+      for (GlobalId j = c[1] - 1; j <= c[1] + 1; ++j)
+        for (GlobalId i = c[0] - 1; i <= c[0] + 1; ++i)
+          if (CellExists(i, j, k)) removal.reached.push_back(CellId(i, j, k));
+  }
+  std::sort(removal.reached.begin(), removal.reached.end());
+  removal.reached.erase(std::unique(removal.reached.begin(), removal.reached.end()), removal.reached.end());
+  return removal;
+}
+
 std::vector<GlobalId> Lattice::NewSeparations(const std::vector<GlobalId> &faces) const {
   std::vector<GlobalId> added;
   for (GlobalId face : faces) {

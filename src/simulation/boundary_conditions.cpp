@@ -1,6 +1,8 @@
 // Face constraints of the bounding box and their measures.
 #include "simulation/boundary_conditions.hpp"
 
+#include <algorithm>
+#include <iterator>
 #include <map>
 
 namespace mss {
@@ -57,8 +59,8 @@ void BoundaryConditions::ListRows() const {
   const PetscInt first = 3 * lattice_->OwnedOffset();
   for (const Constraint &c : constraints_)
     rows_.push_back(first + c.local);
-  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
-    rows_.push_back(first + q);
+  ForEachHeldCoordinate([&](PetscInt q) { rows_.push_back(first + q); });
+  if (!dropped_.empty()) std::sort(rows_.begin(), rows_.end());
 }
 
 PetscErrorCode BoundaryConditions::AddParticles(const std::vector<PetscInt> &slots) {
@@ -78,14 +80,30 @@ PetscErrorCode BoundaryConditions::AddParticles(const std::vector<PetscInt> &slo
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode BoundaryConditions::DropParticles(const std::vector<PetscInt> &slots) {
+  PetscFunctionBeginUser;
+  auto dropped = [&](PetscInt p) { return std::binary_search(slots.begin(), slots.end(), p); };
+  constraints_.erase(std::remove_if(constraints_.begin(), constraints_.end(),
+                                    [&](const Constraint &c) { return dropped(c.local / 3); }),
+                     constraints_.end());
+  for (std::vector<PetscInt> &particles : face_particles_)
+    particles.erase(std::remove_if(particles.begin(), particles.end(), dropped), particles.end());
+  std::vector<PetscInt> held;
+  std::set_union(dropped_.begin(), dropped_.end(), slots.begin(), slots.end(), std::back_inserter(held));
+  dropped_.swap(held);
+  rows_stale_ = true;
+  GlobalId local_count = constraints_.size();
+  PetscCallMPI(MPI_Allreduce(&local_count, &global_count_, 1, MPI_INT64_T, MPI_SUM, lattice_->Comm()));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode BoundaryConditions::SetPositions(Vec positions, double time, double load, bool statics) const {
   PetscScalar *x;
   PetscFunctionBeginUser;
   PetscCall(VecGetArray(positions, &x));
   for (const Constraint &c : constraints_)
     x[c.local] = c.reference + (statics ? load : RampFactor(c.ramp, time)) * c.displacement;
-  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
-    x[q] = 0;
+  ForEachHeldCoordinate([&](PetscInt q) { x[q] = 0; });
   PetscCall(VecRestoreArray(positions, &x));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -100,8 +118,7 @@ PetscErrorCode BoundaryConditions::SetConstraintResidual(Vec positions, double t
   for (const Constraint &c : constraints_)
     r[c.local] =
         scale * (x[c.local] - (c.reference + (statics ? load : RampFactor(c.ramp, time)) * c.displacement));
-  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
-    r[q] = scale * x[q];
+  ForEachHeldCoordinate([&](PetscInt q) { r[q] = scale * x[q]; });
   PetscCall(VecRestoreArray(residual, &r));
   PetscCall(VecRestoreArrayRead(positions, &x));
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -113,8 +130,7 @@ PetscErrorCode BoundaryConditions::SetVelocities(Vec velocity, double time) cons
   PetscCall(VecGetArray(velocity, &v));
   for (const Constraint &c : constraints_)
     v[c.local] = RampRate(c.ramp, time) * c.displacement;
-  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
-    v[q] = 0;
+  ForEachHeldCoordinate([&](PetscInt q) { v[q] = 0; });
   PetscCall(VecRestoreArray(velocity, &v));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -125,8 +141,7 @@ PetscErrorCode BoundaryConditions::SetConstrained(Vec vector, double value) cons
   PetscCall(VecGetArray(vector, &v));
   for (const Constraint &c : constraints_)
     v[c.local] = value;
-  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
-    v[q] = value;
+  ForEachHeldCoordinate([&](PetscInt q) { v[q] = value; });
   PetscCall(VecRestoreArray(vector, &v));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
@@ -139,8 +154,7 @@ PetscErrorCode BoundaryConditions::CopyConstrained(Vec source, Vec vector) const
   PetscCall(VecGetArray(vector, &v));
   for (const Constraint &c : constraints_)
     v[c.local] = s[c.local];
-  for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
-    v[q] = s[q];
+  ForEachHeldCoordinate([&](PetscInt q) { v[q] = s[q]; });
   PetscCall(VecRestoreArray(vector, &v));
   PetscCall(VecRestoreArrayRead(source, &s));
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -31,6 +31,9 @@ public:
   /// particle the conditions hold) take the conditions of their lattice point; they were free slots,
   /// which every method keeps at rest (constrained to 0) until a particle takes them.
   PetscErrorCode AddParticles(const std::vector<PetscInt> &slots);
+  /// After an in-place removal: the dropped owned particles (slots) lose their conditions and
+  /// faces and are held at 0, as free slots are. Collective.
+  PetscErrorCode DropParticles(const std::vector<PetscInt> &slots);
 
   /// Global (PETSc) row indices of the constrained owned coordinates, increasing.
   const std::vector<PetscInt> &ConstrainedRows() const {
@@ -57,8 +60,7 @@ public:
       positions[c.local] = c.reference + RampFactor(c.ramp, time) * c.displacement;
       velocity[c.local] = RampRate(c.ramp, time) * c.displacement;
     }
-    for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
-      positions[q] = velocity[q] = 0;
+    ForEachHeldCoordinate([&](PetscInt q) { positions[q] = velocity[q] = 0; });
   }
   /// Sets the constrained coordinates of velocity to the ramp rate times u (dynamic).
   PetscErrorCode SetVelocities(Vec velocity, double time) const;
@@ -74,8 +76,16 @@ public:
 private:
   /// Adds the constraints of owned particle p (of lattice point `index`) and its faces.
   void AddParticle(PetscInt p, const std::array<GlobalId, 3> &index, const PetscScalar *reference);
-  /// rows_ from constraints_ and the free slots.
+  /// rows_ from constraints_ and the held slots.
   void ListRows() const;
+  /// Calls visit(q) for every owned coordinate held at 0: the free slots' and the dropped particles'.
+  template <typename Visit> void ForEachHeldCoordinate(Visit &&visit) const {
+    for (PetscInt q = 3 * free_begin_; q < 3 * free_end_; ++q)
+      visit(q);
+    for (PetscInt p : dropped_)
+      for (int d = 0; d < 3; ++d)
+        visit(3 * p + d);
+  }
   struct Constraint {
     PetscInt local; ///< owned coordinate index 3 p + d
     int face;
@@ -89,6 +99,7 @@ private:
   Vec reference_ = nullptr; ///< reference positions (the model's; it outlives the conditions)
   std::array<FaceCondition, face_count> faces_;
   PetscInt free_begin_ = 0, free_end_ = 0; ///< owned free slots (spare slots): held at 0
+  std::vector<PetscInt> dropped_;          ///< owned slots of dropped particles: held at 0
   GlobalId global_count_ = 0;
 };
 

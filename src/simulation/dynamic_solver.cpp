@@ -88,13 +88,15 @@ PetscErrorCode PostStep(TS ts) {
     PetscCall(VecGhostUpdateBegin(positions, INSERT_VALUES, SCATTER_FORWARD));
     PetscCall(VecGhostUpdateEnd(positions, INSERT_VALUES, SCATTER_FORWARD));
     run.simulation->System().MoveTools(time);
-    PetscCall(run.simulation->Topology().Detect(run.simulation->System(), positions, time, run.change));
-    bool applied = false;
-    if (!run.change.Empty())
-      PetscCall(run.simulation->SeparateInPlace(run.change, ts, *run.formulation, applied));
-    if (applied)
-      run.change = TopologyChange{};
-    else if (!run.change.Empty()) // the segment ends: the change is applied by ApplyChange
+    Simulation &s = *run.simulation;
+    PetscCall(s.Topology().Detect(s.System(), positions, time, run.change));
+    // At a checkpoint's step (written before the step's change) a removal, or a system edited by
+    // removals in place, is set up anew: as a restart from that checkpoint does.
+    const bool checkpointed = s.CheckpointStep() == step;
+    if (!run.change.Empty() && !(checkpointed && (s.RemovedInPlace() || !run.change.removed_cells.empty())))
+      PetscCall(s.ChangeInPlace(run.change, ts, *run.formulation));
+    run.change.set_up_anew = checkpointed && s.RemovedInPlace() && !last;
+    if (!run.change.Empty() || run.change.set_up_anew) // the segment ends: ApplyChange applies it
       PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));
   }
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -317,7 +319,7 @@ PetscErrorCode AddSolverCounts(TS ts, RunSummary &summary) {
 }
 
 // A topology change after the segment's last step: the state as a checkpoint holds it (the start
-// forces left out: the change alters them) moves to the changed lattice.
+// forces left out where a change alters them) moves to the changed lattice.
 PetscErrorCode ApplyChange(DynamicRun &run, TS ts) {
   Simulation &s = *run.simulation;
   PetscReal time, dt;
@@ -332,8 +334,8 @@ PetscErrorCode ApplyChange(DynamicRun &run, TS ts) {
   PetscCall(run.formulation->SaveState(ts, integrator));
   std::vector<std::pair<std::string, Vec>> vectors = {{"position", run.formulation->Positions()},
                                                       {"velocity", run.formulation->Velocity()}};
-  for (const auto &entry : integrator.vectors)
-    if (entry.first != "start_force") vectors.push_back(entry);
+  for (const auto &entry : integrator.vectors) // a set-up without a change keeps the start forces
+    if (entry.first != "start_force" || run.change.Empty()) vectors.push_back(entry);
   const size_t own = vectors.size();
   CheckpointHeader header;
   PetscCall(s.CheckpointState(time, step, dt, integrator.previous_time, integrator.scalars, header, vectors));
@@ -440,7 +442,7 @@ PetscErrorCode RunSegment(Simulation &s, bool first, bool &changed) {
   TSConvergedReason reason;
   PetscCall(SolveToEnd(run, ts, &reason));
   PetscCall(AddSolverCounts(ts, s.MutableSummary()));
-  changed = run.failure.empty() && !run.change.Empty();
+  changed = run.failure.empty() && (!run.change.Empty() || run.change.set_up_anew);
   if (changed)
     PetscCall(ApplyChange(run, ts));
   else {

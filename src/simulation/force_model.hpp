@@ -106,6 +106,11 @@ public:
   /// cells it reached leave their batches for batches of their own, classified anew; the masses
   /// and reference positions of the particles at the points it split are set. No communication.
   PetscErrorCode ApplySeparation(const DistributedLattice::SeparationUpdate &update);
+  /// Applies an in-place removal of the distributed lattice (ApplyRemoval, done): the batches
+  /// holding a removed cell or a cell next to one are skipped, the cells left of them get batches
+  /// of their own, every per-cell array closes up over the removed cells, and the masses of the
+  /// particles the removed cells used are summed anew (0 where dropped).
+  PetscErrorCode ApplyRemoval(const DistributedLattice::RemovalUpdate &update);
   /// Number of local cells that separations took out of the batches (evaluated in their own).
   size_t SeparatedCellCount() const { return reached_cells_.size(); }
   /// Number of local cells evaluated in row batches (the rest are gathered).
@@ -166,6 +171,14 @@ private:
   /// Takes the batches holding any of `cells` (local, increasing) out of the loop, their cells
   /// into the separated cells' batches, and classifies `cells` anew there.
   void SeparateCells(const std::vector<PetscInt> &cells);
+  /// Skips every batch holding one of `cells` (increasing); returns the cells of those batches
+  /// and `cells` (increasing).
+  std::vector<PetscInt> TakeOutBatches(const std::vector<PetscInt> &cells);
+  /// The cells taken out (`moved`, increasing) join reached_cells_; those not reached before and
+  /// those in `changed` are classified anew; their batches are built anew.
+  void ClassifyReached(const std::vector<PetscInt> &moved, const std::vector<PetscInt> &changed);
+  // In-place removals (force_model_removal.cpp).
+  void CloseUpCells(const std::vector<PetscInt> &map);
   /// The separated cells' batches from their classification.
   void BuildSeparatedBatches();
   /// non_interior_cells_: the batches' own outside the interior class, and the separated cells'.

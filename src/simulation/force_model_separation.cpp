@@ -53,6 +53,10 @@ void ForceModel::IndexBatches() {
 }
 
 void ForceModel::SeparateCells(const std::vector<PetscInt> &cells) {
+  ClassifyReached(TakeOutBatches(cells), cells);
+}
+
+std::vector<PetscInt> ForceModel::TakeOutBatches(const std::vector<PetscInt> &cells) {
   std::vector<PetscInt> moved = cells; // the cells of every batch taken out, and `cells`
   auto take_row = [&](size_t r) {
     if (rows_.kind[r] == RowBatches::skipped) return;
@@ -86,7 +90,11 @@ void ForceModel::SeparateCells(const std::vector<PetscInt> &cells) {
   }
   std::sort(moved.begin(), moved.end());
   moved.erase(std::unique(moved.begin(), moved.end()), moved.end());
-  // the separated cells: those before (their classification kept unless `cells` holds them) and
+  return moved;
+}
+
+void ForceModel::ClassifyReached(const std::vector<PetscInt> &moved, const std::vector<PetscInt> &changed) {
+  // the separated cells: those before (their classification kept unless `changed` holds them) and
   // the moved ones, classified with the separations
   const Classification *before = reached_classification_.get();
   auto classification = std::make_unique<Classification>();
@@ -99,7 +107,7 @@ void ForceModel::SeparateCells(const std::vector<PetscInt> &cells) {
     while (old < reached_cells_.size() && reached_cells_[old] < c)
       ++old;
     const bool kept = old < reached_cells_.size() && reached_cells_[old] == c &&
-                      !std::binary_search(cells.begin(), cells.end(), c);
+                      !std::binary_search(changed.begin(), changed.end(), c);
     if (kept) {
       const std::int32_t entry = before->entry[old];
       classification->cell_class.push_back(before->cell_class[old]);

@@ -56,6 +56,34 @@ PetscErrorCode Formulation::CopyParentStates(TS ts, const DistributedLattice::Se
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode Formulation::ApplyRemoval(TS, const DistributedLattice::RemovalUpdate &) {
+  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SUP, "this formulation does not carry its state through a removal");
+}
+
+PetscErrorCode Formulation::ClearDroppedStates(TS ts, const DistributedLattice::RemovalUpdate &update) {
+  Vec state, x_local, v_local;
+  PetscScalar *u, *x, *v;
+  PetscFunctionBeginUser;
+  PetscCall(TSGetSolution(ts, &state));
+  PetscCall(VecGetArray(state, &u));
+  PetscCall(VecGhostGetLocalForm(positions_, &x_local));
+  PetscCall(VecGhostGetLocalForm(velocity_, &v_local));
+  PetscCall(VecGetArray(x_local, &x));
+  PetscCall(VecGetArray(v_local, &v));
+  for (PetscInt p : update.dropped)
+    for (int d = 0; d < 3; ++d) {
+      const PetscInt q = 3 * p + d;
+      x[q] = v[q] = 0;
+      if (q < coordinates_) u[q] = u[coordinates_ + q] = 0;
+    }
+  PetscCall(VecRestoreArray(v_local, &v));
+  PetscCall(VecRestoreArray(x_local, &x));
+  PetscCall(VecGhostRestoreLocalForm(velocity_, &v_local));
+  PetscCall(VecGhostRestoreLocalForm(positions_, &x_local));
+  PetscCall(VecRestoreArray(state, &u));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode Formulation::LoadState(TS ts) {
   Vec solution;
   PetscFunctionBeginUser;

@@ -84,12 +84,18 @@ public:
   /// (Positions() holds the state, ghosts current): each new owned particle takes the position
   /// and velocity of its parent, the particles at the split points their new masses.
   virtual PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update);
+  /// After an in-place removal of cells (formulations that SeparatesInPlace), with LoadState done:
+  /// the dropped particles held at rest at 0 (as free slots), the masses of the others anew.
+  virtual PetscErrorCode ApplyRemoval(TS ts, const DistributedLattice::RemovalUpdate &update);
 
 protected:
   /// After an in-place separation, with LoadState done: each new owned particle takes its parent's
   /// position and velocity in the packed state U = [x; v] of ts, Positions() and Velocity() (a
   /// ghost parent's velocity after one ghost exchange).
   PetscErrorCode CopyParentStates(TS ts, const DistributedLattice::SeparationUpdate &update);
+  /// After an in-place removal: the dropped particles' positions and velocities set to 0 in U of
+  /// ts, Positions() and Velocity().
+  PetscErrorCode ClearDroppedStates(TS ts, const DistributedLattice::RemovalUpdate &update);
   /// U = [x; v] <-> (x, v), owned coordinates.
   PetscErrorCode Pack(Vec positions, Vec velocity, Vec state) const;
   PetscErrorCode Unpack(Vec state, Vec positions, Vec velocity) const;

@@ -51,6 +51,16 @@ PetscErrorCode MechanicalSystem::ApplySeparation(const DistributedLattice::Separ
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+PetscErrorCode MechanicalSystem::ApplyRemoval(const DistributedLattice::RemovalUpdate &update) {
+  PetscFunctionBeginUser;
+  PetscCall(model_.ApplyRemoval(update));
+  std::vector<PetscInt> owned;
+  for (PetscInt p : update.dropped)
+    if (p < Lattice().OwnedCount()) owned.push_back(p);
+  PetscCall(conditions_.DropParticles(owned));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode MechanicalSystem::ComputeForces(Vec positions, Vec velocity, Vec forces, ModelEnergy *energy,
                                                const double *cell_pressure) const {
   PetscFunctionBeginUser;

@@ -55,6 +55,9 @@ public:
   /// After an in-place separation of the lattice (DistributedLattice::ApplySeparation): the
   /// model's batches, masses and reference positions and the boundary conditions where it reached.
   PetscErrorCode ApplySeparation(const DistributedLattice::SeparationUpdate &update);
+  /// After an in-place removal (DistributedLattice::ApplyRemoval): the model and the conditions.
+  /// Collective.
+  PetscErrorCode ApplyRemoval(const DistributedLattice::RemovalUpdate &update);
   /// The mass-proportional damping coefficient a of C = a M + b K0 (1/s).
   double MassDamping() const { return damping_mass_; }
 

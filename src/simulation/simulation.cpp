@@ -77,7 +77,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(BuildLattice());
   PetscCall(ApplySavedTopology());
   PetscCall(PrepareOutput());
-  distributed_->ReserveSpareSlots(SeparatesDuringRun());
+  distributed_->ReserveSpareSlots(ChangesTopologyInPlace());
   PetscCall(distributed_->Setup(comm, lattice_, scene.partition_max_blocks, SavedPartition()));
   PetscCall(system_->Setup(*distributed_, scene_, materials_));
   PetscCall(SetupState());
@@ -454,6 +454,7 @@ PetscErrorCode Simulation::WriteCheckpoint(double time, PetscInt step, double dt
   const double start = MPI_Wtime();
   PetscCall(mss::WriteCheckpoint(*distributed_, scene_.output_dir, header, all_vectors,
                                  scene_.checkpoint_keep, own_checkpoints_, path));
+  checkpoint_step_ = step;
   for (size_t n = vectors.size(); n < all_vectors.size(); ++n)
     PetscCall(VecDestroy(&all_vectors[n].second));
   const double seconds = MPI_Wtime() - start;
@@ -543,7 +544,9 @@ PetscErrorCode Simulation::Finish() {
                          counts.rebalances,
                          counts.rebalance_seconds,
                          counts.in_place,
-                         counts.in_place_seconds};
+                         counts.in_place_seconds,
+                         counts.checkpoint_setups,
+                         counts.checkpoint_setup_seconds};
   }
   summary_.wall_seconds = MPI_Wtime() - start_seconds_;
   PetscCall(WriteSummary(comm_, scene_.output_dir, summary_));

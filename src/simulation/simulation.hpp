@@ -61,17 +61,23 @@ public:
   /// from; the run then continues from it as from a checkpoint. Collective.
   PetscErrorCode ChangeTopology(const TopologyChange &change, const CheckpointHeader &header,
                                 const std::vector<std::pair<std::string, Vec>> &state);
-  /// Applies a change that only separates faces in place when it can (topology_in_place.cpp):
-  /// the distributed lattice has spare slots for the new particles on every rank, the formulation
-  /// carries its state through (SeparatesInPlace) and no tool pushes (their contact surfaces would
-  /// change). The system and `formulation`'s state are edited where the change reached; the run
-  /// goes on with the same vectors and TS. `applied` false: nothing changed, ChangeTopology must
-  /// apply it. Collective.
-  PetscErrorCode SeparateInPlace(const TopologyChange &change, TS ts, Formulation &formulation,
-                                 bool &applied);
-  /// Whether faces may be separated during the run (a blade, or tearing): the distributed lattice
-  /// keeps spare slots then.
-  bool SeparatesDuringRun() const;
+  /// Applies what it can of a change in place (topology_in_place.cpp): removals that make no
+  /// particle and leave the ranks balanced, separations whose particles fit the spare slots of
+  /// every rank, where the formulation carries its state through (SeparatesInPlace), no tool pushes
+  /// (their contact surfaces would change) and no stiffness damping is on. The system and
+  /// `formulation`'s state are edited where the change reached; the run goes on with the same
+  /// vectors and TS. What was applied leaves `change`; what is left there ChangeTopology must
+  /// apply. Collective.
+  PetscErrorCode ChangeInPlace(TopologyChange &change, TS ts, Formulation &formulation);
+  /// Whether the system was edited by a removal in place since it was set up: a restart would
+  /// not build the same batches, so the run sets up anew at its next checkpoint
+  /// (TopologyChange::set_up_anew).
+  bool RemovedInPlace() const { return removed_in_place_; }
+  /// The step of the last checkpoint written, -1 if none.
+  PetscInt CheckpointStep() const { return checkpoint_step_; }
+  /// Whether topology changes may be applied in place during the run (a blade, tearing or a
+  /// resection): the distributed lattice keeps spare slots then.
+  bool ChangesTopologyInPlace() const;
   /// The run's state as a checkpoint holds it (tools' vectors added to `vectors`: caller destroys
   /// those past `vectors`' first size). Collective.
   PetscErrorCode CheckpointState(double time, PetscInt step, double dt, double previous_time,
@@ -154,7 +160,9 @@ private:
   CheckpointHeader restart_header_;
   std::map<std::string, Vec> restart_vectors_;
   bool holds_output_lock_ = false, created_output_directory_ = false;
-  bool continuing_ = false; ///< after a topology change: the restart data are in memory
+  bool continuing_ = false;       ///< after a topology change: the restart data are in memory
+  bool removed_in_place_ = false; ///< RemovedInPlace()
+  PetscInt checkpoint_step_ = -1; ///< CheckpointStep()
   TopologyEvents topology_;
   BlockPartition saved_partition_;           ///< SavedPartition()
   std::vector<std::string> own_checkpoints_; ///< this run's checkpoint files, oldest first (rank 0)

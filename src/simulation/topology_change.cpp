@@ -11,10 +11,6 @@ namespace mss {
 
 namespace {
 
-/// A change that leaves the most loaded rank with more than (1 + this) times the mean of the cells
-/// partitions the cells anew.
-constexpr double rebalance_tolerance = 0.1;
-
 bool InRemovalRegion(const Scene::Removal &removal, const Eigen::Vector3d &point) {
   return DistanceToTool(removal.region, removal.center, point).gap <= 0;
 }
@@ -253,7 +249,7 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   bool rebalance = false;
   PetscCall(Unbalanced(*distributed_, lattice_, rebalance));
   auto distributed = std::make_unique<DistributedLattice>();
-  distributed->ReserveSpareSlots(SeparatesDuringRun());
+  distributed->ReserveSpareSlots(ChangesTopologyInPlace());
   PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
                                rebalance ? nullptr : &distributed_->Partition()));
   PetscCall(MoveState(before, *distributed, state, rebalance));
@@ -264,7 +260,13 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
       ReplaceSystem(std::move(distributed), header,
                     rebalance ? ClassificationReuse{} : ClassificationReuse{&system_->Model(), &changed}));
   PetscCall(PetscLogStagePop());
+  removed_in_place_ = false;
   TopologyCounts &counts = topology_.Counts();
+  if (change.Empty()) { // a set-up at a checkpoint after removals in place
+    ++counts.checkpoint_setups;
+    counts.checkpoint_setup_seconds += MPI_Wtime() - start;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
   ++counts.events;
   counts.removed_cells += before.CellCount() - lattice_.CellCount();
   counts.cut_faces += change.cut_faces;

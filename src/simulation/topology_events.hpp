@@ -26,21 +26,29 @@ struct TopologyChange {
   std::vector<GlobalId> removed_cells;   ///< increasing
   std::vector<GlobalId> separated_faces; ///< increasing (Lattice::FaceId)
   GlobalId cut_faces = 0, torn_faces = 0;
+  /// The system is set up anew even without a change (at a checkpoint after removals in place).
+  bool set_up_anew = false;
   bool Empty() const { return removed_cells.empty() && separated_faces.empty(); }
 };
 
+/// A change that leaves the most loaded rank with more than (1 + this) times the mean of the cells
+/// partitions the cells anew.
+constexpr double rebalance_tolerance = 0.1;
+
 /// How many changes a run made, for summary.json.
 struct TopologyCounts {
-  GlobalId events = 0;          ///< steps after which the topology changed
-  GlobalId removed_cells = 0;   ///< by resection
-  GlobalId cut_faces = 0;       ///< separated by a blade
-  GlobalId torn_faces = 0;      ///< separated by tearing
-  GlobalId rebalances = 0;      ///< changes after which the cells were partitioned anew
-  double rebuild_seconds = 0;   ///< wall time spent rebuilding the distributed system
-  double rebalance_seconds = 0; ///< of that, in the rebuilds that partitioned anew
-  double detect_seconds = 0;    ///< wall time spent finding the changes
-  GlobalId in_place = 0;        ///< changes applied in place (Simulation::SeparateInPlace)
-  double in_place_seconds = 0;  ///< wall time spent applying them
+  GlobalId events = 0;                 ///< steps after which the topology changed
+  GlobalId removed_cells = 0;          ///< by resection
+  GlobalId cut_faces = 0;              ///< separated by a blade
+  GlobalId torn_faces = 0;             ///< separated by tearing
+  GlobalId rebalances = 0;             ///< changes after which the cells were partitioned anew
+  double rebuild_seconds = 0;          ///< wall time spent rebuilding the distributed system
+  double rebalance_seconds = 0;        ///< of that, in the rebuilds that partitioned anew
+  double detect_seconds = 0;           ///< wall time spent finding the changes
+  GlobalId in_place = 0;               ///< changes applied in place (Simulation::ChangeInPlace)
+  double in_place_seconds = 0;         ///< wall time spent applying them
+  GlobalId checkpoint_setups = 0;      ///< set-ups at a checkpoint after removals in place
+  double checkpoint_setup_seconds = 0; ///< wall time spent in them
 };
 
 class TopologyEvents {

@@ -179,6 +179,52 @@ PetscErrorCode VolumePressure::Rebuild() {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+namespace {
+
+/// A new cell vector of `cells` local entries holding the entries of `vector` that `map` keeps.
+PetscErrorCode KeptCellValues(Vec vector, const std::vector<PetscInt> &map, PetscInt cells, Vec *kept) {
+  const PetscScalar *from;
+  PetscScalar *to;
+  MPI_Comm comm;
+  PetscFunctionBeginUser;
+  PetscCall(PetscObjectGetComm((PetscObject)vector, &comm));
+  PetscCall(VecCreateMPI(comm, cells, PETSC_DETERMINE, kept));
+  PetscCall(VecGetArrayRead(vector, &from));
+  PetscCall(VecGetArray(*kept, &to));
+  for (size_t c = 0; c < map.size(); ++c)
+    if (map[c] >= 0) to[map[c]] = from[c];
+  PetscCall(VecRestoreArray(*kept, &to));
+  PetscCall(VecRestoreArrayRead(vector, &from));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+} // namespace
+
+PetscErrorCode VolumePressure::RemoveCells(const std::vector<PetscInt> &map) {
+  const PetscInt cells = system_->Lattice().LocalCellCount();
+  PetscFunctionBeginUser;
+  for (Vec *vector : {&pressure_, &gradient_scale_}) {
+    Vec kept;
+    PetscCall(KeptCellValues(*vector, map, cells, &kept));
+    PetscCall(VecDestroy(vector));
+    *vector = kept;
+  }
+  PetscCall(VecDestroy(&scaled_residual_));
+  PetscCall(VecDuplicate(pressure_, &scaled_residual_));
+  size_t kept = 0;
+  for (size_t c = 0; c < map.size(); ++c) {
+    if (map[c] < 0) continue;
+    compliance_[kept] = compliance_[c];
+    std::copy_n(gradients_.begin() + 24 * c, 24, gradients_.begin() + 24 * kept);
+    ++kept;
+  }
+  compliance_.resize(kept);
+  gradients_.resize(24 * kept);
+  PetscCall(KSPReset(solver_)); // P changes size
+  PetscCall(Rebuild());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscErrorCode VolumePressure::SetInverseMass() {
   PetscFunctionBeginUser;
   PetscCall(VecCopy(system_->LumpedMass(), inverse_mass_));

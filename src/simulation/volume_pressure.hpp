@@ -46,6 +46,10 @@ public:
   /// After a separation of the system in place: the inverse masses and the pattern of P anew, P
   /// assembled and factored at the next SetStep; the pressures stay. Collective.
   PetscErrorCode Rebuild();
+  /// After a removal of cells in place (`map`: each local cell's index after, -1 where removed):
+  /// the cells' vectors and arrays close up over the removed cells (the pressures of the others
+  /// stay), the solver is reset, then Rebuild. The cell vectors (Pressure()) are new. Collective.
+  PetscErrorCode RemoveCells(const std::vector<PetscInt> &map);
 
   /// The pressure of every local cell (cell vector, local cell order).
   Vec Pressure() const { return pressure_; }

@@ -94,6 +94,21 @@ public:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
+  // A removal in place: the dropped particles at rest, the pressures of the cells left kept, the
+  // pressure system closed up over the removed cells, built and factored anew, the start forces
+  // evaluated afresh.
+  PetscErrorCode ApplyRemoval(TS ts, const DistributedLattice::RemovalUpdate &update) override {
+    PetscFunctionBeginUser;
+    PetscCall(ClearDroppedStates(ts, update));
+    PetscCall(pressure_.RemoveCells(update.cell_map));
+    for (Vec *vector : {&residual_, &correction_}) {
+      PetscCall(VecDestroy(vector));
+      PetscCall(VecDuplicate(pressure_.Pressure(), vector));
+    }
+    start_valid_ = false;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
   PetscErrorCode SaveState(TS, IntegratorCheckpoint &checkpoint) override {
     PetscFunctionBeginUser;
     PetscCall(pressure_.ToParticleVector(saved_pressure_));

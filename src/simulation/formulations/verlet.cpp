@@ -47,24 +47,39 @@ public:
   bool SeparatesInPlace() const override { return true; }
 
   PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) override {
-    const PetscScalar *mass;
-    PetscScalar *inverse_mass;
     PetscFunctionBeginUser;
     PetscCall(CopyParentStates(ts, update));
-    PetscCall(VecGetArrayRead(system_.LumpedMass(), &mass));
-    PetscCall(VecGetArray(inverse_mass_, &inverse_mass));
-    for (PetscInt p : update.particles) // as VecReciprocal: 0 stays 0
-      for (int d = 0; d < 3 && 3 * p < coordinates_; ++d)
-        inverse_mass[3 * p + d] = mass[3 * p + d] != 0.0 ? 1.0 / mass[3 * p + d] : 0.0;
-    PetscCall(VecRestoreArray(inverse_mass_, &inverse_mass));
-    PetscCall(VecRestoreArrayRead(system_.LumpedMass(), &mass));
-    midpoint_valid_ = false;
+    PetscCall(UpdateInverseMasses(update.particles));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
+  PetscErrorCode ApplyRemoval(TS ts, const DistributedLattice::RemovalUpdate &update) override {
+    PetscFunctionBeginUser;
+    PetscCall(ClearDroppedStates(ts, update));
+    PetscCall(UpdateInverseMasses(update.particles));
+    PetscCall(UpdateInverseMasses(update.dropped));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
 private:
   static PetscErrorCode Step(TS, PetscReal time, PetscReal step, Vec state, void *context) {
     return FormulationOf<VerletFormulation>(context).TakeStep(time, step, state);
+  }
+
+  // 1/m at the given local slots (the owned ones) from the system's lumped masses.
+  PetscErrorCode UpdateInverseMasses(const std::vector<PetscInt> &particles) {
+    const PetscScalar *mass;
+    PetscScalar *inverse_mass;
+    PetscFunctionBeginUser;
+    PetscCall(VecGetArrayRead(system_.LumpedMass(), &mass));
+    PetscCall(VecGetArray(inverse_mass_, &inverse_mass));
+    for (PetscInt p : particles) // as VecReciprocal: 0 stays 0
+      for (int d = 0; d < 3 && 3 * p < coordinates_; ++d)
+        inverse_mass[3 * p + d] = mass[3 * p + d] != 0.0 ? 1.0 / mass[3 * p + d] : 0.0;
+    PetscCall(VecRestoreArray(inverse_mass_, &inverse_mass));
+    PetscCall(VecRestoreArrayRead(system_.LumpedMass(), &mass));
+    midpoint_valid_ = false;
+    PetscFunctionReturn(PETSC_SUCCESS);
   }
 
   // x_h = x + dt/2 v unless the previous step left it in positions_; with damping also v_0.
