@@ -9,6 +9,8 @@
    and the halves part by more than half the pull. The same at 1, 2 and 4 ranks within 1e-10 of
    the largest displacement; two runs at 3 ranks are bitwise equal. Where pvpython is installed, ParaView reads the frames: the body in
    its mesh of each time, the separated faces as their own grid.
+   Under a pushing tool with friction (tests/scenes/cut_bar_probe.yaml) the cuts are applied in
+   place as well, bitwise the run set up anew at each cut, at 1 and 2 ranks.
 2. Restart: the cut bar with checkpoints at 2 ranks, restarted from a checkpoint written while
    the blade was cutting: the final state equals the continuous run's bit for bit at 2 ranks and
    within 1e-10 at 1 and 4 ranks; the frames keep one mesh per topology, and the restart's
@@ -160,6 +162,30 @@ def check_cut_bar(mpiexec, mss, work):
     if not bitwise:
         fail("implicit_volume in place differs from the run set up anew at each cut")
     check_paraview(directories[0])
+
+
+def check_cut_under_probe(mpiexec, mss, work):
+    """A cut under a pushing tool (tests/scenes/cut_bar_probe.yaml: a probe with friction pressing
+    on the bar beside the cut plane): every cut applied in place (the contact surface found anew,
+    the friction histories kept per particle) and bitwise the run set up anew at each cut, at 1
+    and 2 ranks; the probe in contact at the end."""
+    scene = os.path.join(ROOT, "tests", "scenes", "cut_bar_probe.yaml")
+    for ranks in (1, 2):
+        runs = []
+        for in_place in ("true", "false"):
+            directory = os.path.join(work, "cut-under-probe-%s-%d" % (in_place, ranks))
+            run(mpiexec, mss, ranks, scene, directory, ["-topology_in_place", in_place])
+            runs.append(directory)
+        s = summary(runs[0])
+        t, probe = s["topology"], s["tools"]["probe"]
+        print("cut under a probe, %d rank(s): %d of %d changes in place, %d faces; the probe in contact with %d "
+              "particles, %.4g N down" % (ranks, t["in_place"], t["events"], t["cut_faces"], probe["contacts"],
+                                          probe["force"][2]))
+        if t["in_place"] != t["events"] or t["cut_faces"] != 16 or probe["contacts"] == 0:
+            fail("the cut under the probe was not applied in place, or the probe lost contact")
+        _, bitwise = compare(runs[0], runs[1], 0.003, "cut under a probe in place vs set up anew (%d ranks)" % ranks)
+        if not bitwise:
+            fail("the cut under the probe in place differs from the run set up anew at each cut")
 
 
 def check_paraview(directory):
@@ -469,6 +495,7 @@ def main():
     mpiexec, mss, work = sys.argv[1:]
     os.makedirs(work, exist_ok=True)
     check_cut_bar(mpiexec, mss, work)
+    check_cut_under_probe(mpiexec, mss, work)
     check_fragment(mpiexec, mss, work)
     check_implicit(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)

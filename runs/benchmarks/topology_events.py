@@ -12,9 +12,14 @@ h = 1 mm, E = 20 kPa, nu = 0.3, z0 fixed, Verlet at a fixed step):
   - idle blade: the same blade moving up from above the block, never cutting: what a change's
     whole cost (the cut run's loop time beyond this run's, less the finding) is measured against;
   - tearing: material_tear_strain 0.5, which no face reaches: the cost per step of checking;
-  - resection: at the first step the octant x, y, z < 49.5 mm is removed: at 2 ranks one rank
-    loses a quarter of its cells and the other none, so the rebuild partitions the cells left anew
-    (a rebalance); at 1 rank it is a plain change.
+  - resection (--parts resection): at the first step a ball of radius 10 mm at the block's centre
+    is removed (the ranks stay balanced): applied in place (in_place_seconds: the local cells'
+    arrays close up, the particles without a cell are dropped, the batches change where the
+    removal reached), against the same run with -topology_in_place false (rebuild_seconds); then
+    the octant x, y, z < 49.5 mm: at 2 ranks one rank loses a quarter of its cells and the other
+    none, so the system is set up anew and the cells left partitioned anew (a rebalance); at 1
+    rank it is applied in place. A removal's whole cost is its run's loop time beyond that of the
+    same scene with the removal due after the run's end.
 
 Then the same cost at the size of a tissue sample (runs/benchmarks/tissue_sample.yaml: 10^3 cells of
 1 cm, E = 20 kPa, nu = 0.4999, its default integrator, implicit_volume): a blade 4 cm across y
@@ -56,11 +61,14 @@ def main():
     parser.add_argument("--ranks", default="1,2")
     parser.add_argument("--steps", type=int, default=10)
     parser.add_argument("--work", default="output/benchmark-topology")
-    parser.add_argument("--parts", default="block,sizes,tissue",
-                        help="block (10^6 particles), sizes (one cut on three lattices), tissue (the sample)")
+    parser.add_argument("--parts", default="block,resection,sizes,tissue",
+                        help="block (a cut on 10^6 particles), resection (two on 10^6 particles), sizes (one cut "
+                             "on three lattices), tissue (the sample)")
     args = parser.parse_args()
     if "block" in args.parts.split(","):
         block(args)
+    if "resection" in args.parts.split(","):
+        resection(args)
     if "sizes" in args.parts.split(","):
         sizes(args)
     if "tissue" in args.parts.split(","):
@@ -68,7 +76,7 @@ def main():
 
 
 def block(args):
-    """The block of 10^6 particles: a cut, a resection, the tearing check, against a step."""
+    """The block of 10^6 particles: a cut, the tearing check, against a step."""
     top = 99 * H
     speed = 0.6 * H / DT  # the blade moves 0.6 h per step
     blade = ["-tools", "blade", "-tool_blade_shape", "capsule", "-tool_blade_radius", "1e-4",
@@ -77,22 +85,15 @@ def block(args):
              "-tool_blade_velocity", "0,0,%.6g" % -speed, "-tool_blade_cuts", "true"]
     # the same blade moving up from above the block: it never cuts, the run pays for the blade alone
     idle_blade = blade[:-4] + ["-tool_blade_velocity", "0,0,%.6g" % speed, "-tool_blade_cuts", "true"]
-    # the octant x, y, z < 49.5 h: whichever axis METIS cuts the cube across at 2 ranks, one rank
-    # loses a quarter of its cells and the other none (14 % above the mean after it)
-    half = 24.75 * H
-    resection = ["-removes", "octant", "-remove_octant_time", "0", "-remove_octant_shape", "box",
-                 "-remove_octant_half_extents", "%.6g,%.6g,%.6g" % (half, half, half),
-                 "-remove_octant_position", "%.6g,%.6g,%.6g" % (half, half, half)]
     print("block of 99^3 cells (1,000,000 particles), Verlet, %d steps" % args.steps)
     for ranks in [int(r) for r in args.ranks.split(",")]:
         plain = run(args, ranks, [], os.path.join(args.work, "plain-%d" % ranks))
         cut = run(args, ranks, blade, os.path.join(args.work, "cut-%d" % ranks))
         idle = run(args, ranks, idle_blade, os.path.join(args.work, "idle-blade-%d" % ranks))
         rebuilt = run(args, ranks, blade + ["-topology_in_place", "false"], os.path.join(args.work, "cut-rebuilt-%d" % ranks))
-        removed = run(args, ranks, resection, os.path.join(args.work, "resection-%d" % ranks))
         tearing = run(args, ranks, ["-material_tear_strain", "0.5"], os.path.join(args.work, "tearing-%d" % ranks))
         step = plain["loop_seconds"] / plain["steps"]
-        t, b, r = cut["topology"], rebuilt["topology"], removed["topology"]
+        t, b = cut["topology"], rebuilt["topology"]
         print("%d rank(s): time step %.4g s" % (ranks, step))
         detect = t["detect_seconds"] / cut["steps"]
         print("  finding the cut faces: %.4g s per step (%.3f steps)" % (detect, detect / step))
@@ -109,14 +110,43 @@ def block(args):
                          idle["topology"]["detect_seconds"]) / max(b["events"], 1)
         print("  the same cut set up anew (topology_in_place false, %d changes): %.4g s (%.2f steps); whole cost "
               "%.4g s (%.2f steps)" % (b["events"], rebuild, rebuild / step, whole_rebuilt, whole_rebuilt / step))
-        resection_seconds = r["rebuild_seconds"] / max(r["events"], 1)
-        print("  a resection of %d cells (set up anew%s): %.4g s (%.1f steps); cells per rank max / mean after it "
-              "%.3f" % (r["removed_cells"], ", partitioned anew" if r["rebalances"] else "", resection_seconds,
-                        resection_seconds / step,
-                        removed["partition"]["cells_per_rank_max"] / removed["partition"]["cells_per_rank_mean"]))
         tear_check = tearing["topology"]["detect_seconds"] / tearing["steps"]
         print("  checking for tears (material_tear_strain 0.5, none tears): %.4g s per step (%.2f steps)" %
               (tear_check, tear_check / step))
+
+
+def resection(args):
+    """The block of 10^6 particles: a ball removed in place and set up anew, an octant, against a step."""
+    centre = "%.6g,%.6g,%.6g" % (49.5 * H, 49.5 * H, 49.5 * H)
+    ball = ["-removes", "ball", "-remove_ball_time", "0", "-remove_ball_shape", "sphere", "-remove_ball_radius",
+            "%.6g" % (10 * H), "-remove_ball_position", centre]
+    # the octant x, y, z < 49.5 h: whichever axis METIS cuts the cube across at 2 ranks, one rank
+    # loses a quarter of its cells and the other none (14 % above the mean after it)
+    half = 24.75 * H
+    octant = ["-removes", "octant", "-remove_octant_time", "0", "-remove_octant_shape", "box",
+              "-remove_octant_half_extents", "%.6g,%.6g,%.6g" % (half, half, half),
+              "-remove_octant_position", "%.6g,%.6g,%.6g" % (half, half, half)]
+    print("block of 99^3 cells (1,000,000 particles), Verlet, %d steps: resections" % args.steps)
+    for ranks in [int(r) for r in args.ranks.split(",")]:
+        plain = run(args, ranks, [], os.path.join(args.work, "plain-%d" % ranks))
+        step = plain["loop_seconds"] / plain["steps"]
+        print("%d rank(s): time step %.4g s" % (ranks, step))
+        for name, options in (("a ball of radius 10 mm", ball), ("the octant", octant)):
+            # the same removal due after the run's end: the scene's cost without the change
+            later = options[:3] + ["%.6g" % (2 * args.steps * DT)] + options[4:]
+            idle = run(args, ranks, later, os.path.join(args.work, "resection-%s-idle-%d" % (options[1], ranks)))
+            for in_place in ("true", "false"):
+                directory = os.path.join(args.work, "resection-%s-%s-%d" % (options[1], in_place, ranks))
+                removed = run(args, ranks, options + ["-topology_in_place", in_place], directory)
+                r = removed["topology"]
+                seconds = (r["in_place_seconds"] + r["rebuild_seconds"]) / max(r["events"], 1)
+                how = "in place" if r["in_place"] else "set up anew" + (", partitioned anew" if r["rebalances"] else "")
+                whole = (removed["loop_seconds"] - idle["loop_seconds"]) / max(r["events"], 1)
+                print("  %s (%d cells, topology_in_place %s): %s in %.4g s (%.3f steps); the run's loop beyond that "
+                      "of the same removal due after the end %.4g s (%.2f steps); cells per rank max / mean after "
+                      "it %.3f" % (
+                          name, r["removed_cells"], in_place, how, seconds, seconds / step, whole, whole / step,
+                          removed["partition"]["cells_per_rank_max"] / removed["partition"]["cells_per_rank_mean"]))
 
 
 def sizes(args):

@@ -26,7 +26,8 @@ int BoxFaceBeyond(const Lattice &lattice, const GlobalId (&cell)[3]) {
 // Exposed cell faces around a particle: each contributes a quarter of its area h^2. A cell face
 // on a face of the bounding box with a boundary condition is a support (a symmetry plane, a
 // wall), not exposed. Only the cells that hold the particle count; a separated face is exposed.
-int ExposedCorners(const Lattice &lattice, const Scene &scene, GlobalId particle, int &cells) {
+int ExposedCorners(const Lattice &lattice, const std::array<FaceCondition, face_count> &faces,
+                   GlobalId particle, int &cells) {
   const std::array<GlobalId, 3> point = lattice.ParticleIndex(particle);
   const GlobalId i = point[0], j = point[1], k = point[2];
   int exposed = 0;
@@ -46,7 +47,7 @@ int ExposedCorners(const Lattice &lattice, const Scene &scene, GlobalId particle
       const GlobalId(&n)[3] = across[axis];
       const int face = BoxFaceBeyond(lattice, n);
       if (!lattice.CellExists(n[0], n[1], n[2]))
-        exposed += face < 0 || scene.faces[face].kind == FaceKind::free;
+        exposed += face < 0 || faces[face].kind == FaceKind::free;
       else if (split) // a separated face between them: the cell across holds another particle
         exposed += lattice.CornerParticle(n[0], n[1], n[2], (7 - c) ^ (1 << axis)) != particle;
     }
@@ -56,26 +57,51 @@ int ExposedCorners(const Lattice &lattice, const Scene &scene, GlobalId particle
 } // namespace
 
 PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene &scene, Vec mass,
-                                  double default_stiffness, const std::vector<PetscInt> &candidate_cells) {
+                                  double default_stiffness, const std::vector<PetscInt> &candidate_cells,
+                                  double lightest_new_particle) {
   PetscFunctionBeginUser;
   lattice_ = &lattice;
+  faces_ = scene.faces;
   if (scene.tools.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  double lightest;
+  PetscCall(BuildSurface(mass, candidate_cells, lightest));
+  // the lightest surface particle bounds the contact's stable step (and the lightest particle a
+  // change in place may make: the step stays)
+  lightest_ = std::min(lightest, lightest_new_particle);
+  for (const ToolDescription &description : scene.tools) {
+    Tool tool;
+    tool.description = description;
+    const double k = description.stiffness > 0 ? description.stiffness : default_stiffness;
+    tool.law = {k, k, description.friction};
+    tool.center = description.motion.start;
+    if (description.friction > 0) tool.history.resize(surface_.size());
+    if (!description.cuts) largest_frequency_squared_ = std::max(largest_frequency_squared_, k / lightest_);
+    tools_.push_back(std::move(tool));
+  }
+  reports_.resize(tools_.size());
+  for (size_t t = 0; t < tools_.size(); ++t)
+    reports_[t].position = tools_[t].center;
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::BuildSurface(Vec mass, const std::vector<PetscInt> &candidate_cells,
+                                         double &lightest) {
+  PetscFunctionBeginUser;
+  const DistributedLattice &lattice = *lattice_;
   const Lattice &global = lattice.GetLattice();
   const double h = global.Spacing();
   std::vector<char> candidate(lattice.OwnedCount(), 0); // owned corners of the candidate cells
   for (PetscInt c : candidate_cells)
     for (int a = 0; a < 8; ++a)
       if (lattice.Corners()[8 * c + a] < lattice.OwnedCount()) candidate[lattice.Corners()[8 * c + a]] = 1;
-  std::vector<PetscInt> candidates;
-  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p)
-    if (candidate[p]) candidates.push_back(p);
   // owned surface particles, sorted by tile
   std::vector<std::pair<GlobalId, PetscInt>> keyed;
   std::vector<double> area_of(lattice.OwnedCount(), 0.0);
-  for (PetscInt p : candidates) {
+  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
+    if (!candidate[p]) continue;
     const auto index = global.ParticleIndex(lattice.ParticleIds()[p]);
     int cells;
-    const int exposed = ExposedCorners(global, scene, lattice.ParticleIds()[p], cells);
+    const int exposed = ExposedCorners(global, faces_, lattice.ParticleIds()[p], cells);
     if (cells == 8 || exposed == 0) continue;
     area_of[p] = 0.25 * exposed * h * h;
     const std::array<GlobalId, 3> tiles = {global.Cells()[0] / tile_edge + 1,
@@ -86,6 +112,7 @@ PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene
     keyed.push_back({tile, p});
   }
   std::sort(keyed.begin(), keyed.end());
+  surface_.clear(), surface_area_.clear(), tile_start_.clear();
   for (size_t n = 0; n < keyed.size(); ++n) {
     if (n == 0 || keyed[n].first != keyed[n - 1].first) tile_start_.push_back((PetscInt)n);
     surface_.push_back(keyed[n].second);
@@ -93,27 +120,47 @@ PetscErrorCode ToolContact::Setup(const DistributedLattice &lattice, const Scene
   }
   tile_start_.push_back((PetscInt)keyed.size());
   tile_bounds_.resize(tile_start_.size() - 1);
-  // the lightest surface particle bounds the contact's stable step
   const PetscScalar *m;
-  double lightest = std::numeric_limits<double>::infinity();
+  lightest = std::numeric_limits<double>::infinity();
   PetscCall(VecGetArrayRead(mass, &m));
   for (PetscInt p : surface_)
     lightest = std::min(lightest, (double)m[3 * p]);
   PetscCall(VecRestoreArrayRead(mass, &m));
   PetscCallMPI(MPI_Allreduce(MPI_IN_PLACE, &lightest, 1, MPI_DOUBLE, MPI_MIN, lattice.Comm()));
-  for (const ToolDescription &description : scene.tools) {
-    Tool tool;
-    tool.description = description;
-    const double k = description.stiffness > 0 ? description.stiffness : default_stiffness;
-    tool.law = {k, k, description.friction};
-    tool.center = description.motion.start;
-    if (description.friction > 0) tool.history.resize(surface_.size());
-    if (!description.cuts) largest_frequency_squared_ = std::max(largest_frequency_squared_, k / lightest);
-    tools_.push_back(std::move(tool));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ToolContact::ChangeSurface(Vec mass, const std::vector<PetscInt> &candidate_cells,
+                                          const std::vector<std::array<PetscInt, 2>> &copies) {
+  PetscFunctionBeginUser;
+  if (tools_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  // the friction histories through particle vectors, each new particle's from its parent
+  std::vector<std::pair<std::string, Vec>> vectors;
+  std::vector<double> scalars;
+  PetscCall(SaveState(vectors, scalars));
+  for (auto &entry : vectors) {
+    Vec local;
+    PetscScalar *v;
+    PetscCall(VecGhostUpdateBegin(entry.second, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecGhostUpdateEnd(entry.second, INSERT_VALUES, SCATTER_FORWARD));
+    PetscCall(VecGhostGetLocalForm(entry.second, &local));
+    PetscCall(VecGetArray(local, &v));
+    for (const auto &copy : copies)
+      for (int d = 0; d < 3; ++d)
+        v[3 * copy[0] + d] = v[3 * copy[1] + d];
+    PetscCall(VecRestoreArray(local, &v));
+    PetscCall(VecGhostRestoreLocalForm(entry.second, &local));
   }
-  reports_.resize(tools_.size());
-  for (size_t t = 0; t < tools_.size(); ++t)
-    reports_[t].position = tools_[t].center;
+  double lightest;
+  PetscCall(BuildSurface(mass, candidate_cells, lightest));
+  PetscCheck(lightest >= lightest_, lattice_->Comm(), PETSC_ERR_PLIB,
+             "a change in place made a surface particle lighter than the contact's stable step allows");
+  for (Tool &tool : tools_)
+    if (!tool.history.empty()) tool.history.assign(surface_.size(), ContactHistory{});
+  std::map<std::string, Vec> named(vectors.begin(), vectors.end());
+  PetscCall(RestoreState(named, scalars));
+  for (auto &entry : vectors)
+    PetscCall(VecDestroy(&entry.second));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

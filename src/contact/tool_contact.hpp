@@ -18,6 +18,8 @@
 
 #include <petscmat.h>
 
+#include <array>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -50,8 +52,16 @@ public:
   /// default_stiffness: the penalty stiffness of a tool without tool_NAME_stiffness.
   /// candidate_cells: local cells whose corners include every surface particle (a particle whose
   /// cells all have their 26 neighbours and no split corner is not on the surface).
+  /// lightest_new_particle: the lightest particle a change applied in place may make (infinity
+  /// where none is applied in place): the contact's stable step allows for it.
   PetscErrorCode Setup(const DistributedLattice &lattice, const Scene &scene, Vec mass,
-                       double default_stiffness, const std::vector<PetscInt> &candidate_cells);
+                       double default_stiffness, const std::vector<PetscInt> &candidate_cells,
+                       double lightest_new_particle = std::numeric_limits<double>::infinity());
+  /// After a change applied in place: the surface particles found anew among the corners of
+  /// `candidate_cells` (as at Setup), the friction histories kept per particle, each new particle
+  /// (copies: new owned slot, parent's local slot) taking its parent's. Collective.
+  PetscErrorCode ChangeSurface(Vec mass, const std::vector<PetscInt> &candidate_cells,
+                               const std::vector<std::array<PetscInt, 2>> &copies);
   bool Empty() const { return tools_.empty(); }
   size_t ToolCount() const { return tools_.size(); }
   const ToolDescription &Description(size_t tool) const { return tools_[tool].description; }
@@ -129,6 +139,9 @@ private:
   /// Calls visit(tool, surface index, response) for every owned surface particle in contact.
   template <typename Visit> void ForEachContact(const PetscScalar *x, Visit &&visit) const;
   void ComputeTileBounds(const PetscScalar *x) const;
+  /// surface_, surface_area_ and the tiles from the owned corners of `candidate_cells`; the
+  /// lightest surface particle's mass (all ranks). Collective.
+  PetscErrorCode BuildSurface(Vec mass, const std::vector<PetscInt> &candidate_cells, double &lightest);
 
   const DistributedLattice *lattice_ = nullptr;
   std::vector<Tool> tools_;
@@ -138,6 +151,8 @@ private:
   mutable std::vector<BoundingBox> tile_bounds_;
   std::vector<ToolReport> reports_;
   double largest_frequency_squared_ = 0;
+  double lightest_ = 0;                         ///< the mass the contact's stable step was found for
+  std::array<FaceCondition, face_count> faces_; ///< the box faces' conditions (supports are not exposed)
 };
 
 } // namespace mss

@@ -2,6 +2,7 @@
 #include "simulation/mechanical_system.hpp"
 
 #include <algorithm>
+#include <limits>
 
 namespace mss {
 
@@ -28,8 +29,14 @@ PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const 
                              material.young_modulus / (1 - material.poisson_ratio * material.poisson_ratio));
   }
   const double contact_stiffness = 10.0 * plane_modulus * lattice.GetLattice().Spacing();
+  // a change in place may leave a particle with one cell: the contact's stable step allows for it
+  double lightest_new_particle = std::numeric_limits<double>::infinity();
+  if (scene.ChangesTopology())
+    for (const ElementConstants &constants : model_.MaterialConstants())
+      lightest_new_particle = std::min(lightest_new_particle, constants.corner_mass);
   PetscCall(tools_.Setup(lattice, scene, model_.LumpedMass(), contact_stiffness,
-                         scene.tools.empty() ? std::vector<PetscInt>{} : model_.NonInteriorCells()));
+                         scene.tools.empty() ? std::vector<PetscInt>{} : model_.NonInteriorCells(),
+                         lightest_new_particle));
   if (scene.problem == ProblemKind::dynamic) {
     damping_mass_ = scene.damping_mass;
     damping_stiffness_ = scene.damping_stiffness;
@@ -58,6 +65,13 @@ PetscErrorCode MechanicalSystem::ApplyRemoval(const DistributedLattice::RemovalU
   for (PetscInt p : update.dropped)
     if (p < Lattice().OwnedCount()) owned.push_back(p);
   PetscCall(conditions_.DropParticles(owned));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::ChangeContactSurface(const std::vector<std::array<PetscInt, 2>> &copies) {
+  PetscFunctionBeginUser;
+  if (!tools_.Empty())
+    PetscCall(tools_.ChangeSurface(model_.LumpedMass(), model_.NonInteriorCells(), copies));
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

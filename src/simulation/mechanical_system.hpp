@@ -58,6 +58,9 @@ public:
   /// After an in-place removal (DistributedLattice::ApplyRemoval): the model and the conditions.
   /// Collective.
   PetscErrorCode ApplyRemoval(const DistributedLattice::RemovalUpdate &update);
+  /// After changes in place: the tools' contact surface found anew (copies: each new owned
+  /// particle's slot and its parent's local slot, whose friction history it takes). Collective.
+  PetscErrorCode ChangeContactSurface(const std::vector<std::array<PetscInt, 2>> &copies);
   /// The mass-proportional damping coefficient a of C = a M + b K0 (1/s).
   double MassDamping() const { return damping_mass_; }
 

@@ -77,7 +77,7 @@ PetscErrorCode Simulation::Setup(MPI_Comm comm, const Scene &scene) {
   PetscCall(BuildLattice());
   PetscCall(ApplySavedTopology());
   PetscCall(PrepareOutput());
-  distributed_->ReserveSpareSlots(ChangesTopologyInPlace());
+  distributed_->ReserveSpareSlots(scene_.ChangesTopology());
   PetscCall(distributed_->Setup(comm, lattice_, scene.partition_max_blocks, SavedPartition()));
   PetscCall(system_->Setup(*distributed_, scene_, materials_));
   PetscCall(SetupState());

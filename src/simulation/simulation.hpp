@@ -61,10 +61,11 @@ public:
   /// from; the run then continues from it as from a checkpoint. Collective.
   PetscErrorCode ChangeTopology(const TopologyChange &change, const CheckpointHeader &header,
                                 const std::vector<std::pair<std::string, Vec>> &state);
-  /// Applies what it can of a change in place (topology_in_place.cpp): removals that make no
-  /// particle and leave the ranks balanced, separations whose particles fit the spare slots of
-  /// every rank, where the formulation carries its state through (SeparatesInPlace), no tool pushes
-  /// (their contact surfaces would change) and no stiffness damping is on. The system and
+  /// Applies what it can of a change in place (topology_in_place.cpp; the distributed lattice
+  /// keeps spare slots in every scene that changes its topology): removals that make no particle
+  /// and leave the ranks balanced, separations whose particles fit the spare slots of every rank,
+  /// where the formulation carries its state through (SeparatesInPlace) and no stiffness damping
+  /// is on. The system and
   /// `formulation`'s state are edited where the change reached; the run goes on with the same
   /// vectors and TS. What was applied leaves `change`; what is left there ChangeTopology must
   /// apply. Collective.
@@ -75,9 +76,6 @@ public:
   bool RemovedInPlace() const { return removed_in_place_; }
   /// The step of the last checkpoint written, -1 if none.
   PetscInt CheckpointStep() const { return checkpoint_step_; }
-  /// Whether topology changes may be applied in place during the run (a blade, tearing or a
-  /// resection): the distributed lattice keeps spare slots then.
-  bool ChangesTopologyInPlace() const;
   /// The run's state as a checkpoint holds it (tools' vectors added to `vectors`: caller destroys
   /// those past `vectors`' first size). Collective.
   PetscErrorCode CheckpointState(double time, PetscInt step, double dt, double previous_time,

@@ -249,7 +249,7 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
   bool rebalance = false;
   PetscCall(Unbalanced(*distributed_, lattice_, rebalance));
   auto distributed = std::make_unique<DistributedLattice>();
-  distributed->ReserveSpareSlots(ChangesTopologyInPlace());
+  distributed->ReserveSpareSlots(scene_.ChangesTopology());
   PetscCall(distributed->Setup(comm_, lattice_, scene_.partition_max_blocks,
                                rebalance ? nullptr : &distributed_->Partition()));
   PetscCall(MoveState(before, *distributed, state, rebalance));

@@ -2,19 +2,13 @@
 // over the removed cells and drops the particles no cell uses any more; a separation puts its new
 // particles in the distributed lattice's spare slots. The force model's batches, masses and
 // reference positions and the boundary conditions change where the change reached, the
-// formulation's state follows (new particles from their parents, dropped ones at rest), and the
-// run goes on with its vectors and TS. The work is proportional to the cells the change touched,
+// formulation's state follows (new particles from their parents, dropped ones at rest), the
+// tools' contact surface is found anew (friction histories kept per particle), and the run goes on
+// with its vectors and TS. The work is proportional to the cells the change touched,
 // plus passes over the local cells' arrays for a removal.
 #include "simulation/simulation.hpp"
 
 namespace mss {
-
-bool Simulation::ChangesTopologyInPlace() const {
-  if (scene_.tear_strain > 0 || !scene_.removals.empty()) return true;
-  for (const ToolDescription &tool : scene_.tools)
-    if (tool.cuts) return true;
-  return false;
-}
 
 namespace {
 
@@ -41,8 +35,6 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulat
   if (!scene_.topology_in_place || !distributed_->HasSpareSlots() || !formulation.SeparatesInPlace() ||
       system_->HasStiffnessDamping())
     PetscFunctionReturn(PETSC_SUCCESS);
-  for (const ToolDescription &tool : scene_.tools) // a pushing tool's contact surface would change
-    if (!tool.cuts) PetscFunctionReturn(PETSC_SUCCESS);
   bool unbalanced = false;
   if (!change.removed_cells.empty())
     PetscCall(RemovalUnbalances(*distributed_, change.removed_cells, unbalanced));
@@ -50,6 +42,7 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulat
   PetscCall(PetscLogStagePush(stages_.setup));
   const double start = MPI_Wtime();
   GlobalId removed = 0, cut = 0, torn = 0;
+  std::vector<std::array<PetscInt, 2>> copies; // the new particles and their parents
   bool applied = true;
   if (!change.removed_cells.empty()) {
     Lattice::Removal removal;
@@ -72,12 +65,14 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulat
       lattice_.SeparateFaces(change.separated_faces);
       PetscCall(system_->ApplySeparation(update));
       PetscCall(formulation.ApplySeparation(ts, update));
+      copies = update.copies;
       cut = change.cut_faces, torn = change.torn_faces;
       change.separated_faces.clear();
       change.cut_faces = change.torn_faces = 0;
     }
   }
   const bool any = removed > 0 || cut + torn > 0;
+  if (any) PetscCall(system_->ChangeContactSurface(copies));
   if (any && frames_) PetscCall(frames_->ChangeMesh(*distributed_, system_->Model().ReferencePositions()));
   PetscCall(PetscLogStagePop());
   if (!any) PetscFunctionReturn(PETSC_SUCCESS); // nothing fitted: ChangeTopology applies it all
