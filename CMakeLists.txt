@@ -88,7 +88,7 @@ mss_layer(simulation src/simulation
                   boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp volume_pressure.cpp integrator_choice.cpp
                   force_batches.cpp force_batch_layout.cpp force_batches_baseline.cpp ${MSS_SIMD_SOURCES}
                   linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp topology_events.cpp topology_change.cpp topology_in_place.cpp
-                  formulation.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
+                  formulation.cpp formulation_in_place.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
                   formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp
                   formulations/first_order_implicit.cpp formulations/integrator_state.cpp
                   formulations/implicit_volume.cpp

@@ -32,8 +32,10 @@
 6. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
    resection: every sample is answered. A live blade (runs/topology/live_incision.yaml) driven
    along a circle by the client cuts the same circular incision at 1 and 2 ranks.
-7. Implicit integrators across changes: the cut bar with alpha2 (direct solver, and CG + GAMG at
-   2 ranks) ends ok, cut through.
+7. Integrators across changes: the cut bar with alpha2 (direct solver, and CG + GAMG at 2 ranks)
+   ends ok, cut through, in place; alpha2, bdf, rk, basicsymplectic and Verlet with stiffness
+   damping apply the cuts in place, equal to the runs set up anew at each cut (bitwise for rk and
+   basicsymplectic, within 1e-12 with stiffness damping, 1e-9 for the implicit ones).
 8. Bad topology options get one line naming the option and exit code 2 (the cell multigrid is
    refused with topology changes: its coarse lattice has one particle per lattice point).
 """
@@ -225,17 +227,44 @@ def check_fragment(mpiexec, mss, work):
 
 def check_implicit(mpiexec, mss, work):
     """Implicit integrators rebuild their matrices and preconditioners after each change: the cut bar
-    with alpha2 (direct solver at 1 rank, CG + GAMG at 2) ends ok, cut through."""
+    with alpha2 (direct solver at 1 rank, CG + GAMG at 2) ends ok, cut through, every cut applied
+    in place. Every other formulation carries its state through a change in place as well (the
+    state a checkpoint holds of it): alpha2, bdf, rk, basicsymplectic with damping, and Verlet
+    with stiffness damping, each in place against the same run set up anew at each cut
+    (topology_in_place false): bitwise for the explicit ones without matrices, within 1e-12 with
+    stiffness damping (its K0's rows ordered differently) and within 1e-9 for the implicit ones
+    (their Newton iterations stop at a tolerance, on matrices whose rows are ordered
+    differently)."""
+    scene = os.path.join(SCENES, "cut_bar.yaml")
     for ranks, solver in ((1, "direct"), (2, "gamg")):
         directory = os.path.join(work, "implicit-%s" % solver)
-        run(mpiexec, mss, ranks, os.path.join(SCENES, "cut_bar.yaml"), directory,
-            ["-ts_type", "alpha2", "-ts_dt", "0.002", "-linear_solver", solver])
+        run(mpiexec, mss, ranks, scene, directory, ["-ts_type", "alpha2", "-ts_dt", "0.002", "-linear_solver", solver])
         s = summary(directory)
-        print("alpha2 with %s at %d ranks: %s, %d separated faces, %d Newton iterations in %d steps" %
-              (solver, ranks, s["status"], s["topology"]["separated_faces"], s["solver"]["nonlinear_iterations"],
-               s["steps"]))
+        print("alpha2 with %s at %d ranks: %s, %d separated faces, %d of %d changes in place, %d Newton iterations "
+              "in %d steps" % (solver, ranks, s["status"], s["topology"]["separated_faces"], s["topology"]["in_place"],
+                               s["topology"]["events"], s["solver"]["nonlinear_iterations"], s["steps"]))
         if s["status"] != "ok" or s["topology"]["separated_faces"] != 16 or s["particles"] != 350:
             fail("alpha2 with %s did not cut the bar through" % solver)
+        if s["topology"]["in_place"] != s["topology"]["events"]:
+            fail("alpha2 with %s did not apply the cuts in place" % solver)
+    integrators = (("alpha2", ["-ts_type", "alpha2", "-ts_dt", "0.002"], 1e-9),
+                   ("bdf", ["-ts_type", "bdf", "-ts_dt", "0.001", "-ts_adapt_type", "none"], 1e-9),
+                   ("rk", ["-ts_type", "rk", "-ts_dt", "5e-5", "-ts_adapt_type", "none"], 0),
+                   ("basicsymplectic", ["-ts_type", "basicsymplectic"], 0),
+                   ("verlet with stiffness damping", ["-ts_type", "verlet", "-damping_stiffness", "1e-4"], 1e-12))
+    for name, options, tolerance in integrators:
+        directories = []
+        for in_place in ("true", "false"):
+            directory = os.path.join(work, "integrator-%s-%s" % (name.split()[0] + str(len(options)), in_place))
+            run(mpiexec, mss, 2, scene, directory, options + ["-ts_max_time", "0.2", "-topology_in_place", in_place])
+            directories.append(directory)
+        t = summary(directories[0])["topology"]
+        if t["in_place"] != t["events"] or t["cut_faces"] != 16 or summary(directories[1])["topology"]["in_place"]:
+            fail("%s: %d of %d cuts applied in place" % (name, t["in_place"], t["events"]))
+        difference, bitwise = compare(directories[0], directories[1], 0.003,
+                                      "cut bar with %s, in place vs set up anew" % name, max(tolerance, 1e-12))
+        if tolerance == 0 and not bitwise:
+            fail("%s in place differs from the run set up anew at each cut" % name)
 
 
 def check_restart(mpiexec, mss, work):

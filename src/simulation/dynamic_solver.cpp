@@ -43,7 +43,8 @@ DynamicRun &RunOf(TS ts) {
 }
 
 // Before every step: a fresh cell multigrid for the step's Newton iterations; after a restart,
-// hand the integrator the state it had at the checkpoint.
+// hand the integrator the state it had at the checkpoint (after a change in place, the state the
+// change carried).
 PetscErrorCode PreStep(TS ts) {
   DynamicRun &run = RunOf(ts);
   KSP ksp;
@@ -52,6 +53,7 @@ PetscErrorCode PreStep(TS ts) {
   if (ksp) PetscCall(RefreshCellMultigrid(ksp)); // rebuilt once per time step
   if (run.restore_state) PetscCall(run.formulation->RestoreState(ts, run.simulation->Restart()));
   run.restore_state = false;
+  PetscCall(run.formulation->RestoreCarriedState(ts)); // after a change in place
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

@@ -183,6 +183,7 @@ PetscErrorCode ForceModel::SetSplitPointMasses(const std::vector<PetscInt> &part
 PetscErrorCode ForceModel::ApplySeparation(const DistributedLattice::SeparationUpdate &update) {
   PetscFunctionBeginUser;
   if (!update.cells.empty()) SeparateCells(update.cells);
+  assembly_rounds_ = AssemblyRounds{}; // the new particles' rounds: computed at the next assembly
   PetscCall(SetSplitPointMasses(update.particles));
   // the new particles stand where their lattice point is, at rest
   Vec local;

@@ -26,10 +26,6 @@ Formulation::~Formulation() {
   VecDestroy(&forces_);
 }
 
-PetscErrorCode Formulation::ApplySeparation(TS, const DistributedLattice::SeparationUpdate &) {
-  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SUP, "this formulation does not carry its state through a separation");
-}
-
 PetscErrorCode Formulation::CopyParentStates(TS ts, const DistributedLattice::SeparationUpdate &update) {
   Vec state, x_local, v_local;
   PetscScalar *u, *x, *v;
@@ -54,10 +50,6 @@ PetscErrorCode Formulation::CopyParentStates(TS ts, const DistributedLattice::Se
   PetscCall(VecGhostRestoreLocalForm(positions_, &x_local));
   PetscCall(VecRestoreArray(state, &u));
   PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode Formulation::ApplyRemoval(TS, const DistributedLattice::RemovalUpdate &) {
-  SETERRQ(PETSC_COMM_SELF, PETSC_ERR_SUP, "this formulation does not carry its state through a removal");
 }
 
 PetscErrorCode Formulation::ClearDroppedStates(TS ts, const DistributedLattice::RemovalUpdate &update) {

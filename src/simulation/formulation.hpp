@@ -10,6 +10,7 @@
 
 #include <petscts.h>
 
+#include <array>
 #include <functional>
 #include <map>
 #include <memory>
@@ -76,17 +77,17 @@ public:
   Vec Positions() const { return positions_; }
   Vec Velocity() const { return velocity_; }
 
-  /// Whether ApplySeparation carries this formulation's state through a separation applied in
-  /// place (Simulation::SeparateInPlace); else the run continues from the change as from a
-  /// checkpoint.
-  virtual bool SeparatesInPlace() const { return false; }
   /// After an in-place separation of the system, with LoadState done since the last step
-  /// (Positions() holds the state, ghosts current): each new owned particle takes the position
-  /// and velocity of its parent, the particles at the split points their new masses.
+  /// (Positions() holds the state, ghosts current): each new owned particle takes the position,
+  /// velocity and integrator state of its parent. By default through the integrator's checkpoint
+  /// state (CarryState); Verlet and implicit_volume edit theirs directly.
   virtual PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update);
-  /// After an in-place removal of cells (formulations that SeparatesInPlace), with LoadState done:
-  /// the dropped particles held at rest at 0 (as free slots), the masses of the others anew.
+  /// After an in-place removal of cells, with LoadState done: the dropped particles held at rest
+  /// at 0 (as free slots are), their integrator state 0.
   virtual PetscErrorCode ApplyRemoval(TS ts, const DistributedLattice::RemovalUpdate &update);
+  /// Before a step (pre-step hook): the integrator's own state a change in place carried
+  /// (CarryState), restored where one is pending.
+  PetscErrorCode RestoreCarriedState(TS ts);
 
 protected:
   /// After an in-place separation, with LoadState done: each new owned particle takes its parent's
@@ -96,6 +97,16 @@ protected:
   /// After an in-place removal: the dropped particles' positions and velocities set to 0 in U of
   /// ts, Positions() and Velocity().
   PetscErrorCode ClearDroppedStates(TS ts, const DistributedLattice::RemovalUpdate &update);
+  /// A change in place carried through the state a checkpoint holds (formulation_in_place.cpp):
+  /// positions, velocities and the integrator's vectors (SaveState), each new particle's from its
+  /// parent (copies: new owned slot, parent's local slot), the dropped particles' 0; then back
+  /// into the TS (StoreState, RestoreState) and the operators built for the new pattern.
+  PetscErrorCode CarryState(TS ts, const std::vector<std::array<PetscInt, 2>> &copies,
+                            const std::vector<PetscInt> &dropped);
+  /// Positions() and Velocity() (owned entries) into the TS's solution.
+  virtual PetscErrorCode StoreState(TS ts);
+  /// After a change in place: the matrices whose pattern follows the particles' cells, anew.
+  virtual PetscErrorCode RebuildOperators(TS) { return PETSC_SUCCESS; }
   /// U = [x; v] <-> (x, v), owned coordinates.
   PetscErrorCode Pack(Vec positions, Vec velocity, Vec state) const;
   PetscErrorCode Unpack(Vec state, Vec positions, Vec velocity) const;
@@ -103,6 +114,10 @@ protected:
   PetscErrorCode CreatePackedState(Vec *state) const;
 
   MechanicalSystem &system_;
+  // CarryState: the integrator's state edited for a change in place, restored before the next step.
+  std::map<std::string, Vec> carried_vectors_; ///< the integrator's own vectors (SaveState's)
+  CheckpointHeader carried_header_;
+  bool carried_pending_ = false;
   Vec positions_ = nullptr; ///< ghosted
   Vec velocity_ = nullptr;
   Vec forces_ = nullptr; ///< ghosted work vector

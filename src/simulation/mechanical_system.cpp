@@ -41,6 +41,13 @@ PetscErrorCode MechanicalSystem::Setup(const DistributedLattice &lattice, const 
     damping_mass_ = scene.damping_mass;
     damping_stiffness_ = scene.damping_stiffness;
   }
+  PetscCall(AssembleReferenceStiffness());
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode MechanicalSystem::AssembleReferenceStiffness() {
+  PetscFunctionBeginUser;
+  PetscCall(MatDestroy(&reference_stiffness_));
   if (damping_stiffness_ > 0) {
     PetscCall(model_.CreateStiffnessMatrix(&reference_stiffness_));
     PetscCall(model_.AssembleStiffness(model_.ReferencePositions(), reference_stiffness_));
@@ -55,6 +62,7 @@ PetscErrorCode MechanicalSystem::ApplySeparation(const DistributedLattice::Separ
   for (const auto &copy : update.copies)
     slots.push_back(copy[0]);
   PetscCall(conditions_.AddParticles(slots));
+  PetscCall(AssembleReferenceStiffness()); // stiffness damping: K0 on the changed pattern
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
@@ -65,6 +73,7 @@ PetscErrorCode MechanicalSystem::ApplyRemoval(const DistributedLattice::RemovalU
   for (PetscInt p : update.dropped)
     if (p < Lattice().OwnedCount()) owned.push_back(p);
   PetscCall(conditions_.DropParticles(owned));
+  PetscCall(AssembleReferenceStiffness());
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

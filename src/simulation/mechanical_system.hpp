@@ -118,7 +118,9 @@ private:
   BoundaryConditions conditions_;
   ToolContact tools_;
   double damping_mass_ = 0, damping_stiffness_ = 0;
-  Mat reference_stiffness_ = nullptr;  ///< K0, only with stiffness damping
+  Mat reference_stiffness_ = nullptr; ///< K0, only with stiffness damping
+  /// K0 assembled at the rest positions (anew after a change in place), with stiffness damping.
+  PetscErrorCode AssembleReferenceStiffness();
   mutable Vec damping_work_ = nullptr; ///< M v or K0 v of the damping forces (made at first use)
   /// damping_work_, created with the lumped mass's layout when first needed.
   PetscErrorCode DampingWork(Vec *work) const;

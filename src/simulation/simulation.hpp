@@ -63,9 +63,8 @@ public:
                                 const std::vector<std::pair<std::string, Vec>> &state);
   /// Applies what it can of a change in place (topology_in_place.cpp; the distributed lattice
   /// keeps spare slots in every scene that changes its topology): removals that make no particle
-  /// and leave the ranks balanced, separations whose particles fit the spare slots of every rank,
-  /// where the formulation carries its state through (SeparatesInPlace) and no stiffness damping
-  /// is on. The system and
+  /// and leave the ranks balanced, separations whose particles fit the spare slots of every rank;
+  /// every formulation carries its state through (Formulation::ApplySeparation, ApplyRemoval). The system and
   /// `formulation`'s state are edited where the change reached; the run goes on with the same
   /// vectors and TS. What was applied leaves `change`; what is left there ChangeTopology must
   /// apply. Collective.

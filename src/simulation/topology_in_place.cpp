@@ -32,9 +32,7 @@ PetscErrorCode RemovalUnbalances(const DistributedLattice &lattice, const std::v
 
 PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulation &formulation) {
   PetscFunctionBeginUser;
-  if (!scene_.topology_in_place || !distributed_->HasSpareSlots() || !formulation.SeparatesInPlace() ||
-      system_->HasStiffnessDamping())
-    PetscFunctionReturn(PETSC_SUCCESS);
+  if (!scene_.topology_in_place || !distributed_->HasSpareSlots()) PetscFunctionReturn(PETSC_SUCCESS);
   bool unbalanced = false;
   if (!change.removed_cells.empty())
     PetscCall(RemovalUnbalances(*distributed_, change.removed_cells, unbalanced));

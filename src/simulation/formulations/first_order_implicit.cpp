@@ -72,6 +72,17 @@ public:
   PetscErrorCode SaveState(TS ts, IntegratorCheckpoint &checkpoint) override;
   PetscErrorCode RestoreState(TS ts, const RestartData &restart) override;
 
+protected:
+  // K and the Schur matrix on the changed pattern (the inner solver sets itself up anew with them).
+  PetscErrorCode RebuildOperators(TS) override {
+    PetscFunctionBeginUser;
+    for (Mat *matrix : {&stiffness_, &schur_}) {
+      PetscCall(MatDestroy(matrix));
+      PetscCall(system_.CreateMatrix(matrix));
+    }
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
 private:
   /// GMRES on the 6n unknowns, preconditioned by the velocity elimination.
   PetscErrorCode SetupOuterSolver(TS ts) {

@@ -92,6 +92,23 @@ public:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
+protected:
+  PetscErrorCode StoreState(TS) override {
+    PetscFunctionBeginUser;
+    PetscCall(VecCopy(positions_, solution_positions_));
+    PetscCall(VecCopy(velocity_, solution_velocity_));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
+  // The Newton matrix on the changed pattern (the linear solver sets itself up anew with it).
+  PetscErrorCode RebuildOperators(TS ts) override {
+    PetscFunctionBeginUser;
+    PetscCall(MatDestroy(&matrix_));
+    PetscCall(system_.CreateMatrix(&matrix_));
+    PetscCall(TSSetI2Jacobian(ts, matrix_, matrix_, Jacobian, this));
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
 private:
   static PetscErrorCode Residual(TS, PetscReal time, Vec positions, Vec velocity, Vec acceleration,
                                  Vec residual, void *context) {

@@ -85,7 +85,6 @@ public:
   // pressures; the pressure system is built and factored anew (the cells it reached no longer
   // share the particles they did), and the next step evaluates its start forces afresh, as after
   // a restart.
-  bool SeparatesInPlace() const override { return true; }
   PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) override {
     PetscFunctionBeginUser;
     PetscCall(CopyParentStates(ts, update));

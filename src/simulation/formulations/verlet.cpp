@@ -44,8 +44,6 @@ public:
 
   PetscErrorCode AfterStep(TS ts, double time) override { return SetPrescribedMotion(system_, ts, time); }
 
-  bool SeparatesInPlace() const override { return true; }
-
   PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) override {
     PetscFunctionBeginUser;
     PetscCall(CopyParentStates(ts, update));
