@@ -33,6 +33,19 @@ struct PartitionQuality {
 /// split particles at Setup, room for twice those split particles and at least 1/32 of the points.
 PetscInt SpareCapacity(PetscInt lattice_points, PetscInt split_particles);
 
+/// values[3 new + d] = values[3 parent + d] for each (new, parent) local slot pair of `copies`, all
+/// parents read before any is written (a particle may be the parent of one and take another's
+/// place: a removal renaming the particles at a split lattice point).
+inline void CopyParentEntries(PetscScalar *values, const std::vector<std::array<PetscInt, 2>> &copies) {
+  std::vector<PetscScalar> parents(3 * copies.size());
+  for (size_t n = 0; n < copies.size(); ++n)
+    for (int d = 0; d < 3; ++d)
+      parents[3 * n + d] = values[3 * copies[n][1] + d];
+  for (size_t n = 0; n < copies.size(); ++n)
+    for (int d = 0; d < 3; ++d)
+      values[3 * copies[n][0] + d] = parents[3 * n + d];
+}
+
 class DistributedLattice {
 public:
   DistributedLattice() = default;
@@ -80,14 +93,17 @@ public:
     std::vector<PetscInt>
         particles; ///< local slots of the particles some removed cell used and others still do
     std::vector<PetscInt> dropped; ///< local slots of the particles no cell uses any more
+    std::vector<std::array<PetscInt, 2>>
+        copies; ///< each particle made: its owned slot, its parent's local slot
   };
   /// Applies a removal in place (partition/removal_in_place.cpp): this lattice's copy removes the
-  /// cells; where the removal makes no particle (`applied`, the same on every rank: no split
-  /// lattice point's groups change), the local cells' arrays close up over the removed cells and
-  /// the particles no cell uses any more are dropped (their slots stay, as free slots: ParticleIds()
-  /// negative, out of the natural order). Vectors keep their layout; UpdateNaturalOrder must follow
-  /// before outputs. Where it makes particles, only the copy of the lattice changed: the
-  /// distributed lattice must be set up anew. Not collective.
+  /// cells; where the particles it makes (a split lattice point's groups of cells changed) fit the
+  /// spare slots of every rank (`applied`, the same on every rank), they take their slots, the
+  /// corners of the cells reached change, the local cells' arrays close up over the removed cells
+  /// and the particles no cell uses any more are dropped (their slots stay, as free slots:
+  /// ParticleIds() negative, out of the natural order). Vectors keep their layout;
+  /// UpdateNaturalOrder must follow before outputs. Where they do not fit, only the copy of the
+  /// lattice changed: the distributed lattice must be set up anew. Not collective.
   PetscErrorCode ApplyRemoval(const std::vector<GlobalId> &cells, bool &applied, Lattice::Removal &removal,
                               RemovalUpdate &update);
   /// After ApplyRemoval: the cells per rank of Quality() counted anew. Collective.
@@ -201,6 +217,14 @@ private:
   PetscInt PlaceSplitParticle(GlobalId id, int owner);
   /// The rank owning split particle `id` (that of its owner cell).
   int SplitParticleOwner(GlobalId id) const;
+  /// Whether the new split particles of `particles` (new id, parent) fit every rank's spare slots.
+  bool ParticlesFit(const std::vector<std::array<GlobalId, 2>> &particles) const;
+  /// The new particles take their slots (a split particle its owner's next slot, a lattice point
+  /// its own); copies gets each new owned one's slot and its parent's local slot.
+  PetscErrorCode PlaceParticles(const std::vector<std::array<GlobalId, 2>> &particles,
+                                std::vector<std::array<PetscInt, 2>> &copies);
+  /// The corners of the local cells `cells` set to the particles the lattice gives them now.
+  PetscErrorCode UpdateCorners(const std::vector<PetscInt> &cells);
 
   MPI_Comm comm_ = MPI_COMM_NULL;
   PetscMPIInt rank_ = 0, size_ = 1;

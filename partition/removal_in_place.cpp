@@ -27,15 +27,17 @@ PetscErrorCode DistributedLattice::ApplyRemoval(const std::vector<GlobalId> &cel
   PetscFunctionBeginUser;
   removal = lattice_.RemoveCellsReporting(cells);
   update = RemovalUpdate{};
-  applied = reserve_spare_slots_ && !removal.renamed;
+  applied = reserve_spare_slots_ && ParticlesFit(removal.made);
   if (!applied) PetscFunctionReturn(PETSC_SUCCESS);
   for (GlobalId id : removal.cells)
     if (const PetscInt c = LocalCell(id); c >= 0) update.removed.push_back(c);
   for (GlobalId id : removal.reached)
     if (const PetscInt c = LocalCell(id); c >= 0) update.reached.push_back(c);
+  PetscCall(PlaceParticles(removal.made, update.copies));
   for (GlobalId id : removal.particles)
     if (const PetscInt p = LocalSlot(id); p >= 0) update.particles.push_back(p);
   std::sort(update.particles.begin(), update.particles.end());
+  if (!removal.made.empty()) PetscCall(UpdateCorners(update.reached));
   // the cells' arrays closed up over the removed cells (in order: the lattice order stays)
   update.cell_map.resize(cell_ids_.size());
   PetscInt next = 0;
@@ -61,6 +63,9 @@ PetscErrorCode DistributedLattice::ApplyRemoval(const std::vector<GlobalId> &cel
     }
   }
   std::sort(update.dropped.begin(), update.dropped.end());
+  // a particle made with a lattice point's id keeps a particle that was there (its group gone)
+  for (const auto &particle : removal.made)
+    global_particle_count_ += particle[0] >= lattice_.GridPointCount();
   global_particle_count_ -= (GlobalId)removal.dropped.size();
   natural_stale_ = true;
   // the natural cell order is built anew at the next output

@@ -82,13 +82,57 @@ int DistributedLattice::SplitParticleOwner(GlobalId id) const {
 }
 
 bool DistributedLattice::SeparationFits(const Lattice::Separation &separation) const {
-  if (!reserve_spare_slots_) return false;
+  return reserve_spare_slots_ && ParticlesFit(separation.particles);
+}
+
+bool DistributedLattice::ParticlesFit(const std::vector<std::array<GlobalId, 2>> &particles) const {
   std::vector<PetscInt> added(size_, 0);
-  for (const auto &particle : separation.particles)
-    ++added[SplitParticleOwner(particle[0])];
+  for (const auto &particle : particles)
+    if (particle[0] >= lattice_.GridPointCount()) ++added[SplitParticleOwner(particle[0])];
   for (int r = 0; r < size_; ++r)
     if (regions_[r].used + added[r] > regions_[r].capacity) return false;
   return true;
+}
+
+PetscErrorCode DistributedLattice::PlaceParticles(const std::vector<std::array<GlobalId, 2>> &particles,
+                                                  std::vector<std::array<PetscInt, 2>> &copies) {
+  PetscFunctionBeginUser;
+  for (const auto &particle : particles) {
+    PetscInt slot;
+    bool owned;
+    if (particle[0] < lattice_.GridPointCount()) { // a lattice point's slot, kept since the set-up
+      slot = LocalSlot(particle[0]);
+      owned = slot >= 0 && slot < owned_count_;
+    } else {
+      const int owner = SplitParticleOwner(particle[0]);
+      slot = PlaceSplitParticle(particle[0], owner);
+      owned = owner == rank_;
+    }
+    if (!owned) continue;
+    const PetscInt parent = LocalSlot(particle[1]);
+    PetscCheck(parent >= 0, PETSC_COMM_SELF, PETSC_ERR_PLIB,
+               "the parent of particle %" PetscInt64_FMT " is not a particle of this rank",
+               (PetscInt64)particle[0]);
+    copies.push_back({slot, parent});
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode DistributedLattice::UpdateCorners(const std::vector<PetscInt> &cells) {
+  PetscFunctionBeginUser;
+  for (PetscInt c : cells) {
+    const std::array<GlobalId, 3> index = lattice_.CellIndex(cell_ids_[c]);
+    const std::array<GlobalId, 8> particles = lattice_.CornerParticles(index[0], index[1], index[2]);
+    for (int a = 0; a < 8; ++a) {
+      PetscInt &corner = cell_corners_[8 * c + a];
+      if (particle_ids_[corner] == particles[a]) continue;
+      corner = LocalSlot(particles[a]);
+      PetscCheck(corner >= 0, PETSC_COMM_SELF, PETSC_ERR_PLIB,
+                 "particle %" PetscInt64_FMT " of a local cell is not a particle of this rank",
+                 (PetscInt64)particles[a]);
+    }
+  }
+  PetscFunctionReturn(PETSC_SUCCESS);
 }
 
 PetscInt DistributedLattice::PlaceSplitParticle(GlobalId id, int owner) {
@@ -129,17 +173,7 @@ PetscErrorCode DistributedLattice::ApplySeparation(const std::vector<GlobalId> &
   update = SeparationUpdate{};
   applied = SeparationFits(separation);
   if (!applied) PetscFunctionReturn(PETSC_SUCCESS);
-  for (const auto &particle : separation.particles) {
-    const int owner = SplitParticleOwner(particle[0]);
-    const PetscInt slot = PlaceSplitParticle(particle[0], owner);
-    if (owner == rank_) {
-      const PetscInt parent = LocalSlot(particle[1]);
-      PetscCheck(parent >= 0, PETSC_COMM_SELF, PETSC_ERR_PLIB,
-                 "the parent of particle %" PetscInt64_FMT " is not a particle of this rank",
-                 (PetscInt64)particle[0]);
-      update.copies.push_back({slot, parent});
-    }
-  }
+  PetscCall(PlaceParticles(separation.particles, update.copies));
   for (const auto &particle : separation.particles)
     for (GlobalId id : {particle[0], particle[1]}) {
       const PetscInt slot = LocalSlot(id);
@@ -148,21 +182,9 @@ PetscErrorCode DistributedLattice::ApplySeparation(const std::vector<GlobalId> &
   std::sort(update.particles.begin(), update.particles.end());
   update.particles.erase(std::unique(update.particles.begin(), update.particles.end()),
                          update.particles.end());
-  for (GlobalId id : separation.cells) {
-    const PetscInt c = LocalCell(id);
-    if (c < 0) continue;
-    update.cells.push_back(c);
-    const std::array<GlobalId, 3> index = lattice_.CellIndex(id);
-    const std::array<GlobalId, 8> particles = lattice_.CornerParticles(index[0], index[1], index[2]);
-    for (int a = 0; a < 8; ++a) {
-      PetscInt &corner = cell_corners_[8 * c + a];
-      if (particle_ids_[corner] == particles[a]) continue;
-      corner = LocalSlot(particles[a]);
-      PetscCheck(corner >= 0, PETSC_COMM_SELF, PETSC_ERR_PLIB,
-                 "particle %" PetscInt64_FMT " of a local cell is not a particle of this rank",
-                 (PetscInt64)particles[a]);
-    }
-  }
+  for (GlobalId id : separation.cells)
+    if (const PetscInt c = LocalCell(id); c >= 0) update.cells.push_back(c);
+  PetscCall(UpdateCorners(update.cells));
   global_particle_count_ += (GlobalId)separation.particles.size();
   natural_stale_ = true;
   PetscFunctionReturn(PETSC_SUCCESS);

@@ -4,10 +4,10 @@
 // beside an earlier removal, cells near a slit), the forces, energies and lumped masses of the
 // model edited in place agree within round-off with those of a model set up on the changed
 // lattice, and the particles are the same. A separation after the removals is applied in place on
-// the edited model as well. A removal that changes the particles of a split lattice point is not
-// applied in place (it makes particles): set up anew. Compared in the natural particle order, at
-// positions perturbed from rest by a function of each particle's id. Run under mpirun at 1, 2, 3
-// and 4 ranks.
+// the edited model as well, and so is a removal that changes the particles of a split lattice
+// point (it makes particles: they take spare slots, or their point's, each from its parent).
+// Compared in the natural particle order, at positions perturbed from rest by a function of each
+// particle's id. Run under mpirun at 1, 2, 3 and 4 ranks.
 #include "simulation/force_model.hpp"
 
 #include "common/petsc_compat.hpp"
@@ -33,6 +33,7 @@ std::vector<GlobalId> CellBlock(const Lattice &lattice, std::array<GlobalId, 3> 
 struct Change {
   const char *name;
   std::vector<GlobalId> cells, faces; ///< removed, separated
+  bool makes_particles = false;       ///< a removal expected to make particles
 };
 
 // One change applied in place where it can (else the model set up anew on the same partition),
@@ -45,14 +46,14 @@ PetscErrorCode ApplyAndCompare(const Change &change, Lattice &lattice,
   const double h = lattice.Spacing();
   PetscFunctionBeginUser;
   bool applied = true;
-  size_t dropped = 0;
+  size_t dropped = 0, made = 0;
   if (!change.cells.empty()) {
     Lattice::Removal removal;
     DistributedLattice::RemovalUpdate update;
     lattice.RemoveCells(change.cells);
     PetscCall(distributed->ApplyRemoval(change.cells, applied, removal, update));
     if (applied) PetscCall(model->ApplyRemoval(update));
-    dropped = removal.dropped.size();
+    dropped = removal.dropped.size(), made = removal.made.size();
   } else {
     Lattice::Separation separation;
     DistributedLattice::SeparationUpdate update;
@@ -90,13 +91,14 @@ PetscErrorCode ApplyAndCompare(const Change &change, Lattice &lattice,
   const bool same_particles = distributed->GlobalParticleCount() == fresh_lattice.GlobalParticleCount() &&
                               distributed->GlobalCellCount() == fresh_lattice.GlobalCellCount() &&
                               edited_size == rebuilt_size;
-  ok = same_particles && force < 1e-12 && mass < 1e-14 && energy < 1e-12;
-  PetscCall(PetscPrintf(PETSC_COMM_WORLD,
-                        "%s: %lld cells, %lld particles (%zu dropped), %s; against a set-up: forces %.2g, "
-                        "masses %.2g, energy %.2g: %s\n",
-                        change.name, (long long)distributed->GlobalCellCount(),
-                        (long long)distributed->GlobalParticleCount(), dropped,
-                        applied ? "in place" : "set up anew", force, mass, energy, ok ? "ok" : "FAILED"));
+  ok = same_particles && force < 1e-12 && mass < 1e-14 && energy < 1e-12 && applied &&
+       (made > 0) == change.makes_particles;
+  PetscCall(PetscPrintf(
+      PETSC_COMM_WORLD,
+      "%s: %lld cells, %lld particles (%zu dropped, %zu made), %s; against a set-up: forces "
+      "%.2g, masses %.2g, energy %.2g: %s\n",
+      change.name, (long long)distributed->GlobalCellCount(), (long long)distributed->GlobalParticleCount(),
+      dropped, made, applied ? "in place" : "set up anew", force, mass, energy, ok ? "ok" : "FAILED"));
   Destroy(edited);
   Destroy(rebuilt);
   PetscFunctionReturn(PETSC_SUCCESS);
@@ -117,7 +119,7 @@ PetscErrorCode RunTest(int &failures) {
       {"a corner of the box", CellBlock(lattice, {0, 0, 0}, {2, 2, 8}), {}},
       {"slit y = 8 (z 2 to 8, x 1 to 7) after the removals", {}, Slit(lattice, 1, 8, {2, 18}, {1, 7})},
       {"cells on the slit's plane beyond its end", CellBlock(lattice, {15, 7, 1}, {17, 9, 3}), {}},
-      {"cells across the slit (its particles change)", CellBlock(lattice, {3, 7, 2}, {5, 9, 4}), {}},
+      {"cells across the slit (its particles change)", CellBlock(lattice, {3, 7, 2}, {5, 9, 4}), {}, true},
       {"the top row", CellBlock(lattice, {0, 0, 7}, {20, 10, 8}), {}},
   };
   failures = 0;

@@ -21,7 +21,9 @@
    step (written before the removal) removes the same cells and ends bitwise where the continuous
    run ends. The removal is applied in place (implicit_volume and verlet) and agrees within 1e-10
    with the same run setting the system up anew; restarts from checkpoints before and after an
-   in-place removal end bitwise. The static version (runs/topology/resection_static.yaml, removal after the load step
+   in-place removal end bitwise. Cells removed across the cut bar's cut (the particles at its
+   points change) in place under Verlet, implicit_volume and alpha2: within 1e-10 of the runs set
+   up anew. The static version (runs/topology/resection_static.yaml, removal after the load step
    at half the load): base reactions of half and all the weight of the cells left.
 4. Rebalancing: a resection that leaves one of 2 ranks with half its cells partitions the cells
    anew; a cut keeps the partition; a restart after the rebalance is bitwise.
@@ -358,6 +360,28 @@ def check_resection_in_place(mpiexec, mss, work, scene, in_place, removed):
             fail("the restart from %s differs from the continuous run" % checkpoint)
 
 
+def check_resection_across_cut(mpiexec, mss, work):
+    """Cells removed across the cut of the cut bar (at t = 0.2 s, at the top of the cut plane): the
+    particles at the cut's points change (a group of cells loses its lowest cell, and the two sides
+    swap ids at a point), applied in place under Verlet, implicit_volume and alpha2, within 1e-10
+    of the same runs set up anew at each change, at 2 ranks."""
+    scene = os.path.join(SCENES, "cut_bar.yaml")
+    options = ["-removes", "notch", "-remove_notch_time", "0.2", "-remove_notch_shape", "box",
+               "-remove_notch_half_extents", "0.004,0.004,0.004", "-remove_notch_position", "0.031,0.01,0.02",
+               "-ts_max_time", "0.3"]
+    for integrator in ("verlet", "implicit_volume", "alpha2"):
+        directories = []
+        for in_place in ("true", "false"):
+            directory = os.path.join(work, "resection-across-cut-%s-%s" % (integrator, in_place))
+            run(mpiexec, mss, 2, scene, directory, options + ["-ts_type", integrator, "-topology_in_place", in_place])
+            directories.append(directory)
+        t = summary(directories[0])["topology"]
+        if t["in_place"] != t["events"] or t["removed_cells"] == 0:
+            fail("%s: the removal across the cut was not applied in place" % integrator)
+        compare(directories[0], directories[1], 0.003,
+                "removal across the cut with %s, in place vs set up anew" % integrator)
+
+
 def check_static_resection(mpiexec, mss, work):
     """A static resection (runs/topology/resection_static.yaml): after the load step at half the load
     the pocket is removed and the equilibrium solved again; the base reaction is half, then all of
@@ -529,6 +553,7 @@ def main():
     check_implicit(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)
     check_resection(mpiexec, mss, work)
+    check_resection_across_cut(mpiexec, mss, work)
     check_static_resection(mpiexec, mss, work)
     check_rebalance(mpiexec, mss, work)
     check_labels(mpiexec, mss, work)

@@ -145,9 +145,7 @@ PetscErrorCode ToolContact::ChangeSurface(Vec mass, const std::vector<PetscInt> 
     PetscCall(VecGhostUpdateEnd(entry.second, INSERT_VALUES, SCATTER_FORWARD));
     PetscCall(VecGhostGetLocalForm(entry.second, &local));
     PetscCall(VecGetArray(local, &v));
-    for (const auto &copy : copies)
-      for (int d = 0; d < 3; ++d)
-        v[3 * copy[0] + d] = v[3 * copy[1] + d];
+    CopyParentEntries(v, copies);
     PetscCall(VecRestoreArray(local, &v));
     PetscCall(VecGhostRestoreLocalForm(entry.second, &local));
   }

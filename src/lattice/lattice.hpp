@@ -112,14 +112,15 @@ public:
   /// SeparateFaces, telling what changed.
   Separation SeparateFacesReporting(const std::vector<GlobalId> &faces);
   /// What a removal changed: the cells it removed (increasing), the existing cells within one cell
-  /// of one of them (increasing: the only cells whose class or owned springs can have changed),
-  /// the particles at a corner of a removed cell that some cell still uses (their masses change)
-  /// and those no cell uses any more (dropped), increasing. `renamed`: some existing cell's corner
-  /// particle changed (a split lattice point whose groups of cells changed): then the removal made
-  /// particles, which an in-place removal does not.
+  /// of one of them (increasing: the only cells whose class, owned springs or corner particles can
+  /// have changed), the particles at a corner of a removed cell that some cell still uses (their
+  /// masses change) and those no cell uses any more (dropped), increasing; and the particles it
+  /// made, each with the particle its cells used before (increasing ids): at a split lattice point
+  /// a group of cells that lost its lowest cell, or fell apart, takes a new id (the point's own
+  /// where the group of the point's lowest cell is gone).
   struct Removal {
     std::vector<GlobalId> cells, reached, particles, dropped;
-    bool renamed = false;
+    std::vector<std::array<GlobalId, 2>> made; ///< (new id, parent id)
   };
   /// RemoveCells, telling what changed.
   Removal RemoveCellsReporting(const std::vector<GlobalId> &cells);

@@ -112,7 +112,7 @@ Lattice::Removal Lattice::RemoveCellsReporting(const std::vector<GlobalId> &cell
     const std::array<GlobalId, 8> after = around(points[n]);
     for (int slot = 0; slot < 8; ++slot) {
       if (after[slot] < 0) continue;
-      removal.renamed = removal.renamed || after[slot] != before[n][slot];
+      if (after[slot] != before[n][slot]) removal.made.push_back({after[slot], before[n][slot]});
       removal.particles.push_back(after[slot]);
     }
     for (int slot = 0; slot < 8; ++slot)
@@ -123,6 +123,11 @@ Lattice::Removal Lattice::RemoveCellsReporting(const std::vector<GlobalId> &cell
     std::sort(list->begin(), list->end());
     list->erase(std::unique(list->begin(), list->end()), list->end());
   }
+  // a group's cells all had one particle and all get the same new one: one parent per new id
+  std::sort(removal.made.begin(), removal.made.end());
+  removal.made.erase(std::unique(removal.made.begin(), removal.made.end(),
+                                 [](const auto &a, const auto &b) { return a[0] == b[0]; }),
+                     removal.made.end());
   for (GlobalId cell : removal.cells) {
     const std::array<GlobalId, 3> c = CellIndex(cell);
     for (GlobalId k = c[2] - 1; k <= c[2] + 1; ++k)

@@ -186,6 +186,8 @@ private:
   /// The lumped mass of each of the local `particles` from the cells around its lattice point
   /// that use it (owned and ghost entries alike, no communication).
   PetscErrorCode SetSplitPointMasses(const std::vector<PetscInt> &particles);
+  /// The reference positions of the given local slots: their lattice points'.
+  PetscErrorCode SetRestPositions(const std::vector<PetscInt> &particles);
   /// Material index of every label (0 for labels absent from the lattice).
   std::vector<std::uint16_t> LabelMaterials() const;
 

@@ -72,6 +72,7 @@ PetscErrorCode ForceModel::ApplyRemoval(const DistributedLattice::RemovalUpdate 
   CloseUpCells(update.cell_map);
   ClassifyReached(Renumbered(moved, update.cell_map), Renumbered(update.reached, update.cell_map));
   PetscCall(SetSplitPointMasses(update.particles));
+  PetscCall(SetRestPositions(update.particles)); // the particles made stand at their point
   Vec local;
   PetscScalar *mass;
   PetscCall(VecGhostGetLocalForm(mass_, &local));

@@ -185,13 +185,18 @@ PetscErrorCode ForceModel::ApplySeparation(const DistributedLattice::SeparationU
   if (!update.cells.empty()) SeparateCells(update.cells);
   assembly_rounds_ = AssemblyRounds{}; // the new particles' rounds: computed at the next assembly
   PetscCall(SetSplitPointMasses(update.particles));
-  // the new particles stand where their lattice point is, at rest
+  PetscCall(SetRestPositions(update.particles)); // the new particles stand at their point, at rest
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
+PetscErrorCode ForceModel::SetRestPositions(const std::vector<PetscInt> &particles) {
+  PetscFunctionBeginUser;
   Vec local;
   PetscScalar *reference;
   PetscCall(VecGhostGetLocalForm(reference_, &local));
   PetscCall(VecGetArray(local, &reference));
   const mss::Lattice &grid = lattice_->GetLattice();
-  for (PetscInt p : update.particles) {
+  for (PetscInt p : particles) {
     const std::array<GlobalId, 3> point = grid.ParticleIndex(lattice_->ParticleIds()[p]);
     const std::array<double, 3> x = grid.ParticlePosition(point[0], point[1], point[2]);
     for (int d = 0; d < 3; ++d)

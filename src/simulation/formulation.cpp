@@ -26,7 +26,7 @@ Formulation::~Formulation() {
   VecDestroy(&forces_);
 }
 
-PetscErrorCode Formulation::CopyParentStates(TS ts, const DistributedLattice::SeparationUpdate &update) {
+PetscErrorCode Formulation::CopyParentStates(TS ts, const std::vector<std::array<PetscInt, 2>> &copies) {
   Vec state, x_local, v_local;
   PetscScalar *u, *x, *v;
   PetscFunctionBeginUser;
@@ -38,11 +38,13 @@ PetscErrorCode Formulation::CopyParentStates(TS ts, const DistributedLattice::Se
   PetscCall(VecGhostGetLocalForm(velocity_, &v_local));
   PetscCall(VecGetArray(x_local, &x));
   PetscCall(VecGetArray(v_local, &v));
-  for (const auto &copy : update.copies)
+  CopyParentEntries(x, copies);
+  CopyParentEntries(v, copies);
+  for (const auto &copy : copies) // the new particles are owned
     for (int d = 0; d < 3; ++d) {
-      const PetscInt to = 3 * copy[0] + d, from = 3 * copy[1] + d;
-      u[to] = x[to] = x[from];
-      u[coordinates_ + to] = v[to] = v[from];
+      const PetscInt to = 3 * copy[0] + d;
+      u[to] = x[to];
+      u[coordinates_ + to] = v[to];
     }
   PetscCall(VecRestoreArray(v_local, &v));
   PetscCall(VecRestoreArray(x_local, &x));

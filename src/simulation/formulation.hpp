@@ -93,7 +93,7 @@ protected:
   /// After an in-place separation, with LoadState done: each new owned particle takes its parent's
   /// position and velocity in the packed state U = [x; v] of ts, Positions() and Velocity() (a
   /// ghost parent's velocity after one ghost exchange).
-  PetscErrorCode CopyParentStates(TS ts, const DistributedLattice::SeparationUpdate &update);
+  PetscErrorCode CopyParentStates(TS ts, const std::vector<std::array<PetscInt, 2>> &copies);
   /// After an in-place removal: the dropped particles' positions and velocities set to 0 in U of
   /// ts, Positions() and Velocity().
   PetscErrorCode ClearDroppedStates(TS ts, const DistributedLattice::RemovalUpdate &update);

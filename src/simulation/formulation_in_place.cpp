@@ -19,9 +19,7 @@ PetscErrorCode EditParticleVector(Vec vector, const std::vector<std::array<Petsc
   PetscCall(VecGhostUpdateEnd(vector, INSERT_VALUES, SCATTER_FORWARD));
   PetscCall(VecGhostGetLocalForm(vector, &local));
   PetscCall(VecGetArray(local, &v));
-  for (const auto &copy : copies)
-    for (int d = 0; d < 3; ++d)
-      v[3 * copy[0] + d] = v[3 * copy[1] + d];
+  CopyParentEntries(v, copies);
   for (PetscInt p : dropped)
     for (int d = 0; d < 3; ++d)
       v[3 * p + d] = 0;
@@ -37,7 +35,7 @@ PetscErrorCode Formulation::ApplySeparation(TS ts, const DistributedLattice::Sep
 }
 
 PetscErrorCode Formulation::ApplyRemoval(TS ts, const DistributedLattice::RemovalUpdate &update) {
-  return CarryState(ts, {}, update.dropped);
+  return CarryState(ts, update.copies, update.dropped);
 }
 
 PetscErrorCode Formulation::CarryState(TS ts, const std::vector<std::array<PetscInt, 2>> &copies,

@@ -69,7 +69,10 @@ PetscErrorCode MechanicalSystem::ApplySeparation(const DistributedLattice::Separ
 PetscErrorCode MechanicalSystem::ApplyRemoval(const DistributedLattice::RemovalUpdate &update) {
   PetscFunctionBeginUser;
   PetscCall(model_.ApplyRemoval(update));
-  std::vector<PetscInt> owned;
+  std::vector<PetscInt> added, owned; // new split particles (in new slots), dropped owned ones
+  for (const auto &copy : update.copies)
+    if (Lattice().ParticleIds()[copy[0]] >= Lattice().GetLattice().GridPointCount()) added.push_back(copy[0]);
+  PetscCall(conditions_.AddParticles(added));
   for (PetscInt p : update.dropped)
     if (p < Lattice().OwnedCount()) owned.push_back(p);
   PetscCall(conditions_.DropParticles(owned));

@@ -33,7 +33,7 @@ PetscErrorCode RemovalUnbalances(const DistributedLattice &lattice, const std::v
 PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulation &formulation) {
   PetscFunctionBeginUser;
   if (!scene_.topology_in_place || !distributed_->HasSpareSlots()) PetscFunctionReturn(PETSC_SUCCESS);
-  bool unbalanced = false;
+  bool unbalanced = false; // (removals that make particles whose slots are used up: set up anew too)
   if (!change.removed_cells.empty())
     PetscCall(RemovalUnbalances(*distributed_, change.removed_cells, unbalanced));
   if (unbalanced) PetscFunctionReturn(PETSC_SUCCESS); // ChangeTopology partitions anew
@@ -50,6 +50,7 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulat
       removed = lattice_.RemoveCells(change.removed_cells);
       PetscCall(system_->ApplyRemoval(update));
       PetscCall(formulation.ApplyRemoval(ts, update));
+      copies = update.copies;
       PetscCall(distributed_->CountCells());
       removed_in_place_ = true;
       change.removed_cells.clear();
@@ -63,7 +64,7 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulat
       lattice_.SeparateFaces(change.separated_faces);
       PetscCall(system_->ApplySeparation(update));
       PetscCall(formulation.ApplySeparation(ts, update));
-      copies = update.copies;
+      copies.insert(copies.end(), update.copies.begin(), update.copies.end());
       cut = change.cut_faces, torn = change.torn_faces;
       change.separated_faces.clear();
       change.cut_faces = change.torn_faces = 0;

@@ -87,7 +87,7 @@ public:
   // a restart.
   PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) override {
     PetscFunctionBeginUser;
-    PetscCall(CopyParentStates(ts, update));
+    PetscCall(CopyParentStates(ts, update.copies));
     PetscCall(pressure_.Rebuild());
     start_valid_ = false;
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -98,6 +98,7 @@ public:
   // evaluated afresh.
   PetscErrorCode ApplyRemoval(TS ts, const DistributedLattice::RemovalUpdate &update) override {
     PetscFunctionBeginUser;
+    PetscCall(CopyParentStates(ts, update.copies)); // before the parents may be dropped
     PetscCall(ClearDroppedStates(ts, update));
     PetscCall(pressure_.RemoveCells(update.cell_map));
     for (Vec *vector : {&residual_, &correction_}) {
