@@ -46,6 +46,11 @@ inline void CopyParentEntries(PetscScalar *values, const std::vector<std::array<
       values[3 * copies[n][0] + d] = parents[3 * n + d];
 }
 
+/// The same on a ghosted particle vector (block size 3), ghosts made current first (a parent may
+/// be a ghost), and the entries of the `dropped` local slots set to 0.
+PetscErrorCode CarryParticleEntries(Vec vector, const std::vector<std::array<PetscInt, 2>> &copies,
+                                    const std::vector<PetscInt> &dropped);
+
 class DistributedLattice {
 public:
   DistributedLattice() = default;

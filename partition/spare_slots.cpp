@@ -6,6 +6,24 @@
 
 namespace mss {
 
+PetscErrorCode CarryParticleEntries(Vec vector, const std::vector<std::array<PetscInt, 2>> &copies,
+                                    const std::vector<PetscInt> &dropped) {
+  Vec local;
+  PetscScalar *v;
+  PetscFunctionBeginUser;
+  PetscCall(VecGhostUpdateBegin(vector, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGhostUpdateEnd(vector, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(VecGhostGetLocalForm(vector, &local));
+  PetscCall(VecGetArray(local, &v));
+  CopyParentEntries(v, copies);
+  for (PetscInt p : dropped)
+    for (int d = 0; d < 3; ++d)
+      v[3 * p + d] = 0;
+  PetscCall(VecRestoreArray(local, &v));
+  PetscCall(VecGhostRestoreLocalForm(vector, &local));
+  PetscFunctionReturn(PETSC_SUCCESS);
+}
+
 PetscInt SpareCapacity(PetscInt lattice_points, PetscInt split_particles) {
   return std::max<PetscInt>({64, lattice_points / 32, 2 * split_particles});
 }

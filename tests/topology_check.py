@@ -24,13 +24,13 @@
    in-place removal end bitwise. Cells removed across the cut bar's cut (the particles at its
    points change) in place under Verlet, implicit_volume and alpha2: within 1e-10 of the runs set
    up anew. The static version (runs/topology/resection_static.yaml, removal after the load step
-   at half the load): base reactions of half and all the weight of the cells left.
+   at half the load, in place): base reactions of half and all the weight of the cells left.
 4. Rebalancing: a resection that leaves one of 2 ranks with half its cells partitions the cells
    anew; a cut keeps the partition; a restart after the rebalance is bitwise.
    A resection in a label map counts each label's cells left (a label without cells: V/V0 null).
 5. Tearing (runs/topology/tear_strip.yaml, and quasi-statically tear_strip_static.yaml): the first
    face to tear is the one at the notch's root, the tear runs through the whole ligament (9
-   faces), and 1 and 2 ranks agree within 1e-10.
+   faces), every tear applied in place, and 1 and 2 ranks agree within 1e-10.
 6. The live loop (runs/tools/live_probe.yaml with runs/tools/tool_client.py) goes on across a
    resection: every sample is answered. A live blade (runs/topology/live_incision.yaml) driven
    along a circle by the client cuts the same circular incision at 1 and 2 ranks.
@@ -396,6 +396,8 @@ def check_static_resection(mpiexec, mss, work):
     if s["status"] != "ok" or s["cells"] != 744 or abs(reactions[1.0] / weight - 1) > 1e-6 or \
             abs(reactions[0.5] / (0.5 * weight) - 1) > 1e-6:
         fail("the static resection's reactions are not the weight of the cells left")
+    if s["topology"]["in_place"] != 1:
+        fail("the static resection was not applied in place")
     compare(directories[0], directories[1], 1e-3, "static resection 1 vs 2 ranks")
 
 
@@ -454,9 +456,12 @@ def check_tearing(mpiexec, mss, work):
     for name in ("tear_strip", "tear_strip_static"):
         directories = run_at(mpiexec, mss, work, name, (1, 2), [])
         s = summary(directories[0])
-        print("%s: %d faces torn in %d events" % (name, s["topology"]["torn_faces"], s["topology"]["events"]))
+        print("%s: %d faces torn in %d events, %d in place" % (name, s["topology"]["torn_faces"],
+                                                                s["topology"]["events"], s["topology"]["in_place"]))
         if s["status"] != "ok" or s["topology"]["torn_faces"] != 9:
             fail("%s: the tear should run through the 9 rows below the notch" % name)
+        if s["topology"]["in_place"] != s["topology"]["events"]:
+            fail("%s: the tears were not applied in place" % name)
         # mesh 1: the notch; mesh 2: the first tear
         with h5py.File(os.path.join(directories[0], "frames", "mesh-2.h5"), "r") as f:
             first = f["separated_face_id"][...]

@@ -57,6 +57,16 @@ PetscErrorCode PreStep(TS ts) {
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
+// A dynamic run's state through a change in place: the formulation's.
+StateCarrier FormulationCarrier(TS ts, Formulation &formulation) {
+  return {[ts, &formulation](const DistributedLattice::RemovalUpdate &update) {
+            return formulation.ApplyRemoval(ts, update);
+          },
+          [ts, &formulation](const DistributedLattice::SeparationUpdate &update) {
+            return formulation.ApplySeparation(ts, update);
+          }};
+}
+
 // After every step: the formulation's own update, then the monitors in order; a message stops TSSolve.
 PetscErrorCode PostStep(TS ts) {
   DynamicRun &run = RunOf(ts);
@@ -96,7 +106,7 @@ PetscErrorCode PostStep(TS ts) {
     // removals in place, is set up anew: as a restart from that checkpoint does.
     const bool checkpointed = s.CheckpointStep() == step;
     if (!run.change.Empty() && !(checkpointed && (s.RemovedInPlace() || !run.change.removed_cells.empty())))
-      PetscCall(s.ChangeInPlace(run.change, ts, *run.formulation));
+      PetscCall(s.ChangeInPlace(run.change, time, FormulationCarrier(ts, *run.formulation)));
     run.change.set_up_anew = checkpointed && s.RemovedInPlace() && !last;
     if (!run.change.Empty() || run.change.set_up_anew) // the segment ends: ApplyChange applies it
       PetscCall(TSSetConvergedReason(ts, TS_CONVERGED_USER));

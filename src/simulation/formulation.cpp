@@ -26,52 +26,31 @@ Formulation::~Formulation() {
   VecDestroy(&forces_);
 }
 
-PetscErrorCode Formulation::CopyParentStates(TS ts, const std::vector<std::array<PetscInt, 2>> &copies) {
+PetscErrorCode Formulation::CarryOwnStates(TS ts, const std::vector<std::array<PetscInt, 2>> &copies,
+                                           const std::vector<PetscInt> &dropped) {
   Vec state, x_local, v_local;
-  PetscScalar *u, *x, *v;
+  PetscScalar *u;
+  const PetscScalar *x, *v;
   PetscFunctionBeginUser;
-  PetscCall(VecGhostUpdateBegin(velocity_, INSERT_VALUES, SCATTER_FORWARD)); // parents may be ghosts
-  PetscCall(VecGhostUpdateEnd(velocity_, INSERT_VALUES, SCATTER_FORWARD));
+  PetscCall(CarryParticleEntries(positions_, copies, dropped));
+  PetscCall(CarryParticleEntries(velocity_, copies, dropped));
+  // U = [x; v] at the particles changed (owned), not a pass over every particle
   PetscCall(TSGetSolution(ts, &state));
   PetscCall(VecGetArray(state, &u));
   PetscCall(VecGhostGetLocalForm(positions_, &x_local));
   PetscCall(VecGhostGetLocalForm(velocity_, &v_local));
-  PetscCall(VecGetArray(x_local, &x));
-  PetscCall(VecGetArray(v_local, &v));
-  CopyParentEntries(x, copies);
-  CopyParentEntries(v, copies);
-  for (const auto &copy : copies) // the new particles are owned
-    for (int d = 0; d < 3; ++d) {
-      const PetscInt to = 3 * copy[0] + d;
-      u[to] = x[to];
-      u[coordinates_ + to] = v[to];
-    }
-  PetscCall(VecRestoreArray(v_local, &v));
-  PetscCall(VecRestoreArray(x_local, &x));
-  PetscCall(VecGhostRestoreLocalForm(velocity_, &v_local));
-  PetscCall(VecGhostRestoreLocalForm(positions_, &x_local));
-  PetscCall(VecRestoreArray(state, &u));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-PetscErrorCode Formulation::ClearDroppedStates(TS ts, const DistributedLattice::RemovalUpdate &update) {
-  Vec state, x_local, v_local;
-  PetscScalar *u, *x, *v;
-  PetscFunctionBeginUser;
-  PetscCall(TSGetSolution(ts, &state));
-  PetscCall(VecGetArray(state, &u));
-  PetscCall(VecGhostGetLocalForm(positions_, &x_local));
-  PetscCall(VecGhostGetLocalForm(velocity_, &v_local));
-  PetscCall(VecGetArray(x_local, &x));
-  PetscCall(VecGetArray(v_local, &v));
-  for (PetscInt p : update.dropped)
-    for (int d = 0; d < 3; ++d) {
-      const PetscInt q = 3 * p + d;
-      x[q] = v[q] = 0;
-      if (q < coordinates_) u[q] = u[coordinates_ + q] = 0;
-    }
-  PetscCall(VecRestoreArray(v_local, &v));
-  PetscCall(VecRestoreArray(x_local, &x));
+  PetscCall(VecGetArrayRead(x_local, &x));
+  PetscCall(VecGetArrayRead(v_local, &v));
+  auto store = [&](PetscInt p) {
+    for (int d = 0; d < 3 && 3 * p < coordinates_; ++d)
+      u[3 * p + d] = x[3 * p + d], u[coordinates_ + 3 * p + d] = v[3 * p + d];
+  };
+  for (const auto &copy : copies)
+    store(copy[0]);
+  for (PetscInt p : dropped)
+    store(p);
+  PetscCall(VecRestoreArrayRead(v_local, &v));
+  PetscCall(VecRestoreArrayRead(x_local, &x));
   PetscCall(VecGhostRestoreLocalForm(velocity_, &v_local));
   PetscCall(VecGhostRestoreLocalForm(positions_, &x_local));
   PetscCall(VecRestoreArray(state, &u));

@@ -90,13 +90,11 @@ public:
   PetscErrorCode RestoreCarriedState(TS ts);
 
 protected:
-  /// After an in-place separation, with LoadState done: each new owned particle takes its parent's
-  /// position and velocity in the packed state U = [x; v] of ts, Positions() and Velocity() (a
-  /// ghost parent's velocity after one ghost exchange).
-  PetscErrorCode CopyParentStates(TS ts, const std::vector<std::array<PetscInt, 2>> &copies);
-  /// After an in-place removal: the dropped particles' positions and velocities set to 0 in U of
-  /// ts, Positions() and Velocity().
-  PetscErrorCode ClearDroppedStates(TS ts, const DistributedLattice::RemovalUpdate &update);
+  /// After a change in place, with LoadState done: each new owned particle takes its parent's
+  /// position and velocity (all parents read first; a ghost parent's after one ghost exchange),
+  /// each dropped particle 0, in Positions(), Velocity() and the packed state U = [x; v] of ts.
+  PetscErrorCode CarryOwnStates(TS ts, const std::vector<std::array<PetscInt, 2>> &copies,
+                                const std::vector<PetscInt> &dropped);
   /// A change in place carried through the state a checkpoint holds (formulation_in_place.cpp):
   /// positions, velocities and the integrator's vectors (SaveState), each new particle's from its
   /// parent (copies: new owned slot, parent's local slot), the dropped particles' 0; then back

@@ -7,29 +7,6 @@
 
 namespace mss {
 
-namespace {
-
-/// The new particles' entries from their parents (ghosts made current first), the dropped ones 0.
-PetscErrorCode EditParticleVector(Vec vector, const std::vector<std::array<PetscInt, 2>> &copies,
-                                  const std::vector<PetscInt> &dropped) {
-  Vec local;
-  PetscScalar *v;
-  PetscFunctionBeginUser;
-  PetscCall(VecGhostUpdateBegin(vector, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(VecGhostUpdateEnd(vector, INSERT_VALUES, SCATTER_FORWARD));
-  PetscCall(VecGhostGetLocalForm(vector, &local));
-  PetscCall(VecGetArray(local, &v));
-  CopyParentEntries(v, copies);
-  for (PetscInt p : dropped)
-    for (int d = 0; d < 3; ++d)
-      v[3 * p + d] = 0;
-  PetscCall(VecRestoreArray(local, &v));
-  PetscCall(VecGhostRestoreLocalForm(vector, &local));
-  PetscFunctionReturn(PETSC_SUCCESS);
-}
-
-} // namespace
-
 PetscErrorCode Formulation::ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) {
   return CarryState(ts, update.copies, {});
 }
@@ -46,11 +23,11 @@ PetscErrorCode Formulation::CarryState(TS ts, const std::vector<std::array<Petsc
   PetscCall(SaveState(ts, integrator));
   std::map<std::string, Vec> vectors;
   for (const auto &entry : integrator.vectors) {
-    PetscCall(EditParticleVector(entry.second, copies, dropped));
+    PetscCall(CarryParticleEntries(entry.second, copies, dropped));
     vectors[entry.first] = entry.second;
   }
-  PetscCall(EditParticleVector(positions_, copies, dropped));
-  PetscCall(EditParticleVector(velocity_, copies, dropped));
+  PetscCall(CarryParticleEntries(positions_, copies, dropped));
+  PetscCall(CarryParticleEntries(velocity_, copies, dropped));
   PetscCall(StoreState(ts));
   // the integrator's own state goes back before the next step, as a restart's does (TSPostStep
   // restarts a multistep method whose solution a post-step hook changed)

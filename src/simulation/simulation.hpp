@@ -15,6 +15,7 @@
 #include "simulation/topology_events.hpp"
 
 #include <cmath>
+#include <functional>
 #include <map>
 #include <memory>
 
@@ -23,6 +24,14 @@ namespace mss {
 /// PETSc log stages of a run.
 struct RunStages {
   PetscLogStage setup = 0, solve = 0, output = 0;
+};
+
+/// What carries a run's state through a change applied in place (Simulation::ChangeInPlace): a
+/// dynamic run's formulation (Formulation::ApplyRemoval, ApplySeparation), a static run's
+/// positions.
+struct StateCarrier {
+  std::function<PetscErrorCode(const DistributedLattice::RemovalUpdate &)> removal;
+  std::function<PetscErrorCode(const DistributedLattice::SeparationUpdate &)> separation;
 };
 
 class Simulation {
@@ -68,7 +77,7 @@ public:
   /// `formulation`'s state are edited where the change reached; the run goes on with the same
   /// vectors and TS. What was applied leaves `change`; what is left there ChangeTopology must
   /// apply. Collective.
-  PetscErrorCode ChangeInPlace(TopologyChange &change, TS ts, Formulation &formulation);
+  PetscErrorCode ChangeInPlace(TopologyChange &change, double time, const StateCarrier &carrier);
   /// Whether the system was edited by a removal in place since it was set up: a restart would
   /// not build the same batches, so the run sets up anew at its next checkpoint
   /// (TopologyChange::set_up_anew).

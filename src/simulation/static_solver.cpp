@@ -180,8 +180,9 @@ PetscErrorCode CreateStaticSolver(StaticContext &c, Mat stiffness, Vec residual,
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 
-// After a converged load step: the resections due at this load (remove_NAME_time is a load
-// fraction here). Returns whether the topology changed (then applied: the system is new).
+// After a converged load step: the changes due at this load (remove_NAME_time is a load fraction
+// here), in place where they can be, else by setting the system up anew. Returns whether the
+// topology changed (the equilibrium is then solved again, with a new Newton matrix).
 PetscErrorCode ApplyStaticRemovals(Simulation &s, double load, PetscInt step, bool &changed) {
   PetscFunctionBeginUser;
   changed = false;
@@ -191,13 +192,22 @@ PetscErrorCode ApplyStaticRemovals(Simulation &s, double load, PetscInt step, bo
   TopologyChange change;
   PetscCall(s.Topology().Detect(s.System(), s.Positions(), load, change));
   if (change.Empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  changed = true;
+  Vec positions = s.Positions();
+  const StateCarrier carrier = {[positions](const DistributedLattice::RemovalUpdate &update) {
+                                  return CarryParticleEntries(positions, update.copies, update.dropped);
+                                },
+                                [positions](const DistributedLattice::SeparationUpdate &update) {
+                                  return CarryParticleEntries(positions, update.copies, {});
+                                }};
+  PetscCall(s.ChangeInPlace(change, load, carrier));
+  if (change.Empty()) PetscFunctionReturn(PETSC_SUCCESS);
   std::vector<std::pair<std::string, Vec>> vectors = {{"position", s.Positions()}};
   CheckpointHeader header;
   PetscCall(s.CheckpointState(load, step, 0.0, load, {}, header, vectors));
   PetscCall(s.ChangeTopology(change, header, vectors));
   for (size_t n = 1; n < vectors.size(); ++n)
     PetscCall(VecDestroy(&vectors[n].second));
-  changed = true;
   PetscFunctionReturn(PETSC_SUCCESS);
 }
 

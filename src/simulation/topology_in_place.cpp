@@ -30,7 +30,7 @@ PetscErrorCode RemovalUnbalances(const DistributedLattice &lattice, const std::v
 
 } // namespace
 
-PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulation &formulation) {
+PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, double time, const StateCarrier &carrier) {
   PetscFunctionBeginUser;
   if (!scene_.topology_in_place || !distributed_->HasSpareSlots()) PetscFunctionReturn(PETSC_SUCCESS);
   bool unbalanced = false; // (removals that make particles whose slots are used up: set up anew too)
@@ -49,7 +49,7 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulat
     if (applied) {
       removed = lattice_.RemoveCells(change.removed_cells);
       PetscCall(system_->ApplyRemoval(update));
-      PetscCall(formulation.ApplyRemoval(ts, update));
+      PetscCall(carrier.removal(update));
       copies = update.copies;
       PetscCall(distributed_->CountCells());
       removed_in_place_ = true;
@@ -63,7 +63,7 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulat
     if (applied) {
       lattice_.SeparateFaces(change.separated_faces);
       PetscCall(system_->ApplySeparation(update));
-      PetscCall(formulation.ApplySeparation(ts, update));
+      PetscCall(carrier.separation(update));
       copies.insert(copies.end(), update.copies.begin(), update.copies.end());
       cut = change.cut_faces, torn = change.torn_faces;
       change.separated_faces.clear();
@@ -83,8 +83,6 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, TS ts, Formulat
   counts.cut_faces += cut;
   counts.torn_faces += torn;
   counts.in_place_seconds += seconds;
-  PetscReal time;
-  PetscCall(TSGetTime(ts, &time));
   PetscCall(RecordTopology(time, seconds, false, true));
   PetscFunctionReturn(PETSC_SUCCESS);
 }

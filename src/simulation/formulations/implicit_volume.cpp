@@ -87,7 +87,7 @@ public:
   // a restart.
   PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) override {
     PetscFunctionBeginUser;
-    PetscCall(CopyParentStates(ts, update.copies));
+    PetscCall(CarryOwnStates(ts, update.copies, {}));
     PetscCall(pressure_.Rebuild());
     start_valid_ = false;
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -98,8 +98,7 @@ public:
   // evaluated afresh.
   PetscErrorCode ApplyRemoval(TS ts, const DistributedLattice::RemovalUpdate &update) override {
     PetscFunctionBeginUser;
-    PetscCall(CopyParentStates(ts, update.copies)); // before the parents may be dropped
-    PetscCall(ClearDroppedStates(ts, update));
+    PetscCall(CarryOwnStates(ts, update.copies, update.dropped));
     PetscCall(pressure_.RemoveCells(update.cell_map));
     for (Vec *vector : {&residual_, &correction_}) {
       PetscCall(VecDestroy(vector));

@@ -46,15 +46,14 @@ public:
 
   PetscErrorCode ApplySeparation(TS ts, const DistributedLattice::SeparationUpdate &update) override {
     PetscFunctionBeginUser;
-    PetscCall(CopyParentStates(ts, update.copies));
+    PetscCall(CarryOwnStates(ts, update.copies, {}));
     PetscCall(UpdateInverseMasses(update.particles));
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
   PetscErrorCode ApplyRemoval(TS ts, const DistributedLattice::RemovalUpdate &update) override {
     PetscFunctionBeginUser;
-    PetscCall(CopyParentStates(ts, update.copies)); // before the parents may be dropped
-    PetscCall(ClearDroppedStates(ts, update));
+    PetscCall(CarryOwnStates(ts, update.copies, update.dropped));
     PetscCall(UpdateInverseMasses(update.particles));
     PetscCall(UpdateInverseMasses(update.dropped));
     PetscFunctionReturn(PETSC_SUCCESS);
