@@ -499,8 +499,10 @@ def check_live_loop(mpiexec, mss, work):
                  os.path.join(work, "live"), "probe", ["--start", "0.05,0.05,0.1201", "--period", "0.2"],
                  ["-ts_max_time", "0.15", "-removes", "corner", "-remove_corner_time", "0.05", "-remove_corner_shape",
                   "box", "-remove_corner_half_extents", "0.02,0.02,0.02", "-remove_corner_position", "0.01,0.01,0.09"])
-    print("live loop across a resection: %d samples, %d cells removed, rebuilt in %.4f s" %
-          (s["tools"]["probe"]["samples"], s["topology"]["removed_cells"], s["topology"]["rebuild_seconds"]))
+    t = s["topology"]
+    print("live loop across a resection: %d samples, %d cells removed, %s in %.4f s" %
+          (s["tools"]["probe"]["samples"], t["removed_cells"], "in place" if t["in_place"] else "set up anew",
+           t["in_place_seconds"] + t["rebuild_seconds"]))
     if s["tools"]["probe"]["samples"] != 150 or s["topology"]["removed_cells"] != 27:
         fail("the live loop did not go on across the resection")
 
