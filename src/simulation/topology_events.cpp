@@ -331,8 +331,30 @@ std::vector<GlobalId> TornFaces(const Lattice &grid, const std::vector<double> &
 
 } // namespace
 
+bool TopologyEvents::TearsExcluded(const DistributedLattice &lattice, const PetscScalar *x,
+                                   double limit) const {
+  const size_t count = 3 * (size_t)lattice.LocalCount();
+  if (tear_checked_lattice_ != &lattice || tear_checked_positions_.size() != count) return false;
+  double moved = 0; // the largest squared distance a particle moved since the last full check
+  for (size_t q = 0; q < count; q += 3) {
+    const double dx = x[q] - tear_checked_positions_[q], dy = x[q + 1] - tear_checked_positions_[q + 1],
+                 dz = x[q + 2] - tear_checked_positions_[q + 2];
+    moved = std::max(moved, dx * dx + dy * dy + dz * dz);
+  }
+  // a margin far above the round-off of the lengths compared
+  return tear_checked_longest_ + 2 * std::sqrt(moved) < limit * (1 - 1e-9);
+}
+
+void TopologyEvents::RecordTearCheck(const DistributedLattice &lattice, const PetscScalar *x,
+                                     double longest) {
+  tear_checked_positions_.assign(x, x + 3 * (size_t)lattice.LocalCount());
+  tear_checked_longest_ = longest;
+  tear_checked_lattice_ = &lattice;
+}
+
 // The cells above the tear strain and their neighbours' strains are gathered, so that every rank
-// decides each face from both cells' strains.
+// decides each face from both cells' strains. Each rank measures its cells' edges only where the
+// particles moved enough since its last full check for an edge to pass h (1 + tear strain).
 PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const PetscScalar *x,
                                            std::vector<GlobalId> &faces) {
   PetscFunctionBeginUser;
@@ -342,12 +364,19 @@ PetscErrorCode TopologyEvents::DetectTears(const MechanicalSystem &system, const
   const PetscInt *corners = lattice.Corners().data();
   const double h = grid.Spacing(), limit = h * (1 + tear_strain_);
   std::vector<double> candidates, all_candidates;
-  for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
-    for (int axis = 0; axis < 3; ++axis) {
-      if (LongestEdgeSquared(x, corners, c, axis) <= limit * limit) continue;
-      const double strain = AxialStrain(x, corners, c, axis, h);
-      if (strain > tear_strain_) candidates.insert(candidates.end(), {(double)ids[c], (double)axis, strain});
-    }
+  if (!TearsExcluded(lattice, x, limit)) {
+    double longest = 0;
+    for (PetscInt c = 0; c < lattice.LocalCellCount(); ++c)
+      for (int axis = 0; axis < 3; ++axis) {
+        const double squared = LongestEdgeSquared(x, corners, c, axis);
+        longest = std::max(longest, squared);
+        if (squared <= limit * limit) continue;
+        const double strain = AxialStrain(x, corners, c, axis, h);
+        if (strain > tear_strain_)
+          candidates.insert(candidates.end(), {(double)ids[c], (double)axis, strain});
+      }
+    RecordTearCheck(lattice, x, std::sqrt(longest));
+  }
   PetscCall(GatherValues(lattice.Comm(), candidates, all_candidates));
   // the strains of the candidates' neighbours along the candidate's axis, from their ranks
   std::vector<double> neighbours, known;

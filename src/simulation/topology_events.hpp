@@ -63,6 +63,9 @@ public:
   /// The state a restart needs: which removals are done, the blades' last positions.
   std::vector<double> Scalars() const;
   TopologyCounts &Counts() { return counts_; }
+  /// After a change in place (cells' corners and particles changed): the next check for tears
+  /// measures every cell.
+  void ForgetTearCheck() { tear_checked_lattice_ = nullptr; }
   const TopologyCounts &Counts() const { return counts_; }
 
 private:
@@ -84,6 +87,12 @@ private:
   PetscErrorCode LargestDisplacement(const MechanicalSystem &system, const PetscScalar *x, double &largest);
   PetscErrorCode DetectTears(const MechanicalSystem &system, const PetscScalar *x,
                              std::vector<GlobalId> &faces);
+  /// Whether no local cell can have an edge longer than h (1 + tear strain): the longest edge at
+  /// the last full check plus twice the largest distance a local particle moved since then is
+  /// shorter (an edge's length changes by at most that much). Else the caller checks every cell.
+  bool TearsExcluded(const DistributedLattice &lattice, const PetscScalar *x, double limit) const;
+  /// After a full check: the positions (local, ghosts included) and its longest edge.
+  void RecordTearCheck(const DistributedLattice &lattice, const PetscScalar *x, double longest);
 
   bool active_ = false;
   std::vector<Scene::Removal> removals_;
@@ -91,6 +100,11 @@ private:
   std::vector<Blade> blades_;
   double tear_strain_ = 0;
   bool tear_most_strained_ = false; ///< static: one face (the most strained) per equilibrium
+  // The last full check for tears on this rank (TearsExcluded): the positions then, its longest
+  // edge, and the system it was made on.
+  std::vector<double> tear_checked_positions_;
+  double tear_checked_longest_ = 0;
+  const DistributedLattice *tear_checked_lattice_ = nullptr;
   TopologyCounts counts_;
 };
 

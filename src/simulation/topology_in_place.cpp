@@ -72,6 +72,7 @@ PetscErrorCode Simulation::ChangeInPlace(TopologyChange &change, double time, co
   }
   const bool any = removed > 0 || cut + torn > 0;
   if (any) PetscCall(system_->ChangeContactSurface(copies));
+  if (any) topology_.ForgetTearCheck();
   if (any && frames_) PetscCall(frames_->ChangeMesh(*distributed_, system_->Model().ReferencePositions()));
   PetscCall(PetscLogStagePop());
   if (!any) PetscFunctionReturn(PETSC_SUCCESS); // nothing fitted: ChangeTopology applies it all
