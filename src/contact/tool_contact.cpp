@@ -90,32 +90,35 @@ PetscErrorCode ToolContact::BuildSurface(Vec mass, const std::vector<PetscInt> &
   const DistributedLattice &lattice = *lattice_;
   const Lattice &global = lattice.GetLattice();
   const double h = global.Spacing();
-  std::vector<char> candidate(lattice.OwnedCount(), 0); // owned corners of the candidate cells
+  std::vector<PetscInt> candidates; // owned corners of the candidate cells (work: the surface's)
   for (PetscInt c : candidate_cells)
     for (int a = 0; a < 8; ++a)
-      if (lattice.Corners()[8 * c + a] < lattice.OwnedCount()) candidate[lattice.Corners()[8 * c + a]] = 1;
+      if (lattice.Corners()[8 * c + a] < lattice.OwnedCount())
+        candidates.push_back(lattice.Corners()[8 * c + a]);
+  std::sort(candidates.begin(), candidates.end());
+  candidates.erase(std::unique(candidates.begin(), candidates.end()), candidates.end());
   // owned surface particles, sorted by tile
   std::vector<std::pair<GlobalId, PetscInt>> keyed;
-  std::vector<double> area_of(lattice.OwnedCount(), 0.0);
-  for (PetscInt p = 0; p < lattice.OwnedCount(); ++p) {
-    if (!candidate[p]) continue;
+  std::vector<double> area_of(candidates.size(), 0.0);
+  for (size_t n = 0; n < candidates.size(); ++n) {
+    const PetscInt p = candidates[n];
     const auto index = global.ParticleIndex(lattice.ParticleIds()[p]);
     int cells;
     const int exposed = ExposedCorners(global, faces_, lattice.ParticleIds()[p], cells);
     if (cells == 8 || exposed == 0) continue;
-    area_of[p] = 0.25 * exposed * h * h;
+    area_of[n] = 0.25 * exposed * h * h;
     const std::array<GlobalId, 3> tiles = {global.Cells()[0] / tile_edge + 1,
                                            global.Cells()[1] / tile_edge + 1,
                                            global.Cells()[2] / tile_edge + 1};
     const GlobalId tile =
         index[0] / tile_edge + tiles[0] * (index[1] / tile_edge + tiles[1] * (index[2] / tile_edge));
-    keyed.push_back({tile, p});
+    keyed.push_back({tile, (PetscInt)n});
   }
   std::sort(keyed.begin(), keyed.end());
   surface_.clear(), surface_area_.clear(), tile_start_.clear();
   for (size_t n = 0; n < keyed.size(); ++n) {
     if (n == 0 || keyed[n].first != keyed[n - 1].first) tile_start_.push_back((PetscInt)n);
-    surface_.push_back(keyed[n].second);
+    surface_.push_back(candidates[keyed[n].second]);
     surface_area_.push_back(area_of[keyed[n].second]);
   }
   tile_start_.push_back((PetscInt)keyed.size());
@@ -133,7 +136,8 @@ PetscErrorCode ToolContact::BuildSurface(Vec mass, const std::vector<PetscInt> &
 PetscErrorCode ToolContact::ChangeSurface(Vec mass, const std::vector<PetscInt> &candidate_cells,
                                           const std::vector<std::array<PetscInt, 2>> &copies) {
   PetscFunctionBeginUser;
-  if (tools_.empty()) PetscFunctionReturn(PETSC_SUCCESS);
+  if (std::all_of(tools_.begin(), tools_.end(), [](const Tool &tool) { return tool.description.cuts; }))
+    PetscFunctionReturn(PETSC_SUCCESS); // blades only: no contact surface is used
   // the friction histories through particle vectors, each new particle's from its parent
   std::vector<std::pair<std::string, Vec>> vectors;
   std::vector<double> scalars;
