@@ -261,6 +261,7 @@ PetscErrorCode Simulation::ChangeTopology(const TopologyChange &change, const Ch
                     rebalance ? ClassificationReuse{} : ClassificationReuse{&system_->Model(), &changed}));
   PetscCall(PetscLogStagePop());
   removed_in_place_ = false;
+  topology_.ForgetTearCheck(); // a new system: its first check for tears measures every cell
   TopologyCounts &counts = topology_.Counts();
   if (change.Empty()) { // a set-up at a checkpoint after removals in place
     ++counts.checkpoint_setups;

@@ -63,8 +63,8 @@ public:
   /// The state a restart needs: which removals are done, the blades' last positions.
   std::vector<double> Scalars() const;
   TopologyCounts &Counts() { return counts_; }
-  /// After a change in place (cells' corners and particles changed): the next check for tears
-  /// measures every cell.
+  /// After a change, in place or set up anew (cells' corners and particles changed): the next
+  /// check for tears measures every cell.
   void ForgetTearCheck() { tear_checked_lattice_ = nullptr; }
   const TopologyCounts &Counts() const { return counts_; }
 
