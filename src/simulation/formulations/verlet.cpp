@@ -12,6 +12,11 @@
 #include "simulation/formulations/explicit_constraints.hpp"
 #include "simulation/formulations/verlet_ts.hpp"
 
+#include <cstdint>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
 namespace mss {
 
 namespace {
@@ -103,6 +108,16 @@ private:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
+  // Coordinate q's kick and drift: the velocity from the force, the position at the step's end
+  // and the next step's midpoint.
+  static void KickAndDrift(PetscInt q, double step, double half, const PetscScalar *force,
+                           const PetscScalar *inverse_mass, PetscScalar *velocity, PetscScalar *position,
+                           PetscScalar *midpoint) {
+    velocity[q] += step * force[q] * inverse_mass[q];
+    position[q] = midpoint[q] + half * velocity[q];
+    midpoint[q] = position[q] + half * velocity[q];
+  }
+
   PetscErrorCode TakeStep(double time, double step, Vec state) {
     const PetscReal half = 0.5 * step;
     const PetscInt n = coordinates_;
@@ -119,11 +134,26 @@ private:
     PetscCall(VecGetArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecGetArray(positions_, &midpoint));
     PetscScalar *position = u, *velocity = u + n;
-    for (PetscInt q = 0; q < n; ++q) {
-      velocity[q] += step * force[q] * inverse_mass[q];
-      position[q] = midpoint[q] + half * velocity[q];
-      midpoint[q] = position[q] + half * velocity[q]; // the next step's midpoint
+    PetscInt q = 0;
+#if defined(__SSE2__)
+    // The positions are written and not read again within a step: streaming stores (no read of
+    // their cache lines before the write, no eviction of the arrays the force loop reads next).
+    for (; q < n && (std::uintptr_t)(position + q) % 16 != 0; ++q)
+      KickAndDrift(q, step, half, force, inverse_mass, velocity, position, midpoint);
+    const __m128d steps = _mm_set1_pd(step), halves = _mm_set1_pd(half);
+    for (; q + 2 <= n; q += 2) {
+      const __m128d v =
+          _mm_add_pd(_mm_loadu_pd(velocity + q),
+                     _mm_mul_pd(_mm_mul_pd(steps, _mm_loadu_pd(force + q)), _mm_loadu_pd(inverse_mass + q)));
+      const __m128d x = _mm_add_pd(_mm_loadu_pd(midpoint + q), _mm_mul_pd(halves, v));
+      _mm_storeu_pd(velocity + q, v);
+      _mm_stream_pd(position + q, x);
+      _mm_storeu_pd(midpoint + q, _mm_add_pd(x, _mm_mul_pd(halves, v)));
     }
+    _mm_sfence();
+#endif
+    for (; q < n; ++q)
+      KickAndDrift(q, step, half, force, inverse_mass, velocity, position, midpoint);
     PetscCall(VecRestoreArray(positions_, &midpoint));
     PetscCall(VecRestoreArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecRestoreArrayRead(forces_, &force));
