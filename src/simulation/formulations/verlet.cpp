@@ -108,14 +108,34 @@ private:
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
-  // Coordinate q's kick and drift: the velocity from the force, the position at the step's end
-  // and the next step's midpoint.
-  static void KickAndDrift(PetscInt q, double step, double half, const PetscScalar *force,
-                           const PetscScalar *inverse_mass, PetscScalar *velocity, PetscScalar *position,
-                           PetscScalar *midpoint) {
-    velocity[q] += step * force[q] * inverse_mass[q];
-    position[q] = midpoint[q] + half * velocity[q];
-    midpoint[q] = position[q] + half * velocity[q];
+  // From 4 MiB of positions (the step's 7 arrays of that size then fill the 32 MiB L3 cache of
+  // the machine this was measured on), the Verlet pass writes the positions by streaming stores.
+  static constexpr PetscInt streaming_coordinates = (4 << 20) / sizeof(PetscScalar);
+
+  // The Verlet pass over coordinates [0, n) but for the last few (returns where it stopped): the
+  // positions are written and not read again within a step, so they go by streaming stores (no
+  // read of their cache lines before the write, no eviction of the arrays the force loop reads
+  // next); the same arithmetic as TakeStep's loop. On small arrays, which stay in the cache, the
+  // streaming stores and their fence cost more than they save.
+  static PetscInt KickAndDriftStreaming(PetscInt n, double step, const PetscScalar *force,
+                                        const PetscScalar *inverse_mass, PetscScalar *velocity,
+                                        PetscScalar *position, PetscScalar *midpoint) {
+    PetscInt q = 0;
+#if defined(__SSE2__)
+    if ((std::uintptr_t)position % 16 != 0) return 0; // PETSc's arrays are aligned: not expected
+    const __m128d steps = _mm_set1_pd(step), halves = _mm_set1_pd(0.5 * step);
+    for (; q + 2 <= n; q += 2) {
+      const __m128d v =
+          _mm_add_pd(_mm_loadu_pd(velocity + q),
+                     _mm_mul_pd(_mm_mul_pd(steps, _mm_loadu_pd(force + q)), _mm_loadu_pd(inverse_mass + q)));
+      const __m128d x = _mm_add_pd(_mm_loadu_pd(midpoint + q), _mm_mul_pd(halves, v));
+      _mm_storeu_pd(velocity + q, v);
+      _mm_stream_pd(position + q, x);
+      _mm_storeu_pd(midpoint + q, _mm_add_pd(x, _mm_mul_pd(halves, v)));
+    }
+    _mm_sfence();
+#endif
+    return q;
   }
 
   PetscErrorCode TakeStep(double time, double step, Vec state) {
@@ -134,26 +154,15 @@ private:
     PetscCall(VecGetArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecGetArray(positions_, &midpoint));
     PetscScalar *position = u, *velocity = u + n;
-    PetscInt q = 0;
-#if defined(__SSE2__)
-    // The positions are written and not read again within a step: streaming stores (no read of
-    // their cache lines before the write, no eviction of the arrays the force loop reads next).
-    for (; q < n && (std::uintptr_t)(position + q) % 16 != 0; ++q)
-      KickAndDrift(q, step, half, force, inverse_mass, velocity, position, midpoint);
-    const __m128d steps = _mm_set1_pd(step), halves = _mm_set1_pd(half);
-    for (; q + 2 <= n; q += 2) {
-      const __m128d v =
-          _mm_add_pd(_mm_loadu_pd(velocity + q),
-                     _mm_mul_pd(_mm_mul_pd(steps, _mm_loadu_pd(force + q)), _mm_loadu_pd(inverse_mass + q)));
-      const __m128d x = _mm_add_pd(_mm_loadu_pd(midpoint + q), _mm_mul_pd(halves, v));
-      _mm_storeu_pd(velocity + q, v);
-      _mm_stream_pd(position + q, x);
-      _mm_storeu_pd(midpoint + q, _mm_add_pd(x, _mm_mul_pd(halves, v)));
+    // arrays larger than the caches: the positions by streaming stores (KickAndDriftStreaming)
+    const PetscInt done = n >= streaming_coordinates ? KickAndDriftStreaming(n, step, force, inverse_mass,
+                                                                             velocity, position, midpoint)
+                                                     : 0;
+    for (PetscInt q = done; q < n; ++q) {
+      velocity[q] += step * force[q] * inverse_mass[q];
+      position[q] = midpoint[q] + half * velocity[q];
+      midpoint[q] = position[q] + half * velocity[q]; // the next step's midpoint
     }
-    _mm_sfence();
-#endif
-    for (; q < n; ++q)
-      KickAndDrift(q, step, half, force, inverse_mass, velocity, position, midpoint);
     PetscCall(VecRestoreArray(positions_, &midpoint));
     PetscCall(VecRestoreArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecRestoreArrayRead(forces_, &force));
