@@ -97,6 +97,12 @@ add_test(NAME rank_independence.implicit_volume
 add_test(NAME rank_independence.implicit_volume_masked
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/rank-implicit-volume-masked ${MSS_RUNS}/organ.yaml -ts_type implicit_volume)
+# 61^3 particles: at 1 rank the Verlet pass writes the positions by streaming stores (from 4 MiB
+# of them), at 2 and 4 ranks it does not.
+add_test(NAME rank_independence.explicit_large
+         COMMAND ${MSS_PYTHON} ${MSS_CHECKS} rank-independence "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
+                 ${CMAKE_CURRENT_BINARY_DIR}/rank-explicit-large ${MSS_RUNS}/benchmarks/tissue_sample.yaml
+                 -lattice_cells 60,60,60 -ts_type verlet -ts_max_steps 100)
 add_test(NAME implicit_volume
          COMMAND ${MSS_PYTHON} ${CMAKE_CURRENT_SOURCE_DIR}/implicit_volume_check.py "${MSS_MPIEXEC_STRING}"
                  $<TARGET_FILE:mss> ${CMAKE_CURRENT_BINARY_DIR}/implicit-volume)
@@ -190,7 +196,7 @@ endforeach()
 add_test(NAME bad_input
          COMMAND ${MSS_PYTHON} ${MSS_CHECKS} bad-input "${MSS_MPIEXEC_STRING}" $<TARGET_FILE:mss>
                  ${CMAKE_CURRENT_BINARY_DIR}/bad-input ${MSS_RUNS}/tension.yaml)
-set_tests_properties(rank_independence.explicit_masked rank_independence.static rank_independence.alpha2
+set_tests_properties(rank_independence.explicit_masked rank_independence.explicit_large rank_independence.static rank_independence.alpha2
                      damped_beam_settles mask_file bad_input PROPERTIES PROCESSORS 2)
 
 # Every scene in runs/ at 2 ranks, with a physical quantity of its result checked (smoke_check.py).
