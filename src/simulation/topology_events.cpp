@@ -334,7 +334,7 @@ std::vector<GlobalId> TornFaces(const Lattice &grid, const std::vector<double> &
 bool TopologyEvents::TearsExcluded(const DistributedLattice &lattice, const PetscScalar *x,
                                    double limit) const {
   const size_t count = 3 * (size_t)lattice.LocalCount();
-  if (tear_checked_lattice_ != &lattice || tear_checked_positions_.size() != count) return false;
+  if (!tear_check_recorded_ || tear_checked_positions_.size() != count) return false;
   double moved = 0; // the largest squared distance a particle moved since the last full check
   for (size_t q = 0; q < count; q += 3) {
     const double dx = x[q] - tear_checked_positions_[q], dy = x[q + 1] - tear_checked_positions_[q + 1],
@@ -349,7 +349,7 @@ void TopologyEvents::RecordTearCheck(const DistributedLattice &lattice, const Pe
                                      double longest) {
   tear_checked_positions_.assign(x, x + 3 * (size_t)lattice.LocalCount());
   tear_checked_longest_ = longest;
-  tear_checked_lattice_ = &lattice;
+  tear_check_recorded_ = true;
 }
 
 // The cells above the tear strain and their neighbours' strains are gathered, so that every rank

@@ -65,7 +65,7 @@ public:
   TopologyCounts &Counts() { return counts_; }
   /// After a change, in place or set up anew (cells' corners and particles changed): the next
   /// check for tears measures every cell.
-  void ForgetTearCheck() { tear_checked_lattice_ = nullptr; }
+  void ForgetTearCheck() { tear_check_recorded_ = false; }
   const TopologyCounts &Counts() const { return counts_; }
 
 private:
@@ -101,10 +101,10 @@ private:
   double tear_strain_ = 0;
   bool tear_most_strained_ = false; ///< static: one face (the most strained) per equilibrium
   // The last full check for tears on this rank (TearsExcluded): the positions then, its longest
-  // edge, and the system it was made on.
+  // edge, and whether it holds for the current system (ForgetTearCheck at every change).
   std::vector<double> tear_checked_positions_;
   double tear_checked_longest_ = 0;
-  const DistributedLattice *tear_checked_lattice_ = nullptr;
+  bool tear_check_recorded_ = false;
   TopologyCounts counts_;
 };
 

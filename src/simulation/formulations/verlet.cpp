@@ -109,21 +109,21 @@ private:
   }
 
   // From 4 MiB of positions (the step's 7 arrays of that size then fill the 32 MiB L3 cache of
-  // the machine this was measured on), the Verlet pass writes the positions by streaming stores.
+  // the machine this was measured on) the Verlet pass writes them by streaming stores: they are
+  // not read again within a step, so their cache lines need not be read before the write nor kept
+  // in the cache the force loop needs next. On smaller arrays the stores and their fence cost more
+  // than they save.
   static constexpr PetscInt streaming_coordinates = (4 << 20) / sizeof(PetscScalar);
 
-  // The Verlet pass over coordinates [0, n) but for the last few (returns where it stopped): the
-  // positions are written and not read again within a step, so they go by streaming stores (no
-  // read of their cache lines before the write, no eviction of the arrays the force loop reads
-  // next); the same arithmetic as TakeStep's loop. On small arrays, which stay in the cache, the
-  // streaming stores and their fence cost more than they save.
-  static PetscInt KickAndDriftStreaming(PetscInt n, double step, const PetscScalar *force,
+  // TakeStep's pass over coordinates [0, n), the same arithmetic, the positions by streaming
+  // stores; returns where it stopped (the odd last coordinate is left to TakeStep).
+  static PetscInt KickAndDriftStreaming(PetscInt n, double step, double half, const PetscScalar *force,
                                         const PetscScalar *inverse_mass, PetscScalar *velocity,
                                         PetscScalar *position, PetscScalar *midpoint) {
     PetscInt q = 0;
 #if defined(__SSE2__)
     if ((std::uintptr_t)position % 16 != 0) return 0; // PETSc's arrays are aligned: not expected
-    const __m128d steps = _mm_set1_pd(step), halves = _mm_set1_pd(0.5 * step);
+    const __m128d steps = _mm_set1_pd(step), halves = _mm_set1_pd(half);
     for (; q + 2 <= n; q += 2) {
       const __m128d v =
           _mm_add_pd(_mm_loadu_pd(velocity + q),
@@ -155,9 +155,10 @@ private:
     PetscCall(VecGetArray(positions_, &midpoint));
     PetscScalar *position = u, *velocity = u + n;
     // arrays larger than the caches: the positions by streaming stores (KickAndDriftStreaming)
-    const PetscInt done = n >= streaming_coordinates ? KickAndDriftStreaming(n, step, force, inverse_mass,
-                                                                             velocity, position, midpoint)
-                                                     : 0;
+    const PetscInt done =
+        n >= streaming_coordinates
+            ? KickAndDriftStreaming(n, step, half, force, inverse_mass, velocity, position, midpoint)
+            : 0;
     for (PetscInt q = done; q < n; ++q) {
       velocity[q] += step * force[q] * inverse_mass[q];
       position[q] = midpoint[q] + half * velocity[q];
