@@ -157,9 +157,11 @@ void BuildRowBatches(const std::vector<CellClass> &cell_class, const std::vector
   rows = RowBatches{};
   const PetscInt count = (PetscInt)cell_class.size();
   in_row.assign(count, false);
+  // interior and boundary cells; the first cell of a row (low face along i) too: the 4 springs of
+  // its low face then run in all 8 lanes of the row's first batch, which costs less than a gathered
+  // batch of its own
   auto joins = [&](PetscInt c) {
-    return cell_class[c] == CellClass::interior ||
-           (cell_class[c] == CellClass::boundary && !(PatternLowFaces((std::uint32_t)keys[c]) & 1));
+    return cell_class[c] == CellClass::interior || cell_class[c] == CellClass::boundary;
   };
   for (PetscInt start = 0; start < count;) {
     if (!joins(start)) {
