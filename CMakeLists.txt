@@ -73,9 +73,13 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
   set_source_files_properties(src/simulation/force_batches.cpp PROPERTIES COMPILE_DEFINITIONS MSS_SIMD_DISPATCH)
   set_source_files_properties(src/simulation/force_batches_avx2.cpp PROPERTIES COMPILE_OPTIONS
                               "-march=x86-64;-mavx2;-mfma")
-  # -fschedule-insns -fsched-pressure: instructions scheduled before register allocation, which
-  # interleaves the independent spring chains of a batch (GCC does not by default on x86).
-  set(MSS_AVX512_OPTIONS -march=x86-64 -mavx512f -mavx512dq -mavx512vl -mavx2 -mfma -fschedule-insns -fsched-pressure)
+  # With GCC, -fschedule-insns -fsched-pressure: instructions scheduled before register allocation,
+  # which interleaves the independent spring chains of a batch (GCC does not by default on x86;
+  # Clang, the README's build, schedules so by default and knows neither flag).
+  set(MSS_AVX512_OPTIONS -march=x86-64 -mavx512f -mavx512dq -mavx512vl -mavx2 -mfma)
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    list(APPEND MSS_AVX512_OPTIONS -fschedule-insns -fsched-pressure)
+  endif()
   set_source_files_properties(src/simulation/force_batches_avx512.cpp PROPERTIES COMPILE_OPTIONS "${MSS_AVX512_OPTIONS}")
   # the same scheduled for AMD Zen (taken on AMD processors: force_batches.cpp)
   set_source_files_properties(src/simulation/force_batches_avx512_zen.cpp PROPERTIES COMPILE_OPTIONS

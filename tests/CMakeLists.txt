@@ -20,7 +20,7 @@ foreach(path baseline avx2 avx512)
     set(flag avx2)
   else()
     target_compile_options(simd_kernel_tests_${path} PRIVATE -march=x86-64 -mavx512f -mavx512dq -mavx512vl -mavx2 -mfma
-                           -Wno-uninitialized -Wno-maybe-uninitialized) # GCC 12 warns inside its own intrinsics
+                           -Wno-uninitialized $<$<CXX_COMPILER_ID:GNU>:-Wno-maybe-uninitialized>) # GCC 12 warns inside its own intrinsics
     set(flag avx512f)
   endif()
   add_test(NAME simd.${path} COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/run_if_cpu_supports.sh ${flag}
@@ -226,7 +226,7 @@ endforeach()
 add_test(NAME layering.upward_include
          COMMAND ${CMAKE_CXX_COMPILER} -E ${MSS_IO_ROOTS} ${CMAKE_CURRENT_SOURCE_DIR}/layering/upward_include.cpp)
 set_tests_properties(layering.upward_include PROPERTIES
-                     PASS_REGULAR_EXPRESSION "simulation/force_model.hpp: No such file or directory")
+                     PASS_REGULAR_EXPRESSION "simulation/force_model.hpp.*(No such file or directory|file not found)")
 
 # Repeated runs bitwise at 1-4 ranks for every integrator and solver, restarts bitwise at 2-4 ranks.
 add_test(NAME reproducibility

@@ -11,7 +11,7 @@ set -euo pipefail
 cd "$(dirname "$0")/../.."
 repeats=${1:-3}
 [[ "$repeats" =~ ^[1-9][0-9]*$ ]] || { echo "benchmark_labels: REPEATS must be a positive integer, got '$repeats'" >&2; exit 2; }
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+[ -f build/CMakeCache.txt ] || { echo "benchmark: build/ not found: make the README's build first (bash .ci/setup)" >&2; exit 2; }
 cmake --build build -j "$(nproc)" --target mss > /dev/null
 directory=$(mktemp -d /tmp/mss-labels-benchmark.XXXXXX)
 launcher=(mpiexec --quiet -n 1)

@@ -7,6 +7,6 @@
 #   bash runs/benchmarks/benchmark_tissue_realtime.sh [--verlet]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
-cmake -S . -B build -DCMAKE_BUILD_TYPE=Release > /dev/null
+[ -f build/CMakeCache.txt ] || { echo "benchmark: build/ not found: make the README's build first (bash .ci/setup)" >&2; exit 2; }
 cmake --build build -j "$(nproc)" --target mss > /dev/null
 /usr/bin/python3 runs/benchmarks/tissue_realtime.py build/mss "$@"

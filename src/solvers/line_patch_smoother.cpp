@@ -11,7 +11,6 @@ namespace mss {
 namespace {
 constexpr int width = LinePatchSmoother::half_bandwidth;
 constexpr int stride = width + 1;
-constexpr int lanes = LinePatchSmoother::lanes;
 } // namespace
 
 void LinePatchSmoother::SetLines(const std::vector<PetscInt> &offsets, const std::vector<PetscInt> &indices) {
