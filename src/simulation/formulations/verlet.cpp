@@ -13,6 +13,7 @@
 #include "simulation/formulations/verlet_ts.hpp"
 
 #include <cstdint>
+#include <vector>
 #if defined(__SSE2__)
 #include <emmintrin.h>
 #endif
@@ -37,6 +38,7 @@ public:
     PetscCall(VecDuplicate(system_.LumpedMass(), &inverse_mass_));
     PetscCall(VecCopy(system_.LumpedMass(), inverse_mass_));
     PetscCall(VecReciprocal(inverse_mass_));
+    PetscCall(UpdateParticleInverseMasses());
     PetscCall(VerletSetStepFunction(ts, Step, this));
     PetscCall(TSSetSolution(ts, state_));
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -76,12 +78,36 @@ private:
     PetscFunctionBeginUser;
     PetscCall(VecGetArrayRead(system_.LumpedMass(), &mass));
     PetscCall(VecGetArray(inverse_mass_, &inverse_mass));
-    for (PetscInt p : particles) // as VecReciprocal: 0 stays 0
+    for (PetscInt p : particles) { // as VecReciprocal: 0 stays 0
       for (int d = 0; d < 3 && 3 * p < coordinates_; ++d)
         inverse_mass[3 * p + d] = mass[3 * p + d] != 0.0 ? 1.0 / mass[3 * p + d] : 0.0;
+      if (3 * p < coordinates_ && !particle_inverse_mass_.empty())
+        particle_inverse_mass_[p] = inverse_mass[3 * p];
+    }
     PetscCall(VecRestoreArray(inverse_mass_, &inverse_mass));
     PetscCall(VecRestoreArrayRead(system_.LumpedMass(), &mass));
     midpoint_valid_ = false;
+    PetscFunctionReturn(PETSC_SUCCESS);
+  }
+
+  // One 1/m per particle for the streaming pass (arrays of streaming_coordinates and more: 8 bytes
+  // per particle instead of 24 read each step), copied from the per-coordinate ones (a particle's
+  // 3 coordinates have one lumped mass; checked here); left empty on smaller arrays.
+  PetscErrorCode UpdateParticleInverseMasses() {
+    const PetscScalar *inverse_mass;
+    PetscFunctionBeginUser;
+    particle_inverse_mass_.clear();
+    if (coordinates_ < streaming_coordinates) PetscFunctionReturn(PETSC_SUCCESS);
+    PetscCall(VecGetArrayRead(inverse_mass_, &inverse_mass));
+    particle_inverse_mass_.resize(coordinates_ / 3);
+    bool uniform = true;
+    for (PetscInt p = 0; p < coordinates_ / 3; ++p) {
+      particle_inverse_mass_[p] = inverse_mass[3 * p];
+      uniform &=
+          inverse_mass[3 * p + 1] == inverse_mass[3 * p] && inverse_mass[3 * p + 2] == inverse_mass[3 * p];
+    }
+    PetscCall(VecRestoreArrayRead(inverse_mass_, &inverse_mass));
+    PetscCheck(uniform, PETSC_COMM_SELF, PETSC_ERR_PLIB, "a particle's coordinates differ in lumped mass");
     PetscFunctionReturn(PETSC_SUCCESS);
   }
 
@@ -116,22 +142,28 @@ private:
   static constexpr PetscInt streaming_coordinates = (4 << 20) / sizeof(PetscScalar);
 
   // TakeStep's pass over coordinates [0, n), the same arithmetic, the positions by streaming
-  // stores; returns where it stopped (the odd last coordinate is left to TakeStep).
+  // stores, 2 particles (6 coordinates) at a time with one 1/m per particle; returns where it
+  // stopped (the last odd particle is left to TakeStep).
   static PetscInt KickAndDriftStreaming(PetscInt n, double step, double half, const PetscScalar *force,
-                                        const PetscScalar *inverse_mass, PetscScalar *velocity,
+                                        const double *particle_inverse_mass, PetscScalar *velocity,
                                         PetscScalar *position, PetscScalar *midpoint) {
     PetscInt q = 0;
 #if defined(__SSE2__)
     if ((std::uintptr_t)position % 16 != 0) return 0; // PETSc's arrays are aligned: not expected
     const __m128d steps = _mm_set1_pd(step), halves = _mm_set1_pd(half);
-    for (; q + 2 <= n; q += 2) {
-      const __m128d v =
-          _mm_add_pd(_mm_loadu_pd(velocity + q),
-                     _mm_mul_pd(_mm_mul_pd(steps, _mm_loadu_pd(force + q)), _mm_loadu_pd(inverse_mass + q)));
-      const __m128d x = _mm_add_pd(_mm_loadu_pd(midpoint + q), _mm_mul_pd(halves, v));
-      _mm_storeu_pd(velocity + q, v);
-      _mm_stream_pd(position + q, x);
-      _mm_storeu_pd(midpoint + q, _mm_add_pd(x, _mm_mul_pd(halves, v)));
+    for (PetscInt p = 0; 3 * (p + 2) <= n; p += 2, q += 6) {
+      const __m128d pair = _mm_loadu_pd(particle_inverse_mass + p); // 1/m of particles p, p + 1
+      const __m128d inverse_masses[3] = {_mm_unpacklo_pd(pair, pair), pair, _mm_unpackhi_pd(pair, pair)};
+      for (int c = 0; c < 3; ++c) {
+        const PetscInt r = q + 2 * c;
+        const __m128d v =
+            _mm_add_pd(_mm_loadu_pd(velocity + r),
+                       _mm_mul_pd(_mm_mul_pd(steps, _mm_loadu_pd(force + r)), inverse_masses[c]));
+        const __m128d x = _mm_add_pd(_mm_loadu_pd(midpoint + r), _mm_mul_pd(halves, v));
+        _mm_storeu_pd(velocity + r, v);
+        _mm_stream_pd(position + r, x);
+        _mm_storeu_pd(midpoint + r, _mm_add_pd(x, _mm_mul_pd(halves, v)));
+      }
     }
     _mm_sfence();
 #endif
@@ -155,10 +187,10 @@ private:
     PetscCall(VecGetArray(positions_, &midpoint));
     PetscScalar *position = u, *velocity = u + n;
     // arrays larger than the caches: the positions by streaming stores (KickAndDriftStreaming)
-    const PetscInt done =
-        n >= streaming_coordinates
-            ? KickAndDriftStreaming(n, step, half, force, inverse_mass, velocity, position, midpoint)
-            : 0;
+    const PetscInt done = !particle_inverse_mass_.empty()
+                              ? KickAndDriftStreaming(n, step, half, force, particle_inverse_mass_.data(),
+                                                      velocity, position, midpoint)
+                              : 0;
     for (PetscInt q = done; q < n; ++q) {
       velocity[q] += step * force[q] * inverse_mass[q];
       position[q] = midpoint[q] + half * velocity[q];
@@ -175,6 +207,7 @@ private:
   }
 
   Vec state_ = nullptr, inverse_mass_ = nullptr; ///< inverse_mass_: 1 / lumped mass per coordinate
+  std::vector<double> particle_inverse_mass_;    ///< per particle, for the streaming pass (or empty)
   bool midpoint_valid_ = false; ///< positions_ holds the midpoint of the step at midpoint_time_
   double midpoint_time_ = 0, midpoint_step_ = 0;
 };
