@@ -37,7 +37,9 @@
 7. Integrators across changes: the cut bar with alpha2 (direct solver, and CG + GAMG at 2 ranks)
    ends ok, cut through, in place; alpha2, bdf, rk, basicsymplectic and Verlet with stiffness
    damping apply the cuts in place, equal to the runs set up anew at each cut (bitwise for rk and
-   basicsymplectic, within 1e-12 with stiffness damping, 1e-9 for the implicit ones).
+   basicsymplectic, within 1e-12 with stiffness damping, 1e-9 for the implicit ones). The cut bar
+   at a tenth of its cell size (203,401 particles at 1 rank, Verlet's streaming pass with one 1/m
+   per particle) cut through in place: bitwise the run set up anew at each cut.
 8. Bad topology options get one line naming the option and exit code 2 (the cell multigrid is
    refused with topology changes: its coarse lattice has one particle per lattice point).
 """
@@ -267,6 +269,28 @@ def check_implicit(mpiexec, mss, work):
                                       "cut bar with %s, in place vs set up anew" % name, max(tolerance, 1e-12))
         if tolerance == 0 and not bitwise:
             fail("%s in place differs from the run set up anew at each cut" % name)
+
+
+def check_large_cut(mpiexec, mss, work):
+    """The cut bar at a tenth of its cell size (203,401 particles at 1 rank: Verlet's pass by
+    streaming stores, with one 1/m per particle), cut through in 0.002 s: every cut in place
+    (each new particle's 1/m updated where the cut made it) bitwise the run set up anew at each
+    cut."""
+    scene = os.path.join(SCENES, "cut_bar.yaml")
+    options = ["-lattice_cells", "120,40,40", "-lattice_spacing", "0.0005", "-tool_blade_path",
+               "0,0.03125,0.01,0.025; 0.002,0.03125,0.01,0.025; 0.004,0.03125,0.01,-0.005; 1,0.03125,0.01,-0.005",
+               "-ts_max_time", "0.005", "-output_interval", "0"]
+    directories = []
+    for in_place in ("true", "false"):
+        directory = os.path.join(work, "large-cut-%s" % in_place)
+        run(mpiexec, mss, 1, scene, directory, options + ["-topology_in_place", in_place])
+        directories.append(directory)
+    t = summary(directories[0])["topology"]
+    if t["in_place"] != t["events"] or t["events"] == 0 or summary(directories[1])["topology"]["in_place"]:
+        fail("large cut bar: %d of %d cuts applied in place" % (t["in_place"], t["events"]))
+    difference, bitwise = compare(directories[0], directories[1], 0.0003, "large cut bar, in place vs set up anew")
+    if not bitwise:
+        fail("large cut bar in place differs from the run set up anew at each cut")
 
 
 def check_restart(mpiexec, mss, work):
@@ -558,6 +582,7 @@ def main():
     check_cut_under_probe(mpiexec, mss, work)
     check_fragment(mpiexec, mss, work)
     check_implicit(mpiexec, mss, work)
+    check_large_cut(mpiexec, mss, work)
     check_restart(mpiexec, mss, work)
     check_resection(mpiexec, mss, work)
     check_resection_across_cut(mpiexec, mss, work)
