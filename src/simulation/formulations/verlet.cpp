@@ -38,7 +38,7 @@ public:
     PetscCall(VecDuplicate(system_.LumpedMass(), &inverse_mass_));
     PetscCall(VecCopy(system_.LumpedMass(), inverse_mass_));
     PetscCall(VecReciprocal(inverse_mass_));
-    PetscCall(UpdateParticleInverseMasses());
+    PetscCall(BuildParticleInverseMasses());
     PetscCall(VerletSetStepFunction(ts, Step, this));
     PetscCall(TSSetSolution(ts, state_));
     PetscFunctionReturn(PETSC_SUCCESS);
@@ -91,9 +91,10 @@ private:
   }
 
   // One 1/m per particle for the streaming pass (arrays of streaming_coordinates and more: 8 bytes
-  // per particle instead of 24 read each step), copied from the per-coordinate ones (a particle's
-  // 3 coordinates have one lumped mass; checked here); left empty on smaller arrays.
-  PetscErrorCode UpdateParticleInverseMasses() {
+  // per particle instead of 24 read each step), built at set-up from the per-coordinate ones (a
+  // particle's 3 coordinates have one lumped mass; checked here) and kept by UpdateInverseMasses;
+  // left empty on smaller arrays.
+  PetscErrorCode BuildParticleInverseMasses() {
     const PetscScalar *inverse_mass;
     PetscFunctionBeginUser;
     particle_inverse_mass_.clear();
