@@ -93,6 +93,28 @@ TEST(BatchedForces, InverseSquareRootsAreAccurate) {
     }
 }
 
+// k (1 - L0 / L) from L^2 within 4e-15 of k max(1, L0 / L) (the scale's two terms), from far
+// compressed to far stretched springs.
+TEST(BatchedForces, SpringScalesAreAccurate) {
+  const double rest = 0.01;
+  alignas(64) double squared[cell_batch], scale[cell_batch];
+  for (double stiffness : {1.0, 250.5, 3e7})
+    for (double stretch : {1e-3, 0.5, 0.9, 0.999, 1.0, 1.0001, 1.1, 2.0, 10.0, 1e3}) {
+      for (int c = 0; c < cell_batch; ++c) {
+        const double length = rest * stretch * (1.0 + 1e-5 * c * c);
+        squared[c] = length * length;
+      }
+      for (int h = 0; h < cell_batch; h += lane_width)
+        StoreLanes(scale + h, SpringScaleOfSquared(LoadLanes(squared + h), Broadcast(stiffness), rest));
+      for (int c = 0; c < cell_batch; ++c) {
+        const long double length = std::sqrt((long double)squared[c]);
+        const long double exact = stiffness * (1.0L - rest / length);
+        const double bound = 4e-15 * stiffness * std::max(1.0, (double)(rest / length));
+        EXPECT_NEAR(scale[c], (double)exact, bound) << CompiledPath() << " at L / L0 = " << length / rest;
+      }
+    }
+}
+
 // Separate cells (8 corners each, gathered layout), fewer than a batch and a full batch.
 TEST(BatchedForces, GatheredBatchEqualsElementKernels) {
   for (double nu : {0.3, 0.4999})

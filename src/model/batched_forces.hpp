@@ -64,12 +64,11 @@ MSS_KERNEL_INLINE Lanes SpringScale(const BatchCorners &x, int i, int j, double 
                                     Lanes &energy) {
   const Lanes dx = x[0][j] - x[0][i], dy = x[1][j] - x[1][i], dz = x[2][j] - x[2][i];
   const Lanes squared = dx * dx + dy * dy + dz * dz;
-  const Lanes inverse = InverseSquareRoots(squared);
   if constexpr (with_energy) {
-    const Lanes stretch = squared * inverse - rest;
+    const Lanes stretch = squared * InverseSquareRoots(squared) - rest;
     energy += 0.5 * stiffness * stretch * stretch;
   }
-  return stiffness * (1.0 - rest * inverse);
+  return SpringScaleOfSquared(squared, stiffness, rest); // the same with or without energy
 }
 
 /// The volume term's scales with the cells' own pressure s (V - V0), or the given one. Averaged

@@ -89,6 +89,24 @@ MSS_KERNEL_INLINE Lanes InverseSquareRoots(Lanes squared) {
 #endif
 }
 
+/// k (1 - L0 / L) in every lane, a spring's scale from its squared length s = L^2 (stiffness k,
+/// rest length L0). With AVX-512: from the 14-bit estimate y of 1/L (vrsqrt14pd) and one
+/// correction of fourth order, 1/L = y (1 + r/2 + 3/8 r^2 + 5/16 r^3) with r = 1 - s y^2 (|r| <
+/// 2^-13: the truncation below 1e-16), folded into the scale as (k - k L0 y) - (k L0 y r) q with
+/// q = 1/2 + 3/8 r + 5/16 r^2: 5 dependent operations after y where two Newton steps and the scale
+/// take 8. Elsewhere: k (1 - L0 InverseSquareRoots(s)).
+MSS_KERNEL_INLINE Lanes SpringScaleOfSquared(Lanes squared, Lanes stiffness, double rest) {
+#if defined(__AVX512F__)
+  const Lanes y = (Lanes)_mm512_maskz_rsqrt14_pd(0xFF, (__m512d)squared);
+  const Lanes r = 1.0 - squared * (y * y);
+  const Lanes stiffness_rest = rest * stiffness, scaled = stiffness_rest * y;
+  const Lanes q = (0.5 + 0.375 * r) + (r * r) * 0.3125;
+  return (stiffness - stiffness_rest * y) - (scaled * r) * q;
+#else
+  return stiffness * (1.0 - rest * InverseSquareRoots(squared));
+#endif
+}
+
 /// Calls body(std::integral_constant<int, n>) for n = 0 .. N - 1, unrolled at compile time.
 template <int... N, typename Body>
 MSS_KERNEL_INLINE void Unrolled(std::integer_sequence<int, N...>, Body &&body) {
