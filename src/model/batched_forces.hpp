@@ -71,20 +71,23 @@ MSS_KERNEL_INLINE Lanes SpringScale(const BatchCorners &x, int i, int j, double 
   return SpringScaleOfSquared(squared, stiffness, rest); // the same with or without energy
 }
 
-/// The volume term's scales with the cells' own pressure s (V - V0), or the given one. Averaged
-/// edge vectors e[axis][component] by a butterfly over the corners (a = i + 2 j + 4 k): sums and
+/// The volume term's scales with the cells' own pressure s (V - V0), or the given one. The edge
+/// vectors e[axis][component] by a butterfly over the corners (a = i + 2 j + 4 k): sums and
 /// differences along i, then along j and k.
 template <bool with_energy, bool from_given>
 MSS_KERNEL_INLINE void VolumeScales(const ElementConstants &constants, const BatchCorners &x, Lanes given,
                                     const Lanes *weight, Lanes (&volume)[3][3], Lanes &energy) {
+  // e: 4 times the averaged edge vectors (their sums); the powers of 2 left out (4 in e, 16 in the
+  // cross products, 64 in the volume) go into the constants: the same bits (scaling by a power of 2
+  // is exact), two dependent multiplications fewer on the volume term's chain
   Lanes e[3][3];
   for (int d = 0; d < 3; ++d) {
     const Lanes *v = x[d];
     const Lanes p0 = v[1] + v[0], p1 = v[3] + v[2], p2 = v[5] + v[4], p3 = v[7] + v[6];
     const Lanes m0 = v[1] - v[0], m1 = v[3] - v[2], m2 = v[5] - v[4], m3 = v[7] - v[6];
-    e[0][d] = 0.25 * ((m0 + m1) + (m2 + m3));
-    e[1][d] = 0.25 * ((p1 - p0) + (p3 - p2));
-    e[2][d] = 0.25 * ((p2 + p3) - (p0 + p1));
+    e[0][d] = (m0 + m1) + (m2 + m3);
+    e[1][d] = (p1 - p0) + (p3 - p2);
+    e[2][d] = (p2 + p3) - (p0 + p1);
   }
   const Lanes yz[3] = {e[1][1] * e[2][2] - e[1][2] * e[2][1], e[1][2] * e[2][0] - e[1][0] * e[2][2],
                        e[1][0] * e[2][1] - e[1][1] * e[2][0]};
@@ -92,12 +95,13 @@ MSS_KERNEL_INLINE void VolumeScales(const ElementConstants &constants, const Bat
                        e[2][0] * e[0][1] - e[2][1] * e[0][0]};
   const Lanes xy[3] = {e[0][1] * e[1][2] - e[0][2] * e[1][1], e[0][2] * e[1][0] - e[0][0] * e[1][2],
                        e[0][0] * e[1][1] - e[0][1] * e[1][0]};
-  const Lanes change = e[0][0] * yz[0] + e[0][1] * yz[1] + e[0][2] * yz[2] - constants.rest_volume;
-  Lanes scale;
+  const Lanes change =
+      (e[0][0] * yz[0] + e[0][1] * yz[1] + e[0][2] * yz[2]) * (1.0 / 64) - constants.rest_volume;
+  Lanes scale; // -1/4 of the pressure, over 16 (the cross products' factor)
   if constexpr (from_given)
-    scale = -0.25 * given;
+    scale = (-1.0 / 64) * given;
   else
-    scale = -0.25 * (constants.volume_energy_scale * change);
+    scale = ((-1.0 / 64) * constants.volume_energy_scale) * change;
   if (weight) scale *= *weight; // lanes of weight 0: cells of another batch
   if constexpr (with_energy)
     energy += (weight ? *weight : Broadcast(1.0)) * (0.5 * constants.volume_energy_scale * change * change);
