@@ -70,6 +70,7 @@ MSS_KERNEL_INLINE Lanes LoadByteLanes(const unsigned char *source) {
 /// Newton steps r <- r (3/2 - s r^2 / 2), relative error below about 1e-15, all on the multiply-add
 /// units; the square root and the division it replaces were the slowest instructions of the spring
 /// loop (AMD Zen 4 runs them at a fraction of the FMA rate). Elsewhere: square root and division.
+/// The spring scales take SpringScaleOfSquared (below); this serves their energies.
 MSS_KERNEL_INLINE Lanes InverseSquareRoots(Lanes squared) {
 #if defined(__AVX512F__)
   const Lanes half_squared = 0.5 * squared;
@@ -101,6 +102,8 @@ MSS_KERNEL_INLINE Lanes SpringScaleOfSquared(Lanes squared, Lanes stiffness, dou
   const Lanes r = 1.0 - squared * (y * y);
   const Lanes stiffness_rest = rest * stiffness, scaled = stiffness_rest * y;
   const Lanes q = (0.5 + 0.375 * r) + (r * r) * 0.3125;
+  // k - k L0 y as one multiply-add (its product exact: no rounding of k L0 y before the
+  // cancellation near rest), not from `scaled`
   return (stiffness - stiffness_rest * y) - (scaled * r) * q;
 #else
   return stiffness * (1.0 - rest * InverseSquareRoots(squared));
