@@ -32,9 +32,10 @@ enum class CellClass { interior, boundary, interface };
 
 /// Where the corners of a batch lie. gathered: cell c of the batch is local cell cells[c], its
 /// corners anywhere. contiguous: the batch is cells[0] .. cells[0] + 7, 8 neighbours in a
-/// row along i whose corner a is local particle corners[8 cells[0] + a] + c for cell c (runs of
-/// owned particles in lattice order): corners 2r and 2r + 1 then form a row of 9 consecutive
-/// particles, loaded and stored with vector instructions instead of 24 scalar moves per cell.
+/// row along i whose corner a is local particle first_corners[a] + c for cell c (runs of owned
+/// particles in lattice order; first_corners: the 8 corners of cells[0]): corners 2r and 2r + 1
+/// then form a row of 9 consecutive particles, loaded and stored with vector instructions instead
+/// of 24 scalar moves per cell.
 enum class BatchLayout { gathered, contiguous };
 
 /// Stiffness share of one cell for each spring kind (ke/4, kf/2, kc), indexed by SpringKind.
@@ -299,9 +300,12 @@ void AddRowSums(const double (&)[corner_count / 2][3][cell_batch + 1], double *,
 /// values per local particle. Boundary batches read the multiplicity of spring s of cell c at
 /// multiplicity[cell_batch s + c] (0 for the lanes that are not the batch's cells), and evaluate
 /// the springs their cells can own with the low faces `low_faces` (OwnableWithLowFaces).
-/// A contiguous batch's lanes are cells[0] + c; its cells are the last `count` of them: the
-/// lanes before are cells of the previous batch of the row (a row's last batch ends at the row's
-/// end), which must have multiplicity 0 (boundary) and whose volume term is masked.
+/// A contiguous batch's lanes are cells[0] + c, and `corners` holds the 8 corners of cells[0]
+/// only: its layout keeps that copy, because the lattice's corner array (32 bytes a cell) would
+/// stream through the caches for 4 values every 8 cells, beside 72 bytes a particle of positions
+/// and forces. Its cells are the last `count` lanes: the lanes before are cells of the previous
+/// batch of the row (a row's last batch ends at the row's end), which must have multiplicity 0
+/// (boundary) and whose volume term is masked.
 /// pressure, when not null, holds a pressure per local cell that replaces the volume term's own
 /// scale (V - V0): the force on corner a is then -pressure dV/dP_a (the implicit-volume
 /// integrator's explicit part; energies stay those of the state). Interface batches read the
@@ -324,7 +328,7 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
       f_memory[in_registers ? 1 : 3][corner_count][B];
   if constexpr (!in_registers) {
     if constexpr (contiguous)
-      LoadRowCorners(positions, corners + 8 * cells[0], x_memory);
+      LoadRowCorners(positions, corners, x_memory);
     else
       GatherCorners(positions, corners, cells, count, x_memory);
   }
@@ -336,7 +340,7 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
   for (int h = 0; h < B / W; ++h) {
     BatchCorners x;
     if constexpr (in_registers)
-      LoadRowCornerLanes(positions, corners + 8 * cells[0], x);
+      LoadRowCornerLanes(positions, corners, x);
     else
       for (int d = 0; d < 3; ++d)
         for (int a = 0; a < corner_count; ++a)
@@ -386,10 +390,10 @@ inline void AddBatchForces(const ElementConstants &constants, const double *posi
           StoreLanes(&f_memory[d][a][W * h], f[a]);
     }
   }
-  if constexpr (in_registers) AddRowSums(row_sums, forces, corners + 8 * cells[0]);
+  if constexpr (in_registers) AddRowSums(row_sums, forces, corners);
   if constexpr (!in_registers) {
     if constexpr (contiguous)
-      AddRowForces(f_memory, forces, corners + 8 * cells[0]);
+      AddRowForces(f_memory, forces, corners);
     else
       ScatterForces(f_memory, forces, corners, cells, count);
   }

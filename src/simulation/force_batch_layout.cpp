@@ -77,6 +77,7 @@ void BuildBatches(const std::vector<ClassEntry> &entries, const std::vector<Owne
       continue;
     }
     batches.rows.push_back(first);
+    batches.row_corners.insert(batches.row_corners.end(), corners + 8 * first, corners + 8 * first + 8);
     batches.row_materials.push_back((std::uint16_t)(entries[n].key >> 32));
     if (cell_class == CellClass::boundary)
       batches.row_low_faces.push_back((std::uint8_t)PatternLowFaces((std::uint32_t)entries[n].key));
@@ -115,7 +116,7 @@ namespace {
 void AppendRun(PetscInt start, PetscInt end, const std::vector<CellClass> &cell_class,
                const std::vector<std::uint64_t> &keys, const std::vector<std::int32_t> &entries,
                const std::vector<OwnedSprings> &springs, const std::vector<std::uint16_t> &materials,
-               RowBatches &rows) {
+               const PetscInt *corners, RowBatches &rows) {
   for (PetscInt own = start; own < end; own += cell_batch) {
     const PetscInt first = std::min<PetscInt>(own, end - cell_batch);
     const int count = (int)std::min<PetscInt>(cell_batch, end - own);
@@ -126,6 +127,7 @@ void AppendRun(PetscInt start, PetscInt end, const std::vector<CellClass> &cell_
       if (cell_class[c] != CellClass::interior) low_faces |= PatternLowFaces((std::uint32_t)keys[c]);
     }
     rows.first.push_back(first);
+    rows.corners.insert(rows.corners.end(), corners + 8 * first, corners + 8 * first + 8);
     rows.count.push_back((std::uint8_t)count);
     rows.material.push_back(materials[first]);
     rows.kind.push_back(interior ? RowBatches::interior : (std::uint8_t)low_faces);
@@ -173,7 +175,7 @@ void BuildRowBatches(const std::vector<CellClass> &cell_class, const std::vector
            ContinuesRow(corners, end - 1))
       ++end;
     if (end - start >= cell_batch) {
-      AppendRun(start, end, cell_class, keys, entries, springs, materials, rows);
+      AppendRun(start, end, cell_class, keys, entries, springs, materials, corners, rows);
       std::fill(in_row.begin() + start, in_row.begin() + end, true);
     }
     start = end;

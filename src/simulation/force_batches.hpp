@@ -23,6 +23,7 @@ namespace mss {
 /// cells of one material, whose constants it uses.
 struct CellBatches {
   std::vector<PetscInt> rows;                 ///< first cell of each contiguous row of 8 cells
+  std::vector<PetscInt> row_corners;          ///< the 8 corners of each row's first cell
   std::vector<std::uint16_t> row_materials;   ///< material of each row
   std::vector<PetscInt> cells;                ///< the other cells, in batches of up to 8
   std::vector<size_t> batch_starts;           ///< first entry of cells of each batch
@@ -54,6 +55,7 @@ struct RowBatches {
   static constexpr std::uint8_t interior = 8; ///< kind of an interior batch; 0 .. 7: boundary, low faces
   static constexpr std::uint8_t skipped = 9;  ///< a batch taken out by a separation (its zeroing stays)
   std::vector<PetscInt> first;                ///< local cell of lane 0
+  std::vector<PetscInt> corners;              ///< the 8 corners of each batch's lane 0
   std::vector<std::uint8_t> count;            ///< the batch's own cells: its last `count` lanes
   std::vector<std::uint8_t> kind;             ///< interior, or a boundary batch's low faces
   std::vector<std::uint16_t> material;

@@ -44,12 +44,12 @@ template <bool with_energy> void Rows(const BatchForceArguments &a, double *ener
       ZeroForces(a.forces + 3 * rows.zero_ranges[z][0], 3 * rows.zero_ranges[z][1]);
     const ElementConstants &constants = a.constants[rows.material[r]];
     if (rows.kind[r] == RowBatches::interior)
-      AddBatchForces<CellClass::interior, with_energy, PetscInt, row>(constants, a.positions, a.corners,
-                                                                      &rows.first[r], cell_batch, nullptr,
-                                                                      a.forces, energies, a.pressure);
+      AddBatchForces<CellClass::interior, with_energy, PetscInt, row>(
+          constants, a.positions, &rows.corners[8 * r], &rows.first[r], cell_batch, nullptr, a.forces,
+          energies, a.pressure);
     else
-      BoundaryBatch<with_energy, row>(rows.kind[r], constants, a.positions, a.corners, &rows.first[r],
-                                      (int)rows.count[r],
+      BoundaryBatch<with_energy, row>(rows.kind[r], constants, a.positions, &rows.corners[8 * r],
+                                      &rows.first[r], (int)rows.count[r],
                                       rows.multiplicity.data() + (size_t)springs * cell_batch * rows.data[r],
                                       a.forces, energies, a.pressure, (const double *)nullptr);
   }
@@ -64,13 +64,15 @@ void ClassBatches(const BatchForceArguments &a, const CellBatches &batches, doub
     const size_t offset = (size_t)springs * cell_batch * r;
     const ElementConstants &constants = a.constants[batches.row_materials[r]];
     if constexpr (cell_class == CellClass::boundary)
-      BoundaryBatch<with_energy, row>(batches.row_low_faces[r], constants, a.positions, a.corners,
-                                      &batches.rows[r], cell_batch, batches.row_multiplicity.data() + offset,
-                                      a.forces, energies, a.pressure, (const double *)nullptr);
+      BoundaryBatch<with_energy, row>(batches.row_low_faces[r], constants, a.positions,
+                                      &batches.row_corners[8 * r], &batches.rows[r], cell_batch,
+                                      batches.row_multiplicity.data() + offset, a.forces, energies,
+                                      a.pressure, (const double *)nullptr);
     else
       AddBatchForces<cell_class, with_energy, PetscInt, row>(
-          constants, a.positions, a.corners, &batches.rows[r], cell_batch, nullptr, a.forces, energies,
-          a.pressure, cell_class == CellClass::interface ? batches.row_stiffness.data() + offset : nullptr);
+          constants, a.positions, &batches.row_corners[8 * r], &batches.rows[r], cell_batch, nullptr,
+          a.forces, energies, a.pressure,
+          cell_class == CellClass::interface ? batches.row_stiffness.data() + offset : nullptr);
   }
   for (size_t b = 0; b < batches.batch_starts.size(); ++b) {
     if (!batches.batch_skipped.empty() && batches.batch_skipped[b]) continue;
