@@ -64,13 +64,19 @@ target_link_libraries(mss_io PRIVATE ${NIFTI_LIBRARY} ${ZNZ_LIBRARY} z m)
 mss_layer(solvers src/solvers SOURCES direct_solver.cpp cell_patch_smoother.cpp line_patch_smoother.cpp
           cell_multigrid.cpp LINKS mss_io)
 mss_layer(contact src/contact SOURCES tool_contact.cpp live_input.cpp LINKS mss_io)
-# The explicit hot loop once per x86-64 instruction set, chosen at run time (force_batches.hpp).
+# The explicit hot loop once per x86-64 instruction set, chosen at run time (force_batches.hpp),
+# and the Verlet pass for baseline and AVX-512 (formulations/kick_and_drift.hpp: the same roundings
+# on both, no multiply-add contraction).
 set(MSS_SIMD_SOURCES)
 set_source_files_properties(src/simulation/force_batches_baseline.cpp PROPERTIES COMPILE_OPTIONS
                             "-march=x86-64;-mtune=generic")
+set_source_files_properties(src/simulation/formulations/kick_and_drift_baseline.cpp PROPERTIES COMPILE_OPTIONS
+                            "-ffp-contract=off")
 if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
-  set(MSS_SIMD_SOURCES force_batches_avx2.cpp force_batches_avx512.cpp force_batches_avx512_zen.cpp)
-  set_source_files_properties(src/simulation/force_batches.cpp PROPERTIES COMPILE_DEFINITIONS MSS_SIMD_DISPATCH)
+  set(MSS_SIMD_SOURCES force_batches_avx2.cpp force_batches_avx512.cpp force_batches_avx512_zen.cpp
+                       formulations/kick_and_drift_avx512.cpp)
+  set_source_files_properties(src/simulation/force_batches.cpp src/simulation/formulations/kick_and_drift.cpp
+                              PROPERTIES COMPILE_DEFINITIONS MSS_SIMD_DISPATCH)
   set_source_files_properties(src/simulation/force_batches_avx2.cpp PROPERTIES COMPILE_OPTIONS
                               "-march=x86-64;-mavx2;-mfma")
   # With GCC, -fschedule-insns -fsched-pressure: instructions scheduled before register allocation,
@@ -81,6 +87,8 @@ if(CMAKE_SYSTEM_PROCESSOR MATCHES "x86_64|AMD64|amd64")
     list(APPEND MSS_AVX512_OPTIONS -fschedule-insns -fsched-pressure)
   endif()
   set_source_files_properties(src/simulation/force_batches_avx512.cpp PROPERTIES COMPILE_OPTIONS "${MSS_AVX512_OPTIONS}")
+  set_source_files_properties(src/simulation/formulations/kick_and_drift_avx512.cpp PROPERTIES COMPILE_OPTIONS
+                              "${MSS_AVX512_OPTIONS};-ffp-contract=off")
   # the same scheduled for AMD Zen (taken on AMD processors: force_batches.cpp)
   set_source_files_properties(src/simulation/force_batches_avx512_zen.cpp PROPERTIES COMPILE_OPTIONS
                               "${MSS_AVX512_OPTIONS};-mtune=znver3")
@@ -92,7 +100,7 @@ mss_layer(simulation src/simulation
                   boundary_conditions.cpp mechanical_system.cpp stable_time_step.cpp volume_pressure.cpp integrator_choice.cpp
                   force_batches.cpp force_batch_layout.cpp force_batches_baseline.cpp ${MSS_SIMD_SOURCES}
                   linear_solver.cpp option_help.cpp simulation.cpp static_solver.cpp dynamic_solver.cpp run_monitors.cpp topology_events.cpp topology_change.cpp topology_in_place.cpp
-                  formulation.cpp formulation_in_place.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/split_verlet.cpp
+                  formulation.cpp formulation_in_place.cpp formulations/verlet_ts.cpp formulations/verlet.cpp formulations/kick_and_drift.cpp formulations/kick_and_drift_baseline.cpp formulations/split_verlet.cpp
                   formulations/first_order_explicit.cpp formulations/generalized_alpha.cpp
                   formulations/first_order_implicit.cpp formulations/integrator_state.cpp
                   formulations/implicit_volume.cpp

@@ -10,6 +10,7 @@
 // coordinates of x and v are set to the prescribed motion after the step.
 #include "simulation/formulation.hpp"
 #include "simulation/formulations/explicit_constraints.hpp"
+#include "simulation/formulations/kick_and_drift.hpp"
 #include "simulation/formulations/verlet_ts.hpp"
 
 #include <cstdint>
@@ -192,11 +193,11 @@ private:
                               ? KickAndDriftStreaming(n, step, half, force, particle_inverse_mass_.data(),
                                                       velocity, position, midpoint)
                               : 0;
-    for (PetscInt q = done; q < n; ++q) {
-      velocity[q] += step * force[q] * inverse_mass[q];
-      position[q] = midpoint[q] + half * velocity[q];
-      midpoint[q] = position[q] + half * velocity[q]; // the next step's midpoint
-    }
+    KickAndDriftArrays arrays; // the rest (all of the pass on arrays that fit the caches)
+    arrays.step = step, arrays.half = half;
+    arrays.force = force, arrays.inverse_mass = inverse_mass;
+    arrays.velocity = velocity, arrays.position = position, arrays.midpoint = midpoint;
+    KickAndDrift(ActiveSimdPath(), done, n, arrays);
     PetscCall(VecRestoreArray(positions_, &midpoint));
     PetscCall(VecRestoreArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecRestoreArrayRead(forces_, &force));
