@@ -3,9 +3,9 @@
 // compiled for baseline x86-64 and for AVX-512 and taken with the force kernel's instruction set
 // (force_batches.hpp), with the same roundings on both (no multiply-add contraction): the
 // results do not depend on the path. On arrays that stay in the caches the baseline loop's speed
-// depends on where its code falls in the fetch blocks (1.05 to 1.55 ns per particle-step at
-// 64,000 particles, docs/performance.md); the AVX-512 loop, a third of its instructions, runs at
-// the fast end wherever it falls.
+// depends on where its code falls in the fetch blocks (1.05 to 1.56 ns per particle-step at
+// 64,000 particles, docs/performance.md); the AVX-512 loop runs near the fast end wherever it
+// falls.
 #pragma once
 
 #include "simulation/force_batches.hpp"
