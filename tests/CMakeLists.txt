@@ -71,6 +71,10 @@ add_executable(homogenization_test homogenization_test.cpp)
 target_link_libraries(homogenization_test PRIVATE mss_simulation)
 add_mpi_test(homogenization homogenization_test RANKS 1 2 4 OUTPUT)
 
+add_executable(kick_and_drift_test kick_and_drift_test.cpp)
+target_link_libraries(kick_and_drift_test PRIVATE mss_simulation GTest::gtest_main)
+add_test(NAME kick_and_drift COMMAND kick_and_drift_test)
+
 add_executable(integrator_test integrator_test.cpp)
 target_link_libraries(integrator_test PRIVATE mss_simulation)
 add_mpi_test(integrators integrator_test RANKS 1 2 4 OUTPUT)
