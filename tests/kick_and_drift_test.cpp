@@ -73,8 +73,8 @@ TEST(KickAndDrift, BaselineIsTheFormula) {
 TEST(KickAndDrift, Avx512EqualsBaselineBitForBit) {
   if (BestSimdPath() != SimdPath::avx512) GTEST_SKIP() << "no AVX-512 on this processor";
   PassArrays baseline = RandomArrays(count), wide = baseline;
-  KickAndDrift(SimdPath::baseline, begin, end, baseline.View(step));
-  KickAndDrift(SimdPath::avx512, begin, end, wide.View(step));
+  KickAndDrift(SimdPath::baseline, end, baseline.View(step));
+  KickAndDrift(SimdPath::avx512, end, wide.View(step));
   EXPECT_EQ(std::memcmp(baseline.velocity.data(), wide.velocity.data(), count * sizeof(double)), 0);
   EXPECT_EQ(std::memcmp(baseline.position.data(), wide.position.data(), count * sizeof(double)), 0);
   EXPECT_EQ(std::memcmp(baseline.midpoint.data(), wide.midpoint.data(), count * sizeof(double)), 0);

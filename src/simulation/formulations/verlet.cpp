@@ -13,11 +13,7 @@
 #include "simulation/formulations/kick_and_drift.hpp"
 #include "simulation/formulations/verlet_ts.hpp"
 
-#include <cstdint>
 #include <vector>
-#if defined(__SSE2__)
-#include <emmintrin.h>
-#endif
 
 namespace mss {
 
@@ -143,35 +139,6 @@ private:
   // than they save.
   static constexpr PetscInt streaming_coordinates = (4 << 20) / sizeof(PetscScalar);
 
-  // TakeStep's pass over coordinates [0, n), the same arithmetic, the positions by streaming
-  // stores, 2 particles (6 coordinates) at a time with one 1/m per particle; returns where it
-  // stopped (the last odd particle is left to TakeStep).
-  static PetscInt KickAndDriftStreaming(PetscInt n, double step, double half, const PetscScalar *force,
-                                        const double *particle_inverse_mass, PetscScalar *velocity,
-                                        PetscScalar *position, PetscScalar *midpoint) {
-    PetscInt q = 0;
-#if defined(__SSE2__)
-    if ((std::uintptr_t)position % 16 != 0) return 0; // PETSc's arrays are aligned: not expected
-    const __m128d steps = _mm_set1_pd(step), halves = _mm_set1_pd(half);
-    for (PetscInt p = 0; 3 * (p + 2) <= n; p += 2, q += 6) {
-      const __m128d pair = _mm_loadu_pd(particle_inverse_mass + p); // 1/m of particles p, p + 1
-      const __m128d inverse_masses[3] = {_mm_unpacklo_pd(pair, pair), pair, _mm_unpackhi_pd(pair, pair)};
-      for (int c = 0; c < 3; ++c) {
-        const PetscInt r = q + 2 * c;
-        const __m128d v =
-            _mm_add_pd(_mm_loadu_pd(velocity + r),
-                       _mm_mul_pd(_mm_mul_pd(steps, _mm_loadu_pd(force + r)), inverse_masses[c]));
-        const __m128d x = _mm_add_pd(_mm_loadu_pd(midpoint + r), _mm_mul_pd(halves, v));
-        _mm_storeu_pd(velocity + r, v);
-        _mm_stream_pd(position + r, x);
-        _mm_storeu_pd(midpoint + r, _mm_add_pd(x, _mm_mul_pd(halves, v)));
-      }
-    }
-    _mm_sfence();
-#endif
-    return q;
-  }
-
   PetscErrorCode TakeStep(double time, double step, Vec state) {
     const PetscReal half = 0.5 * step;
     const PetscInt n = coordinates_;
@@ -187,17 +154,13 @@ private:
     PetscCall(VecGetArrayRead(forces_, &force));
     PetscCall(VecGetArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecGetArray(positions_, &midpoint));
-    PetscScalar *position = u, *velocity = u + n;
-    // arrays larger than the caches: the positions by streaming stores (KickAndDriftStreaming)
-    const PetscInt done = !particle_inverse_mass_.empty()
-                              ? KickAndDriftStreaming(n, step, half, force, particle_inverse_mass_.data(),
-                                                      velocity, position, midpoint)
-                              : 0;
-    KickAndDriftArrays arrays; // the rest (all of the pass on arrays that fit the caches)
+    KickAndDriftArrays arrays;
     arrays.step = step, arrays.half = half;
     arrays.force = force, arrays.inverse_mass = inverse_mass;
-    arrays.velocity = velocity, arrays.position = position, arrays.midpoint = midpoint;
-    KickAndDrift(ActiveSimdPath(), done, n, arrays);
+    // arrays larger than the caches: one 1/m per particle, the positions by streaming stores
+    arrays.particle_inverse_mass = particle_inverse_mass_.empty() ? nullptr : particle_inverse_mass_.data();
+    arrays.velocity = u + n, arrays.position = u, arrays.midpoint = midpoint;
+    KickAndDrift(ActiveSimdPath(), n, arrays);
     PetscCall(VecRestoreArray(positions_, &midpoint));
     PetscCall(VecRestoreArrayRead(inverse_mass_, &inverse_mass));
     PetscCall(VecRestoreArrayRead(forces_, &force));
